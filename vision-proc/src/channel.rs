@@ -1,0 +1,185 @@
+//! Channel coding with the cos² basis and 3 active channels (learning.md).
+//!
+//! One implementation shared by vision (the 2048 features) and the learner
+//! (the steering label and the prediction).
+
+use std::f32::consts::PI;
+
+/// The three non-zero channels of one encoded value: channels
+/// `first, first + 1, first + 2` hold `values`; every other channel is 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct SparseChannels {
+    /// Index of the first active channel (0 ..= K - 3).
+    pub first: u32,
+    /// The three active channel values; they sum to 1.5.
+    pub values: [f32; 3],
+}
+
+/// A decoded channel vector: the strongest valid mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decoded {
+    /// The decoded value in `[lo, hi]`.
+    pub value: f32,
+    /// Confidence of the mode divided by 1.5 (1 for a single encoded value).
+    pub certainty: f32,
+}
+
+/// Why a coder cannot be built.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ChannelError {
+    #[error("channel count K = {0} is below the minimum of 3")]
+    TooFewChannels(usize),
+    #[error("invalid coding range [{lo}, {hi}]: need finite lo < hi")]
+    BadRange { lo: f32, hi: f32 },
+    #[error("channel vector has length {got}, the coder has K = {expected}")]
+    WrongLength { got: usize, expected: usize },
+}
+
+/// Encoder/decoder for K channels over `[lo, hi]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChannelCoder {
+    k: usize,
+    lo: f32,
+    hi: f32,
+    /// Channels per unit of value: `(K - 2) / (hi - lo)`.
+    scale: f32,
+}
+
+const TWO_PI_3: f32 = 2.0 * PI / 3.0;
+
+impl ChannelCoder {
+    /// A coder with `k >= 3` channels over the finite range `lo < hi`.
+    pub fn new(k: usize, lo: f32, hi: f32) -> Result<Self, ChannelError> {
+        if k < 3 {
+            return Err(ChannelError::TooFewChannels(k));
+        }
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(ChannelError::BadRange { lo, hi });
+        }
+        Ok(Self { k, lo, hi, scale: (k as f32 - 2.0) / (hi - lo) })
+    }
+
+    /// Number of channels K.
+    pub fn channels(&self) -> usize {
+        self.k
+    }
+
+    /// The coding range `(lo, hi)`.
+    pub fn range(&self) -> (f32, f32) {
+        (self.lo, self.hi)
+    }
+
+    /// Encodes `v` (clamped into the range; NaN encodes as `lo`, callers
+    /// that must reject NaN check before).
+    #[inline]
+    pub fn encode(&self, v: f32) -> SparseChannels {
+        let v = if v.is_nan() { self.lo } else { v.clamp(self.lo, self.hi) };
+        let t = self.scale * (v - self.lo) + 0.5;
+        let i = t.round().clamp(1.0, self.k as f32 - 2.0);
+        let d = t - i;
+        let c = |x: f32| {
+            let c = (x * PI / 3.0).cos();
+            c * c
+        };
+        SparseChannels { first: i as u32 - 1, values: [c(1.0 + d), c(d), c(1.0 - d)] }
+    }
+
+    /// Encodes `v` into a dense vector of length K (overwritten).
+    pub fn encode_dense(&self, v: f32, out: &mut [f32]) -> Result<(), ChannelError> {
+        if out.len() != self.k {
+            return Err(ChannelError::WrongLength { got: out.len(), expected: self.k });
+        }
+        out.fill(0.0);
+        let s = self.encode(v);
+        out[s.first as usize..s.first as usize + 3].copy_from_slice(&s.values);
+        Ok(())
+    }
+
+    /// Decodes the strongest valid mode of `c`; `None` when no window is
+    /// valid (for example an all-zero vector): the decoder never invents a value.
+    pub fn decode(&self, c: &[f32]) -> Result<Option<Decoded>, ChannelError> {
+        if c.len() != self.k {
+            return Err(ChannelError::WrongLength { got: c.len(), expected: self.k });
+        }
+        let (cos1, sin1) = (TWO_PI_3.cos(), TWO_PI_3.sin());
+        let (cos2, sin2) = ((2.0 * TWO_PI_3).cos(), (2.0 * TWO_PI_3).sin());
+        let mut best: Option<(f32, f32)> = None; // (confidence, r)
+        for i in 0..=self.k - 3 {
+            let (a, b, d) = (c[i], c[i + 1], c[i + 2]);
+            let confidence = a + b + d;
+            if !(confidence > 0.0) {
+                continue;
+            }
+            let re = a + b * cos1 + d * cos2;
+            let im = b * sin1 + d * sin2;
+            let mut phi = im.atan2(re);
+            if phi < 0.0 {
+                phi += 2.0 * PI;
+            }
+            let r = i as f32 + phi / TWO_PI_3;
+            // Small slack absorbs rounding at the window edges.
+            let eps = 1e-5;
+            if r < i as f32 + 0.5 - eps || r > i as f32 + 1.5 + eps {
+                continue;
+            }
+            if best.is_none_or(|(bc, _)| confidence > bc) {
+                best = Some((confidence, r));
+            }
+        }
+        Ok(best.map(|(confidence, r)| Decoded {
+            value: ((r - 0.5) / self.scale + self.lo).clamp(self.lo, self.hi),
+            certainty: confidence / 1.5,
+        }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_sum() {
+        for k in [3usize, 5, 7, 9, 12] {
+            let coder = ChannelCoder::new(k, -1.0, 1.0).unwrap();
+            let mut dense = vec![0.0; k];
+            for n in 0..=2000 {
+                let v = -1.0 + 2.0 * n as f32 / 2000.0;
+                coder.encode_dense(v, &mut dense).unwrap();
+                let sum: f32 = dense.iter().sum();
+                assert!((sum - 1.5).abs() < 1e-5, "k={k} v={v} sum={sum}");
+                let d = coder.decode(&dense).unwrap().expect("a valid mode");
+                assert!((d.value - v).abs() < 1e-5, "k={k} v={v} got {}", d.value);
+                assert!((d.certainty - 1.0).abs() < 1e-5);
+            }
+        }
+    }
+
+    #[test]
+    fn centre_channel_is_mid_range() {
+        let coder = ChannelCoder::new(7, -1.0, 1.0).unwrap();
+        let s = coder.encode(0.0);
+        assert_eq!(s.first, 2);
+        assert!((s.values[1] - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn zero_vector_decodes_to_nothing() {
+        let coder = ChannelCoder::new(7, -1.0, 1.0).unwrap();
+        assert_eq!(coder.decode(&[0.0; 7]).unwrap(), None);
+    }
+
+    #[test]
+    fn out_of_range_clamps() {
+        let coder = ChannelCoder::new(5, 0.0, 2.0).unwrap();
+        assert_eq!(coder.encode(7.0), coder.encode(2.0));
+        assert_eq!(coder.encode(-3.0), coder.encode(0.0));
+    }
+
+    #[test]
+    fn bad_parameters_are_refused() {
+        assert_eq!(ChannelCoder::new(2, 0.0, 1.0), Err(ChannelError::TooFewChannels(2)));
+        assert!(ChannelCoder::new(5, 1.0, 1.0).is_err());
+        assert!(ChannelCoder::new(5, f32::NAN, 1.0).is_err());
+    }
+}

@@ -1,0 +1,153 @@
+//! The thesis' test metrics (section 4.4, learning.md): mean deviation from
+//! the auto-pilot's route, average sequence length difference, minimum
+//! relative distance to goal, and completed segments.
+
+use serde::{Deserialize, Serialize};
+
+/// A planar position in metres.
+pub type Point = [f32; 2];
+
+/// How one test segment ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Outcome {
+    Completed,
+    Collision,
+    OffRoad,
+    TimeOut,
+}
+
+/// One driven test segment: what the model did against the auto-pilot's route.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SegmentTrace {
+    pub segment: usize,
+    /// Positions of the car driven by the frozen model, one per frame.
+    pub model: Vec<Point>,
+    /// The auto-pilot's route on the same segment (its driven positions).
+    pub autopilot: Vec<Point>,
+    pub outcome: Outcome,
+}
+
+/// The metrics of one test town.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TownMetrics {
+    /// Mean distance of the model's positions to the auto-pilot's route, metres.
+    pub mu_delta: f64,
+    /// Mean over segments of len(model) / len(auto-pilot).
+    pub asld: f64,
+    /// Minimum over segments of the closest approach to the route's end,
+    /// relative to the route's length.
+    pub mrdg: f64,
+    pub completed: usize,
+    pub segments: usize,
+}
+
+/// Summed step lengths of a polyline.
+pub fn path_length(p: &[Point]) -> f64 {
+    p.windows(2).map(|w| dist(w[0], w[1])).sum()
+}
+
+fn dist(a: Point, b: Point) -> f64 {
+    let (dx, dy) = ((a[0] - b[0]) as f64, (a[1] - b[1]) as f64);
+    (dx * dx + dy * dy).sqrt()
+}
+
+/// Distance from `q` to the polyline `route` (to its segments, not only its
+/// vertices, so the result does not depend on the sampling).
+pub fn distance_to_route(q: Point, route: &[Point]) -> f64 {
+    match route {
+        [] => f64::INFINITY,
+        [only] => dist(q, *only),
+        _ => route
+            .windows(2)
+            .map(|w| distance_to_segment(q, w[0], w[1]))
+            .fold(f64::INFINITY, f64::min),
+    }
+}
+
+fn distance_to_segment(q: Point, a: Point, b: Point) -> f64 {
+    let (ax, ay, bx, by) = (a[0] as f64, a[1] as f64, b[0] as f64, b[1] as f64);
+    let (qx, qy) = (q[0] as f64, q[1] as f64);
+    let (vx, vy) = (bx - ax, by - ay);
+    let len2 = vx * vx + vy * vy;
+    let t = if len2 > 0.0 { (((qx - ax) * vx + (qy - ay) * vy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let (px, py) = (ax + t * vx, ay + t * vy);
+    ((qx - px).powi(2) + (qy - py).powi(2)).sqrt()
+}
+
+/// The metrics over the segments of one test town; `None` for no segments.
+pub fn town_metrics(traces: &[SegmentTrace]) -> Option<TownMetrics> {
+    if traces.is_empty() {
+        return None;
+    }
+    let (mut dev_sum, mut n) = (0.0, 0usize);
+    let (mut asld_sum, mut mrdg) = (0.0, f64::INFINITY);
+    for t in traces {
+        for &p in &t.model {
+            dev_sum += distance_to_route(p, &t.autopilot);
+            n += 1;
+        }
+        let ref_len = path_length(&t.autopilot).max(1e-9);
+        asld_sum += path_length(&t.model) / ref_len;
+        if let Some(&end) = t.autopilot.last() {
+            let closest = t.model.iter().map(|&p| dist(p, end)).fold(f64::INFINITY, f64::min);
+            mrdg = mrdg.min(closest / ref_len);
+        }
+    }
+    Some(TownMetrics {
+        mu_delta: if n > 0 { dev_sum / n as f64 } else { 0.0 },
+        asld: asld_sum / traces.len() as f64,
+        mrdg,
+        completed: traces.iter().filter(|t| t.outcome == Outcome::Completed).count(),
+        segments: traces.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn straight(n: usize, y: f32) -> Vec<Point> {
+        (0..n).map(|i| [i as f32, y]).collect()
+    }
+
+    #[test]
+    fn identical_drive_is_perfect() {
+        let route = straight(11, 0.0);
+        let t = SegmentTrace { segment: 0, model: route.clone(), autopilot: route, outcome: Outcome::Completed };
+        let m = town_metrics(&[t]).unwrap();
+        assert_eq!(m.mu_delta, 0.0);
+        assert!((m.asld - 1.0).abs() < 1e-12);
+        assert_eq!(m.mrdg, 0.0);
+        assert_eq!((m.completed, m.segments), (1, 1));
+    }
+
+    #[test]
+    fn offset_and_short_drive() {
+        // Model drives 1 m beside the route and stops half way.
+        let t = SegmentTrace {
+            segment: 3,
+            model: straight(6, 1.0),
+            autopilot: straight(11, 0.0),
+            outcome: Outcome::OffRoad,
+        };
+        let m = town_metrics(&[t]).unwrap();
+        assert!((m.mu_delta - 1.0).abs() < 1e-9);
+        assert!((m.asld - 0.5).abs() < 1e-9);
+        // Closest approach to (10, 0) is from (5, 1): sqrt(26) over length 10.
+        assert!((m.mrdg - 26f64.sqrt() / 10.0).abs() < 1e-6);
+        assert_eq!(m.completed, 0);
+    }
+
+    #[test]
+    fn distance_uses_segments_not_vertices() {
+        let route = vec![[0.0, 0.0], [10.0, 0.0]];
+        assert!((distance_to_route([5.0, 2.0], &route) - 2.0).abs() < 1e-9);
+        assert!((distance_to_route([12.0, 0.0], &route) - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn no_segments_no_metrics() {
+        assert!(town_metrics(&[]).is_none());
+    }
+}

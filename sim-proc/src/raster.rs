@@ -1,0 +1,238 @@
+//! A small RGB raster canvas for maps and report plots: thick lines, discs,
+//! rectangles and a built-in 5x7 bitmap font, saved as PNG.
+//!
+//! Kept dependency-free (beyond `image` for the PNG) so maps and plots look
+//! the same on every machine, with no system fonts needed.
+
+use std::path::Path;
+
+/// An RGB colour.
+pub type Rgb = [u8; 3];
+
+/// Errors writing a canvas.
+#[derive(Debug, thiserror::Error)]
+pub enum RasterError {
+    #[error("cannot write image {path}: {source}")]
+    Write { path: String, source: image::ImageError },
+}
+
+/// A row-major RGB8 image.
+#[derive(Debug, Clone)]
+pub struct Canvas {
+    width: u32,
+    height: u32,
+    pixels: Vec<u8>,
+}
+
+impl Canvas {
+    /// A canvas filled with `background`.
+    pub fn new(width: u32, height: u32, background: Rgb) -> Self {
+        let mut pixels = Vec::with_capacity(width as usize * height as usize * 3);
+        for _ in 0..width as usize * height as usize {
+            pixels.extend_from_slice(&background);
+        }
+        Self { width, height, pixels }
+    }
+
+    /// Wraps an existing RGB8 buffer (e.g. a camera frame) of `width * height * 3` bytes.
+    pub fn from_rgb(width: u32, height: u32, pixels: Vec<u8>) -> Option<Self> {
+        (pixels.len() == width as usize * height as usize * 3).then_some(Self { width, height, pixels })
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The RGB8 bytes, row-major.
+    pub fn pixels(&self) -> &[u8] {
+        &self.pixels
+    }
+
+    /// The colour at `(x, y)`, `None` outside.
+    pub fn get(&self, x: i64, y: i64) -> Option<Rgb> {
+        self.index(x, y).map(|i| [self.pixels[i], self.pixels[i + 1], self.pixels[i + 2]])
+    }
+
+    fn index(&self, x: i64, y: i64) -> Option<usize> {
+        (x >= 0 && y >= 0 && (x as u32) < self.width && (y as u32) < self.height)
+            .then(|| (y as usize * self.width as usize + x as usize) * 3)
+    }
+
+    /// Sets one pixel; outside the canvas is ignored (drawing clips).
+    pub fn put(&mut self, x: i64, y: i64, c: Rgb) {
+        if let Some(i) = self.index(x, y) {
+            self.pixels[i..i + 3].copy_from_slice(&c);
+        }
+    }
+
+    /// Fills the axis-aligned rectangle `[x0, x1) x [y0, y1)`.
+    pub fn fill_rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: Rgb) {
+        let (x0, x1) = (x0.max(0), x1.min(self.width as i64));
+        let (y0, y1) = (y0.max(0), y1.min(self.height as i64));
+        for y in y0..y1 {
+            for x in x0..x1 {
+                self.put(x, y, c);
+            }
+        }
+    }
+
+    /// A filled disc of radius `r` pixels centred at `(cx, cy)`.
+    pub fn disc(&mut self, cx: f32, cy: f32, r: f32, c: Rgb) {
+        let r2 = r * r;
+        let (x0, x1) = ((cx - r).floor() as i64, (cx + r).ceil() as i64);
+        let (y0, y1) = ((cy - r).floor() as i64, (cy + r).ceil() as i64);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let (dx, dy) = (x as f32 - cx, y as f32 - cy);
+                if dx * dx + dy * dy <= r2 {
+                    self.put(x, y, c);
+                }
+            }
+        }
+    }
+
+    /// A line of `width` pixels from `a` to `b` (sub-pixel end points).
+    pub fn line(&mut self, a: [f32; 2], b: [f32; 2], width: f32, c: Rgb) {
+        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let steps = (len * 2.0).ceil().max(1.0) as usize;
+        let r = (width / 2.0).max(0.5);
+        for s in 0..=steps {
+            let t = s as f32 / steps as f32;
+            let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+            if r <= 0.5 {
+                self.put(x.round() as i64, y.round() as i64, c);
+            } else {
+                self.disc(x, y, r, c);
+            }
+        }
+    }
+
+    /// A polyline through `points`.
+    pub fn polyline(&mut self, points: &[[f32; 2]], width: f32, c: Rgb) {
+        for w in points.windows(2) {
+            self.line(w[0], w[1], width, c);
+        }
+    }
+
+    /// Draws `text` with its top-left corner at `(x, y)`, each font pixel
+    /// `scale` canvas pixels. Lower-case letters are drawn as capitals;
+    /// characters without a glyph are drawn as a box.
+    pub fn text(&mut self, x: i64, y: i64, text: &str, scale: u32, c: Rgb) {
+        let s = scale.max(1) as i64;
+        for (n, ch) in text.chars().enumerate() {
+            let rows = glyph(ch);
+            let ox = x + n as i64 * 6 * s;
+            for (ry, bits) in rows.iter().enumerate() {
+                for rx in 0..5 {
+                    if bits & (0x10 >> rx) != 0 {
+                        self.fill_rect(ox + rx * s, y + ry as i64 * s, ox + (rx + 1) * s, y + (ry as i64 + 1) * s, c);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Width in pixels of `text` drawn at `scale`.
+    pub fn text_width(text: &str, scale: u32) -> i64 {
+        (text.chars().count() as i64 * 6 - 1).max(0) * scale.max(1) as i64
+    }
+
+    /// Writes the canvas as PNG.
+    pub fn save_png(&self, path: &Path) -> Result<(), RasterError> {
+        image::save_buffer(path, &self.pixels, self.width, self.height, image::ExtendedColorType::Rgb8)
+            .map_err(|source| RasterError::Write { path: path.display().to_string(), source })
+    }
+}
+
+/// The 5x7 glyph of `c`: seven rows, the five low bits of each (MSB left).
+fn glyph(c: char) -> [u8; 7] {
+    match c.to_ascii_uppercase() {
+        ' ' => [0; 7],
+        '0' => [0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E],
+        '1' => [0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E],
+        '2' => [0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F],
+        '3' => [0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E],
+        '4' => [0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02],
+        '5' => [0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E],
+        '6' => [0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E],
+        '7' => [0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08],
+        '8' => [0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E],
+        '9' => [0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C],
+        'A' => [0x0E, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11],
+        'B' => [0x1E, 0x11, 0x11, 0x1E, 0x11, 0x11, 0x1E],
+        'C' => [0x0E, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0E],
+        'D' => [0x1C, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1C],
+        'E' => [0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x1F],
+        'F' => [0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x10],
+        'G' => [0x0E, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0F],
+        'H' => [0x11, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11],
+        'I' => [0x0E, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E],
+        'J' => [0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0C],
+        'K' => [0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11],
+        'L' => [0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1F],
+        'M' => [0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11],
+        'N' => [0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11],
+        'O' => [0x0E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E],
+        'P' => [0x1E, 0x11, 0x11, 0x1E, 0x10, 0x10, 0x10],
+        'Q' => [0x0E, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0D],
+        'R' => [0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11],
+        'S' => [0x0F, 0x10, 0x10, 0x0E, 0x01, 0x01, 0x1E],
+        'T' => [0x1F, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04],
+        'U' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E],
+        'V' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x0A, 0x04],
+        'W' => [0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0A],
+        'X' => [0x11, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0x11],
+        'Y' => [0x11, 0x11, 0x11, 0x0A, 0x04, 0x04, 0x04],
+        'Z' => [0x1F, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1F],
+        '.' => [0, 0, 0, 0, 0, 0x0C, 0x0C],
+        ',' => [0, 0, 0, 0, 0x0C, 0x04, 0x08],
+        ':' => [0, 0x0C, 0x0C, 0, 0x0C, 0x0C, 0],
+        '-' => [0, 0, 0, 0x1F, 0, 0, 0],
+        '+' => [0, 0x04, 0x04, 0x1F, 0x04, 0x04, 0],
+        '=' => [0, 0, 0x1F, 0, 0x1F, 0, 0],
+        '_' => [0, 0, 0, 0, 0, 0, 0x1F],
+        '/' => [0, 0x01, 0x02, 0x04, 0x08, 0x10, 0],
+        '%' => [0x18, 0x19, 0x02, 0x04, 0x08, 0x13, 0x03],
+        '(' => [0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02],
+        ')' => [0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08],
+        '[' => [0x0E, 0x08, 0x08, 0x08, 0x08, 0x08, 0x0E],
+        ']' => [0x0E, 0x02, 0x02, 0x02, 0x02, 0x02, 0x0E],
+        '#' => [0x0A, 0x0A, 0x1F, 0x0A, 0x1F, 0x0A, 0x0A],
+        '*' => [0, 0x04, 0x15, 0x0E, 0x15, 0x04, 0],
+        '<' => [0x02, 0x04, 0x08, 0x10, 0x08, 0x04, 0x02],
+        '>' => [0x08, 0x04, 0x02, 0x01, 0x02, 0x04, 0x08],
+        _ => [0x1F, 0x11, 0x11, 0x11, 0x11, 0x11, 0x1F],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_and_text_mark_pixels() {
+        let mut c = Canvas::new(40, 20, [0, 0, 0]);
+        c.line([0.0, 10.0], [39.0, 10.0], 1.0, [255, 0, 0]);
+        assert_eq!(c.get(20, 10), Some([255, 0, 0]));
+        assert_eq!(c.get(20, 5), Some([0, 0, 0]));
+        c.text(0, 0, "1", 1, [0, 255, 0]);
+        // The stem of '1' is in column 2.
+        assert_eq!(c.get(2, 3), Some([0, 255, 0]));
+        assert_eq!(c.get(-1, 0), None);
+    }
+
+    #[test]
+    fn png_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.png");
+        let mut c = Canvas::new(8, 4, [1, 2, 3]);
+        c.put(7, 3, [9, 9, 9]);
+        c.save_png(&path).unwrap();
+        let back = image::open(&path).unwrap().to_rgb8();
+        assert_eq!(back.as_raw().as_slice(), c.pixels());
+    }
+}

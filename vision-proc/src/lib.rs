@@ -1,4 +1,6 @@
-//! Perception for the learner: the exact GIST descriptor of a camera frame
-//! (gist.md) and the channel coding of its features (learning.md).
+//! vision-proc: camera frame -> GIST descriptor -> channel-coded perception.
+//!
+//! The library holds the algorithms; the `vision-proc` binary is a thin CLI.
 
-pub mod channel;
+pub mod gist;
+pub mod image_io;

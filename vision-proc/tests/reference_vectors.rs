@@ -1,0 +1,68 @@
+//! The GIST implementations against the reference vectors of
+//! `shared/data/gist-reference/` (every `NAME.png` with its `NAME.gist.txt`).
+
+use std::path::PathBuf;
+use vision_proc::gist::{reference, Gist, GistParams};
+use vision_proc::image_io::load_rgb;
+
+fn reference_dir() -> PathBuf {
+    match std::env::var_os("GIST_REFERENCE_DIR") {
+        Some(dir) => PathBuf::from(dir),
+        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/gist-reference"),
+    }
+}
+
+/// (name, image path, expected vector) for every reference pair.
+fn cases() -> Vec<(String, PathBuf, Vec<f64>)> {
+    let dir = reference_dir();
+    let mut out = Vec::new();
+    let entries = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("reference dir {}: {e}", dir.display()));
+    for entry in entries {
+        let path = entry.expect("dir entry").path();
+        if path.extension().and_then(|e| e.to_str()) != Some("png") {
+            continue;
+        }
+        let name = path.file_stem().and_then(|s| s.to_str()).expect("utf-8 name").to_string();
+        let txt = dir.join(format!("{name}.gist.txt"));
+        let text = std::fs::read_to_string(&txt).unwrap_or_else(|e| panic!("{}: {e}", txt.display()));
+        let values = text.lines().filter(|l| !l.trim().is_empty()).map(|l| l.trim().parse::<f64>().expect("number")).collect();
+        out.push((name, path, values));
+    }
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    assert!(!out.is_empty(), "no reference images in {}", dir.display());
+    out
+}
+
+fn rel_l2(got: &[f32], want: &[f64]) -> f64 {
+    assert_eq!(got.len(), want.len(), "descriptor length");
+    let num: f64 = got.iter().zip(want).map(|(g, w)| (*g as f64 - w).powi(2)).sum();
+    let den: f64 = want.iter().map(|w| w * w).sum();
+    (num / den).sqrt()
+}
+
+#[test]
+fn reference_implementation_matches_vectors() {
+    for (name, path, want) in cases() {
+        let frame = load_rgb(&path).expect("load");
+        let got = reference::gist(&GistParams::default(), &frame.data, frame.rows, frame.cols).expect("gist");
+        let err = rel_l2(&got, &want);
+        eprintln!("reference {name}: rel L2 {err:.3e}");
+        assert!(err <= 1e-3, "{name}: relative L2 error {err:.3e} > 1e-3");
+    }
+}
+
+#[test]
+fn fast_implementation_matches_vectors_and_reference() {
+    for (name, path, want) in cases() {
+        let frame = load_rgb(&path).expect("load");
+        let params = GistParams::default();
+        let mut out = vec![0f32; params.n_features()];
+        for threads in [1, 2] {
+            let mut gist = Gist::new(&params, frame.rows, frame.cols).expect("plan").with_threads(threads);
+            gist.compute_rgb(&frame.data, &mut out).expect("gist");
+            let err = rel_l2(&out, &want);
+            eprintln!("fast ({threads} thread) {name}: rel L2 vs vector {err:.3e}");
+            assert!(err <= 1e-3, "{name}: relative L2 error {err:.3e} > 1e-3");
+        }
+    }
+}

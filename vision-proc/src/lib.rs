@@ -1,6 +1,8 @@
-//! vision-proc: camera frame -> GIST descriptor -> channel-coded perception.
+//! Perception for the learner: the exact GIST descriptor of a camera frame
+//! (gist.md) and the channel coding of its features (learning.md).
 //!
 //! The library holds the algorithms; the `vision-proc` binary is a thin CLI.
 
+pub mod channel;
 pub mod gist;
 pub mod image_io;

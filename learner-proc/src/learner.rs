@@ -1,0 +1,189 @@
+//! One frame of online learning: code the features, predict, let the
+//! strategy decide the control and the training flag, update the model.
+
+use serde::{Deserialize, Serialize};
+use vision_proc::channel::SparseChannels;
+
+use crate::error::LearnError;
+use crate::input::{FeatureRange, InputCoder, InputError};
+use crate::model::QHebbModel;
+use crate::params::{ModelParams, ParamError};
+use crate::strategy::{self, Decision, DriverMode, Strategy, StrategyConfig, StrategyCounters, StrategyError};
+
+/// Everything a learner is built from (one TOML file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct LearnerConfig {
+    pub model: ModelParams,
+    pub strategy: StrategyConfig,
+    /// Coding range of the features (thesis 4.2.1).
+    pub feature_range: FeatureRange,
+    /// Seed of every random draw (noise).
+    pub seed: u64,
+}
+
+/// Why a learner cannot be built.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("model parameters: {0}")]
+    Model(#[from] ParamError),
+    #[error("strategy: {0}")]
+    Strategy(#[from] StrategyError),
+    #[error("input coding: {0}")]
+    Input(#[from] InputError),
+    #[error("could not parse learner configuration: {0}")]
+    Toml(String),
+    #[error("model has K_in = {model_k_in} and {model_features} features, the configuration {k_in} and {features}")]
+    Mismatch { model_k_in: usize, model_features: usize, k_in: usize, features: usize },
+}
+
+impl LearnerConfig {
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        let c: Self = toml::from_str(text).map_err(|e| ConfigError::Toml(e.to_string()))?;
+        c.model.validate()?;
+        c.strategy.validate()?;
+        Ok(c)
+    }
+}
+
+/// What the learner did with one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameOutput {
+    /// Control applied to the car.
+    pub applied: f32,
+    /// Decoded prediction (`None`: no valid mode).
+    pub predicted: Option<f32>,
+    /// Certainty of the prediction (0 without one).
+    pub certainty: f32,
+    pub trained: bool,
+    pub mode: DriverMode,
+}
+
+enum Mode {
+    Training(Box<dyn Strategy>),
+    /// Test mode: the model drives alone (`u = p`, no prediction -> 0), no training.
+    Frozen,
+}
+
+/// Model + strategy + input coder.
+pub struct Learner {
+    model: QHebbModel,
+    coder: InputCoder,
+    mode: Mode,
+    coded: Vec<SparseChannels>,
+}
+
+impl std::fmt::Debug for Learner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mode = match &self.mode {
+            Mode::Training(s) => s.describe(),
+            Mode::Frozen => "frozen".to_string(),
+        };
+        f.debug_struct("Learner").field("params", self.model.params()).field("mode", &mode).finish()
+    }
+}
+
+fn check_coder(model: &QHebbModel, coder: &InputCoder, k_in: usize) -> Result<(), ConfigError> {
+    let p = model.params();
+    if p.k_in != k_in || p.features != coder.features() {
+        return Err(ConfigError::Mismatch {
+            model_k_in: p.k_in,
+            model_features: p.features,
+            k_in,
+            features: coder.features(),
+        });
+    }
+    Ok(())
+}
+
+impl Learner {
+    /// A fresh (zero) model with the configured strategy.
+    pub fn from_config(config: &LearnerConfig) -> Result<Self, ConfigError> {
+        let model = QHebbModel::new(config.model)?;
+        Self::with_model(model, config)
+    }
+
+    /// An existing (e.g. loaded) model with the configured strategy and coding.
+    pub fn with_model(model: QHebbModel, config: &LearnerConfig) -> Result<Self, ConfigError> {
+        let p = *model.params();
+        let coder = InputCoder::new(p.k_in, p.features, &config.feature_range)?;
+        check_coder(&model, &coder, config.model.k_in)?;
+        let strategy = strategy::build(&config.strategy, p.tau, config.seed)?;
+        Ok(Self { model, coder, mode: Mode::Training(strategy), coded: Vec::with_capacity(p.features) })
+    }
+
+    /// A learner in test mode: the model drives, nothing is trained.
+    pub fn frozen(model: QHebbModel, range: &FeatureRange) -> Result<Self, ConfigError> {
+        let p = *model.params();
+        let coder = InputCoder::new(p.k_in, p.features, range)?;
+        Ok(Self { model, coder, mode: Mode::Frozen, coded: Vec::with_capacity(p.features) })
+    }
+
+    /// Switches to test mode (keeps the model).
+    pub fn freeze(&mut self) {
+        self.mode = Mode::Frozen;
+    }
+
+    pub fn is_frozen(&self) -> bool {
+        matches!(self.mode, Mode::Frozen)
+    }
+
+    pub fn model(&self) -> &QHebbModel {
+        &self.model
+    }
+
+    pub fn into_model(self) -> QHebbModel {
+        self.model
+    }
+
+    /// The strategy's counters (`None` when frozen).
+    pub fn strategy_counters(&self) -> Option<StrategyCounters> {
+        match &self.mode {
+            Mode::Training(s) => Some(s.counters()),
+            Mode::Frozen => None,
+        }
+    }
+
+    /// One frame. A non-finite feature or auto-pilot steering is refused
+    /// (counted as rejected; the matrix is untouched). When frozen the
+    /// auto-pilot value is ignored.
+    pub fn step(&mut self, features: &[f32], autopilot: f32) -> Result<FrameOutput, LearnError> {
+        if let Err(e) = self.coder.encode_into(features, &mut self.coded) {
+            self.model.count_rejected();
+            return Err(e);
+        }
+        match &mut self.mode {
+            Mode::Frozen => {
+                self.model.count_seen();
+                let p = self.model.predict(&self.coded);
+                Ok(FrameOutput {
+                    applied: p.map_or(0.0, |d| d.value),
+                    predicted: p.map(|d| d.value),
+                    certainty: p.map_or(0.0, |d| d.certainty),
+                    trained: false,
+                    mode: DriverMode::Model,
+                })
+            }
+            Mode::Training(strategy) => {
+                if !autopilot.is_finite() {
+                    self.model.count_rejected();
+                    return Err(LearnError::NonFiniteAutopilot(autopilot));
+                }
+                let mut decision: Option<Decision> = None;
+                let outcome = self.model.train_decided(&self.coded, autopilot, |p| {
+                    let d = strategy.decide(autopilot, p);
+                    decision = Some(d);
+                    d.train
+                })?;
+                let d = decision.unwrap_or(Decision { applied: autopilot, train: false, mode: DriverMode::Autopilot });
+                Ok(FrameOutput {
+                    applied: d.applied,
+                    predicted: outcome.prediction.map(|p| p.value),
+                    certainty: outcome.prediction.map_or(0.0, |p| p.certainty),
+                    trained: outcome.trained,
+                    mode: d.mode,
+                })
+            }
+        }
+    }
+}

@@ -1,0 +1,54 @@
+//! learner-proc: thin command line over the `learner_proc` library.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use learner_proc::{PredictionRule, QHebbModel};
+
+#[derive(Parser)]
+#[command(name = "learner-proc", about = "qHebb steering learner and exploration strategies")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a model file's parameters and statistics.
+    Inspect {
+        /// Model file written by the learner.
+        model: PathBuf,
+    },
+}
+
+fn inspect(path: &PathBuf) -> anyhow::Result<()> {
+    let model = QHebbModel::load(path).with_context(|| format!("inspecting {}", path.display()))?;
+    let p = model.params();
+    let c = model.counters();
+    let s = model.stats();
+    let rule = match p.prediction {
+        PredictionRule::Coherence { kappa } => format!("coherence-weighted, kappa {kappa}"),
+        PredictionRule::Plain => "plain (C x)".to_string(),
+    };
+    println!("model           {}", path.display());
+    println!("output channels {}", p.k_out);
+    println!("input           {} features x {} channels = {}", p.features, p.k_in, p.inputs());
+    println!("gamma           {}", p.gamma);
+    println!("q               {}", p.q);
+    println!("tau             {}", p.tau);
+    println!("prediction      {rule}");
+    println!("frames seen     {}", c.frames_seen);
+    println!("frames trained  {}", c.frames_trained);
+    println!("frames rejected {}", c.frames_rejected);
+    println!("non-zeros       {} of {} ({} columns used)", s.nonzeros, s.entries, s.columns_used);
+    println!("value range     [{:e}, {:e}] (non-zero entries)", s.min_nonzero, s.max);
+    Ok(())
+}
+
+fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt().with_env_filter(tracing_subscriber::EnvFilter::from_default_env()).init();
+    match Cli::parse().command {
+        Command::Inspect { model } => inspect(&model),
+    }
+}

@@ -1,0 +1,401 @@
+//! The qHebb model: linkage matrix, prediction (both rules) and the update.
+//!
+//! Layout: the linkage matrix `C` (K_out x inputs) is stored column-major as
+//! `C = scale * M`, so that the forgetting part of an update (every entry
+//! times `(1 - gamma)^(1/q)`) is one multiplication of `scale`; only the
+//! non-zeros of `D = C(a) x^T` touch `M`. For the coherence rule each column
+//! also keeps `w_j = coh_j^kappa * n_j`, which a global scale does not change,
+//! refreshed only for the columns an update touches. See docs/learning-impl.md.
+
+use vision_proc::channel::{ChannelCoder, Decoded, SparseChannels};
+
+use crate::error::LearnError;
+use crate::params::{ModelParams, ParamError, PredictionRule};
+use crate::power::{Power, Root};
+
+/// Below this `scale`, `M` is multiplied by `scale` and `scale` reset to 1,
+/// long before `scale` or `1 / scale` leave f64's range.
+pub const DEFAULT_RENORM_BELOW: f64 = 1e-30;
+
+/// Frame counters of a model (persisted with it).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ModelCounters {
+    /// Frames (or samples) offered for training, rejected ones included.
+    pub frames_seen: u64,
+    /// Frames that updated the matrix.
+    pub frames_trained: u64,
+    /// Frames refused for non-finite or malformed input; the matrix is untouched.
+    pub frames_rejected: u64,
+}
+
+/// What one training call did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrainOutcome {
+    /// The prediction before the update (`None`: no valid mode).
+    pub prediction: Option<Decoded>,
+    /// Whether the update was applied.
+    pub trained: bool,
+}
+
+/// Summary statistics of the linkage matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MatrixStats {
+    /// Entries of `C` that are > 0.
+    pub nonzeros: usize,
+    /// All entries of `C`.
+    pub entries: usize,
+    /// Smallest non-zero entry (0 when the matrix is zero).
+    pub min_nonzero: f64,
+    /// Largest entry.
+    pub max: f64,
+    /// Columns with a non-zero entry.
+    pub columns_used: usize,
+}
+
+/// The qHebb linkage matrix with its parameters and counters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QHebbModel {
+    params: ModelParams,
+    out_coder: ChannelCoder,
+    /// `M`, column-major (column j at `j * K .. j * K + K`); `C = scale * M`.
+    m: Vec<f64>,
+    scale: f64,
+    /// Coherence rule only: `w_j = coh_j^kappa / mass_j * M[:, j]`, column-major.
+    weighted: Vec<f64>,
+    counters: ModelCounters,
+    decay: f64,
+    pow_q: Power,
+    root_q: Root,
+    pow_kappa: Power,
+    renorm_below: f64,
+}
+
+impl QHebbModel {
+    /// A zero model; the output coder covers steering `[-1, 1]` with `k_out` channels.
+    pub fn new(params: ModelParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        let out_coder = ChannelCoder::new(params.k_out, -1.0, 1.0)
+            .map_err(|_| ParamError::Channels { what: "output", k: params.k_out })?;
+        let entries = params.k_out * params.inputs();
+        let (weighted, kappa) = match params.prediction {
+            PredictionRule::Coherence { kappa } => (vec![0.0; entries], kappa),
+            PredictionRule::Plain => (Vec::new(), 0.0),
+        };
+        Ok(Self {
+            params,
+            out_coder,
+            m: vec![0.0; entries],
+            scale: 1.0,
+            weighted,
+            counters: ModelCounters::default(),
+            decay: (1.0 - params.gamma).powf(1.0 / params.q),
+            pow_q: Power::new(params.q),
+            root_q: Root::new(params.q),
+            pow_kappa: Power::new(kappa),
+            renorm_below: DEFAULT_RENORM_BELOW,
+        })
+    }
+
+    /// Rebuilds a model from persisted parts (`m.len()` checked by the caller).
+    pub(crate) fn from_parts(
+        params: ModelParams,
+        m: Vec<f64>,
+        scale: f64,
+        counters: ModelCounters,
+    ) -> Result<Self, ParamError> {
+        let mut model = Self::new(params)?;
+        model.m = m;
+        model.scale = scale;
+        model.counters = counters;
+        model.refresh_all_columns();
+        Ok(model)
+    }
+
+    /// Raw storage for persistence: `(M, scale)`.
+    pub(crate) fn raw(&self) -> (&[f64], f64) {
+        (&self.m, self.scale)
+    }
+
+    /// Test hook: renormalise whenever `scale` drops below `threshold`.
+    #[doc(hidden)]
+    pub fn with_renorm_threshold(mut self, threshold: f64) -> Self {
+        self.renorm_below = threshold;
+        self
+    }
+
+    pub fn params(&self) -> &ModelParams {
+        &self.params
+    }
+
+    pub fn counters(&self) -> ModelCounters {
+        self.counters
+    }
+
+    /// The steering coder (K_out channels over `[-1, 1]`).
+    pub fn output_coder(&self) -> &ChannelCoder {
+        &self.out_coder
+    }
+
+    /// Entry `C[k, j]`.
+    pub fn entry(&self, k: usize, j: usize) -> f64 {
+        self.scale * self.m[j * self.params.k_out + k]
+    }
+
+    /// `C` as a dense row-major `K x inputs` matrix (for tests and tools).
+    pub fn to_dense(&self) -> Vec<f64> {
+        let (k_out, n) = (self.params.k_out, self.params.inputs());
+        let mut out = vec![0.0; k_out * n];
+        for j in 0..n {
+            for k in 0..k_out {
+                out[k * n + j] = self.entry(k, j);
+            }
+        }
+        out
+    }
+
+    /// The column-major matrix the prediction rule multiplies with `x`, and
+    /// the factor to apply to the product (faer batch evaluation uses it).
+    pub(crate) fn prediction_matrix(&self) -> (&[f64], f64) {
+        match self.params.prediction {
+            PredictionRule::Coherence { .. } => (&self.weighted, 1.0),
+            PredictionRule::Plain => (&self.m, self.scale),
+        }
+    }
+
+    pub fn stats(&self) -> MatrixStats {
+        let k_out = self.params.k_out;
+        let mut s = MatrixStats {
+            nonzeros: 0,
+            entries: self.m.len(),
+            min_nonzero: 0.0,
+            max: 0.0,
+            columns_used: 0,
+        };
+        let mut min = f64::INFINITY;
+        for col in self.m.chunks_exact(k_out) {
+            let mut used = false;
+            for &v in col {
+                if v > 0.0 {
+                    let c = v * self.scale;
+                    s.nonzeros += 1;
+                    min = min.min(c);
+                    s.max = s.max.max(c);
+                    used = true;
+                }
+            }
+            s.columns_used += usize::from(used);
+        }
+        if s.nonzeros > 0 {
+            s.min_nonzero = min;
+        }
+        s
+    }
+
+    /// Checks that `x` is a well-formed coded input for this model.
+    pub fn check_input(&self, x: &[SparseChannels]) -> Result<(), LearnError> {
+        if x.len() != self.params.features {
+            return Err(LearnError::InputLength { got: x.len(), expected: self.params.features });
+        }
+        let max = self.params.k_in - 3;
+        for (index, sc) in x.iter().enumerate() {
+            if sc.first as usize > max {
+                return Err(LearnError::ChannelIndex { index, first: sc.first, max });
+            }
+            if let Some(&value) = sc.values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+                return Err(LearnError::ChannelValue { index, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// The predicted output channel vector `y_hat` (length K_out) for a
+    /// checked input, by the model's rule.
+    fn channels_unchecked(&self, x: &[SparseChannels], y: &mut [f64]) {
+        let (k_out, k_in) = (self.params.k_out, self.params.k_in);
+        let (mat, factor) = self.prediction_matrix();
+        y.fill(0.0);
+        for (f, sc) in x.iter().enumerate() {
+            let base = (f * k_in + sc.first as usize) * k_out;
+            let cols = &mat[base..base + 3 * k_out];
+            for (col, &xv) in cols.chunks_exact(k_out).zip(&sc.values) {
+                let xv = f64::from(xv);
+                for (yk, &w) in y.iter_mut().zip(col) {
+                    *yk += xv * w;
+                }
+            }
+        }
+        if factor != 1.0 {
+            y.iter_mut().for_each(|v| *v *= factor);
+        }
+    }
+
+    /// `y_hat` for `x` into `y` (length K_out).
+    pub fn predict_channels(&self, x: &[SparseChannels], y: &mut [f64]) -> Result<(), LearnError> {
+        self.check_input(x)?;
+        assert_eq!(y.len(), self.params.k_out, "output buffer must have K_out entries");
+        self.channels_unchecked(x, y);
+        Ok(())
+    }
+
+    /// Decodes an output channel vector (`None`: no valid mode).
+    pub fn decode(&self, y: &[f64]) -> Option<Decoded> {
+        let mut buf = [0.0f32; 64];
+        let mut heap;
+        let y32: &mut [f32] = if y.len() <= buf.len() {
+            &mut buf[..y.len()]
+        } else {
+            heap = vec![0.0f32; y.len()];
+            &mut heap
+        };
+        for (o, &v) in y32.iter_mut().zip(y) {
+            *o = v as f32;
+        }
+        self.out_coder.decode(y32).ok().flatten()
+    }
+
+    /// The predicted steering, or the reason `x` is refused.
+    pub fn try_predict(&self, x: &[SparseChannels]) -> Result<Option<Decoded>, LearnError> {
+        self.check_input(x)?;
+        Ok(self.predict_checked(x))
+    }
+
+    fn predict_checked(&self, x: &[SparseChannels]) -> Option<Decoded> {
+        let mut buf = [0.0f64; 64];
+        let mut heap;
+        let k_out = self.params.k_out;
+        let y: &mut [f64] = if k_out <= buf.len() {
+            &mut buf[..k_out]
+        } else {
+            heap = vec![0.0; k_out];
+            &mut heap
+        };
+        self.channels_unchecked(x, y);
+        self.decode(y)
+    }
+
+    /// The predicted steering; `None` for no valid mode or a malformed input.
+    pub fn predict(&self, x: &[SparseChannels]) -> Option<Decoded> {
+        self.try_predict(x).ok().flatten()
+    }
+
+    /// Trains on `(x, label)` when `|p - a| > tau` (no prediction counts as p = 0).
+    pub fn train(&mut self, x: &[SparseChannels], label: f32) -> Result<TrainOutcome, LearnError> {
+        let tau = self.params.tau;
+        self.train_decided(x, label, |p| (p.map_or(0.0, |d| d.value) - label).abs() > tau)
+    }
+
+    /// Counts the frame, refuses a malformed one (counted as rejected, matrix
+    /// untouched), predicts, and applies the update when `decide(prediction)` says so.
+    pub fn train_decided(
+        &mut self,
+        x: &[SparseChannels],
+        label: f32,
+        decide: impl FnOnce(Option<Decoded>) -> bool,
+    ) -> Result<TrainOutcome, LearnError> {
+        self.counters.frames_seen += 1;
+        let checked = if label.is_finite() {
+            self.check_input(x)
+        } else {
+            Err(LearnError::NonFiniteLabel(label))
+        };
+        if let Err(e) = checked {
+            self.counters.frames_rejected += 1;
+            return Err(e);
+        }
+        let prediction = self.predict_checked(x);
+        let trained = decide(prediction);
+        if trained {
+            self.update_unchecked(x, label);
+            self.counters.frames_trained += 1;
+        }
+        Ok(TrainOutcome { prediction, trained })
+    }
+
+    /// Counts a frame refused before it reached the model (e.g. a NaN feature).
+    pub(crate) fn count_rejected(&mut self) {
+        self.counters.frames_seen += 1;
+        self.counters.frames_rejected += 1;
+    }
+
+    /// Counts a frame seen without training (frozen mode).
+    pub(crate) fn count_seen(&mut self) {
+        self.counters.frames_seen += 1;
+    }
+
+    /// The qHebb step `C <- ((1 - gamma) C^q + gamma D^q)^(1/q)`, O(nnz(D)).
+    fn update_unchecked(&mut self, x: &[SparseChannels], label: f32) {
+        let (k_out, k_in) = (self.params.k_out, self.params.k_in);
+        let gamma = self.params.gamma;
+        let y = self.out_coder.encode(label);
+        let yq = y.values.map(|v| self.pow_q.apply(f64::from(v)));
+        let y0 = y.first as usize;
+        if gamma >= 1.0 {
+            // Everything is forgotten: C = D. O(size), only for gamma = 1.
+            self.m.fill(0.0);
+            self.weighted.fill(0.0);
+            self.scale = 1.0;
+        }
+        let old = self.scale;
+        let new = if gamma >= 1.0 { 1.0 } else { old * self.decay };
+        let keep = 1.0 - gamma;
+        let inv_new = 1.0 / new;
+        for (f, sc) in x.iter().enumerate() {
+            for (r, &xv) in sc.values.iter().enumerate() {
+                if xv == 0.0 {
+                    continue; // a zero column of D: the global scale covers it
+                }
+                let xq = gamma * self.pow_q.apply(f64::from(xv));
+                let j = f * k_in + sc.first as usize + r;
+                let col = &mut self.m[j * k_out..(j + 1) * k_out];
+                for (slot, &yqk) in col[y0..y0 + 3].iter_mut().zip(&yq) {
+                    let c = old * *slot;
+                    *slot = self.root_q.apply(keep * self.pow_q.apply(c) + xq * yqk) * inv_new;
+                }
+                if !self.weighted.is_empty() {
+                    let w = &mut self.weighted[j * k_out..(j + 1) * k_out];
+                    refresh_column(&self.m[j * k_out..(j + 1) * k_out], w, self.pow_kappa);
+                }
+            }
+        }
+        self.scale = new;
+        if self.scale < self.renorm_below {
+            self.renormalise();
+        }
+    }
+
+    /// Folds `scale` into `M`; the coherence cache is recomputed so that it
+    /// stays a pure function of `M` (a loaded model then matches bit for bit).
+    fn renormalise(&mut self) {
+        let s = self.scale;
+        self.m.iter_mut().for_each(|v| *v *= s);
+        self.scale = 1.0;
+        self.refresh_all_columns();
+    }
+
+    fn refresh_all_columns(&mut self) {
+        if self.weighted.is_empty() {
+            return;
+        }
+        let k_out = self.params.k_out;
+        for (m, w) in self.m.chunks_exact(k_out).zip(self.weighted.chunks_exact_mut(k_out)) {
+            refresh_column(m, w, self.pow_kappa);
+        }
+    }
+}
+
+/// `w = coh^kappa * n` with `n = m / sum(m)` and `coh` the largest sum of
+/// three adjacent entries of `n`; a zero column stays zero.
+#[inline]
+fn refresh_column(m: &[f64], w: &mut [f64], pow_kappa: Power) {
+    let mass: f64 = m.iter().sum();
+    if !(mass > 0.0) {
+        w.fill(0.0);
+        return;
+    }
+    let inv = 1.0 / mass;
+    let window = m.windows(3).map(|t| t[0] + t[1] + t[2]).fold(0.0, f64::max);
+    let f = pow_kappa.apply(window * inv) * inv;
+    for (o, &v) in w.iter_mut().zip(m) {
+        *o = v * f;
+    }
+}

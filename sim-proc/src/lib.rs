@@ -1,1 +1,3 @@
 //! sim-proc
+pub mod render;
+pub mod scene;

@@ -1,0 +1,396 @@
+//! The off-screen renderer: static scene uploaded once, one render pass per
+//! frame (scene, then sky into the uncovered pixels), a copy into a reused
+//! staging buffer, and a read-back into the caller's RGB buffer.
+
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::{Arc, Mutex};
+
+use bytemuck::{Pod, Zeroable};
+use nalgebra::Matrix4;
+use wgpu::util::DeviceExt;
+
+use super::camera::{Camera, CameraParams, VehiclePose};
+use super::gpu;
+use super::weather::Weather;
+use super::RenderError;
+use crate::scene::{SceneMesh, Vertex};
+
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Per-frame uniforms; layout mirrors `Frame` in shader.wgsl.
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+#[repr(C)]
+struct FrameUniforms {
+    view_proj: [[f32; 4]; 4],
+    inv_view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+    sun_dir: [f32; 4],
+    sun_color: [f32; 4],
+    ambient: [f32; 4],
+    sky_zenith: [f32; 4],
+    sky_horizon: [f32; 4],
+    fog: [f32; 4],
+    params: [f32; 4],
+}
+
+fn mat_cols(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
+    let mut out = [[0.0; 4]; 4];
+    for (c, col) in out.iter_mut().enumerate() {
+        for (r, v) in col.iter_mut().enumerate() {
+            *v = m[(r, c)] as f32;
+        }
+    }
+    out
+}
+
+fn v4(a: [f32; 3], w: f32) -> [f32; 4] {
+    [a[0], a[1], a[2], w]
+}
+
+// Map states shared with the map_async callback.
+const MAP_PENDING: u8 = 0;
+const MAP_OK: u8 = 1;
+const MAP_FAILED: u8 = 2;
+
+/// Renders the hood camera of one town into RGB frames.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    scene_pipeline: wgpu::RenderPipeline,
+    sky_pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    uniforms: wgpu::Buffer,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+    color_view: wgpu::TextureView,
+    color: wgpu::Texture,
+    depth_view: wgpu::TextureView,
+    staging: wgpu::Buffer,
+    padded_row: u32,
+    width: u32,
+    height: u32,
+    camera: CameraParams,
+    map_state: Arc<AtomicU8>,
+    lost: Arc<Mutex<Option<String>>>,
+}
+
+impl Renderer {
+    /// Opens a device and uploads an already built scene.
+    pub fn from_mesh(width: u32, height: u32, mesh: &SceneMesh) -> Result<Self, RenderError> {
+        if width == 0 || height == 0 {
+            return Err(RenderError::BadSize { width, height });
+        }
+        if mesh.indices.is_empty() {
+            return Err(RenderError::EmptyScene);
+        }
+        let (device, queue, info) = gpu::open_device()?;
+        let max = device.limits().max_texture_dimension_2d;
+        if width > max || height > max {
+            return Err(RenderError::BadSize { width, height });
+        }
+        let lost = Arc::new(Mutex::new(None));
+        {
+            let lost = lost.clone();
+            device.set_device_lost_callback(move |reason, msg| {
+                if let Ok(mut l) = lost.lock() {
+                    *l = Some(format!("{reason:?}: {msg}"));
+                }
+            });
+        }
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("hood-camera"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame-uniforms"),
+            size: std::mem::size_of::<FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout: &bgl,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("hood-camera"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let vertex_layout = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3, 3 => Uint32],
+        };
+        let target = [Some(wgpu::ColorTargetState {
+            format: COLOR_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let pipeline = |label, vs, fs, buffers: &[Option<wgpu::VertexBufferLayout>], depth_write, compare| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(depth_write),
+                    depth_compare: Some(compare),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &target,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        // Reversed-Z: nearer is greater; the sky (depth 0) fills only what the
+        // scene left at the cleared value 0.
+        let scene_pipeline = pipeline("scene", "vs_scene", "fs_scene", &[Some(vertex_layout)], true, wgpu::CompareFunction::Greater);
+        let sky_pipeline = pipeline("sky", "vs_sky", "fs_sky", &[], false, wgpu::CompareFunction::GreaterEqual);
+
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("scene-vertices"),
+            contents: bytemuck::cast_slice(&mesh.vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("scene-indices"),
+            contents: bytemuck::cast_slice(&mesh.indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let texture = |label, format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = texture("color", COLOR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+        let depth = texture("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let color_view = color.create_view(&Default::default());
+        let depth_view = depth.create_view(&Default::default());
+        // Rows of a texture copy must be 256-byte aligned.
+        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded_row = (width * 4).div_ceil(align) * align;
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("read-back"),
+            size: padded_row as u64 * height as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Validation(e.to_string()));
+        }
+        Ok(Self {
+            device,
+            queue,
+            info,
+            scene_pipeline,
+            sky_pipeline,
+            bind_group,
+            uniforms,
+            vertices,
+            indices,
+            index_count: mesh.indices.len() as u32,
+            color_view,
+            color,
+            depth_view,
+            staging,
+            padded_row,
+            width,
+            height,
+            camera: CameraParams::default(),
+            map_state: Arc::new(AtomicU8::new(MAP_PENDING)),
+            lost,
+        })
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Bytes of one RGB frame.
+    pub fn frame_len(&self) -> usize {
+        self.width as usize * self.height as usize * 3
+    }
+
+    /// Adapter in use (name, backend, driver), for logs and reports.
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.info
+    }
+
+    pub fn camera_params(&self) -> &CameraParams {
+        &self.camera
+    }
+
+    pub fn set_camera_params(&mut self, params: CameraParams) {
+        self.camera = params;
+    }
+
+    /// The camera a frame at `pose` is rendered with (for projecting points).
+    pub fn camera(&self, pose: &VehiclePose) -> Camera {
+        Camera::hood(pose, &self.camera, self.width, self.height)
+    }
+
+    /// Renders the hood camera at `pose` under `weather` into `out`
+    /// (`width * height * 3` bytes, RGB, rows from the top).
+    pub fn render(&mut self, pose: &VehiclePose, weather: Weather, out: &mut [u8]) -> Result<(), RenderError> {
+        self.check_out(out)?;
+        let cam = self.camera(pose);
+        let vp = cam.view_proj();
+        let inv = vp.try_inverse().ok_or(RenderError::BadCamera)?;
+        let w = weather.params();
+        let u = FrameUniforms {
+            view_proj: mat_cols(&vp),
+            inv_view_proj: mat_cols(&inv),
+            eye: [cam.eye.x as f32, cam.eye.y as f32, cam.eye.z as f32, 1.0],
+            sun_dir: v4(w.sun_dir, 0.0),
+            sun_color: v4(w.sun_color, 0.0),
+            ambient: v4(w.ambient, 0.0),
+            sky_zenith: v4(w.sky_zenith, 0.0),
+            sky_horizon: v4(w.sky_horizon, 0.0),
+            fog: v4(w.fog_color, w.fog_density),
+            params: [w.wetness, w.clouds, 0.0, 0.0],
+        };
+        self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        self.draw(true);
+        self.read_back(out)
+    }
+
+    /// Clears the frame and reads it back without drawing anything: the
+    /// fixed cost of a frame, the baseline of the benchmark.
+    pub fn clear_only(&mut self, out: &mut [u8]) -> Result<(), RenderError> {
+        self.check_out(out)?;
+        self.draw(false);
+        self.read_back(out)
+    }
+
+    fn check_out(&self, out: &[u8]) -> Result<(), RenderError> {
+        if out.len() != self.frame_len() {
+            return Err(RenderError::BufferSize { expected: self.frame_len(), got: out.len() });
+        }
+        if let Some(msg) = self.lost.lock().ok().and_then(|l| l.clone()) {
+            return Err(RenderError::DeviceLost(msg));
+        }
+        Ok(())
+    }
+
+    fn draw(&mut self, scene: bool) {
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("hood-camera"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if scene {
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                pass.set_pipeline(&self.scene_pipeline);
+                pass.set_vertex_buffer(0, self.vertices.slice(..));
+                pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..self.index_count, 0, 0..1);
+                pass.set_pipeline(&self.sky_pipeline);
+                pass.draw(0..3, 0..1);
+            }
+        }
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.staging,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
+        );
+        self.queue.submit([enc.finish()]);
+    }
+
+    fn read_back(&mut self, out: &mut [u8]) -> Result<(), RenderError> {
+        self.map_state.store(MAP_PENDING, Ordering::Release);
+        let state = self.map_state.clone();
+        let slice = self.staging.slice(..);
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            state.store(if r.is_ok() { MAP_OK } else { MAP_FAILED }, Ordering::Release);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::DeviceLost(e.to_string()))?;
+        match self.map_state.load(Ordering::Acquire) {
+            MAP_OK => {}
+            MAP_FAILED => return Err(RenderError::Map("map_async failed".into())),
+            _ => return Err(RenderError::Map("read-back did not complete".into())),
+        }
+        {
+            let data = slice.get_mapped_range().map_err(|e| RenderError::Map(e.to_string()))?;
+            let row_px = self.width as usize;
+            for (src, dst) in data.chunks_exact(self.padded_row as usize).zip(out.chunks_exact_mut(row_px * 3)) {
+                for (s, d) in src[..row_px * 4].chunks_exact(4).zip(dst.chunks_exact_mut(3)) {
+                    d.copy_from_slice(&s[..3]);
+                }
+            }
+        }
+        self.staging.unmap();
+        Ok(())
+    }
+}

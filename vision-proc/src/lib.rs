@@ -6,3 +6,4 @@
 pub mod channel;
 pub mod gist;
 pub mod image_io;
+pub mod testimage;

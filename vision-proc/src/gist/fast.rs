@@ -37,14 +37,14 @@ impl Default for FastOptions {
     }
 }
 
-/// A run of spectrum bins at one column (signed `fx`), rows `fy0 ..`.
+/// Consecutive spectrum bins of one column (fixed `fx`, rising `fy`) that
+/// fold onto consecutive bins of the decimated grid.
 #[derive(Debug, Clone, Copy)]
 struct ColumnRun {
-    /// Column of the full spectrum (`fx mod nc`).
-    src_col: usize,
-    /// Column of the decimated grid (`fx mod mc`).
-    dst_col: usize,
-    fy0: i64,
+    /// Start in the full spectrum (column-major, `nr` per column).
+    src: usize,
+    /// Start in the decimated grid (column-major, `mr` per column).
+    dst: usize,
     len: usize,
     gain_at: usize,
 }
@@ -136,6 +136,7 @@ pub struct Gist {
     assignment: Vec<Vec<usize>>,
     scratch: Vec<Scratch>,
     // Frame buffers.
+    sums: Vec<u16>,
     logged: Vec<f32>,
     pre: Vec<f32>,
     row_real: Vec<f32>,
@@ -202,8 +203,17 @@ impl Gist {
             for &(fx, a, b) in &cols_support {
                 let src_col = fx.rem_euclid(nc as i64) as usize;
                 let dst_col = fx.rem_euclid(mc as i64) as usize;
-                runs.push(ColumnRun { src_col, dst_col, fy0: a, len: (b - a + 1) as usize, gain_at: gains.len() });
-                gains.extend((a..=b).map(|fy| (gabor.gain(fx, fy, nc) * norm) as f32));
+                // Split where the source or destination index wraps, so
+                // each run is two plain slices.
+                let mut fy = a;
+                while fy <= b {
+                    let src_row = fy.rem_euclid(nr as i64) as usize;
+                    let dst_row = fy.rem_euclid(mr as i64) as usize;
+                    let len = ((b - fy + 1) as usize).min(nr - src_row).min(mr - dst_row);
+                    runs.push(ColumnRun { src: src_col * nr + src_row, dst: dst_col * mr + dst_row, len, gain_at: gains.len() });
+                    gains.extend((fy..fy + len as i64).map(|y| (gabor.gain(fx, y, nc) * norm) as f32));
+                    fy += len as i64;
+                }
                 live_cols.push(dst_col);
             }
             live_cols.sort_unstable();
@@ -237,6 +247,7 @@ impl Gist {
             col_fwd,
             assignment: Vec::new(),
             scratch: Vec::new(),
+            sums: vec![0; rows * cols],
             logged: vec![0.0; rows * cols],
             pre: vec![0.0; rows * cols],
             row_real: vec![0.0; nc],
@@ -325,7 +336,6 @@ impl Gist {
         self.prefilter.run(&self.logged, &mut self.pre);
         self.forward();
         let (filters, spectrum, blocks) = (&self.filters, &self.spectrum, self.params.blocks);
-        let geo = &self.geo;
         let (first, rest) = self.scratch.split_at_mut(1);
         let assignment = &self.assignment;
         std::thread::scope(|scope| {
@@ -333,12 +343,12 @@ impl Gist {
                 let mine = &assignment[t + 1];
                 scope.spawn(move || {
                     for &k in mine {
-                        run_filter(&filters[k], k, geo, spectrum, blocks, scratch);
+                        run_filter(&filters[k], k, spectrum, blocks, scratch);
                     }
                 });
             }
             for &k in &assignment[0] {
-                run_filter(&filters[k], k, geo, spectrum, blocks, &mut first[0]);
+                run_filter(&filters[k], k, spectrum, blocks, &mut first[0]);
             }
         });
         let per = blocks * blocks;
@@ -353,12 +363,11 @@ impl Gist {
     /// `ln(I + 1)` of the scaled grey image. `I` only takes the 766 values
     /// of `R + G + B`, so the logarithm is a table look-up.
     fn log_grey(&mut self, rgb: &[u8]) {
-        let sum = |px: &[u8]| px[0] as u16 + px[1] as u16 + px[2] as u16;
         let (mut lo, mut hi) = (u16::MAX, 0u16);
-        for px in rgb.chunks_exact(3) {
-            let s = sum(px);
-            lo = lo.min(s);
-            hi = hi.max(s);
+        for (s, px) in self.sums.iter_mut().zip(rgb.chunks_exact(3)) {
+            *s = px[0] as u16 + px[1] as u16 + px[2] as u16;
+            lo = lo.min(*s);
+            hi = hi.max(*s);
         }
         let mut table = [0f32; 766];
         if hi > lo {
@@ -367,8 +376,8 @@ impl Gist {
                 *t = ((s - lo as usize) as f64 * k + 1.0).ln() as f32;
             }
         }
-        for (v, px) in self.logged.iter_mut().zip(rgb.chunks_exact(3)) {
-            *v = table[sum(px) as usize];
+        for (v, &s) in self.logged.iter_mut().zip(&self.sums) {
+            *v = table[s as usize];
         }
     }
 
@@ -410,26 +419,16 @@ impl Gist {
 }
 
 /// Block means of `|R|` for filter `k` into `scratch.features`.
-fn run_filter(f: &FilterPlan, k: usize, geo: &Geometry, spectrum: &[Complex32], blocks: usize, s: &mut Scratch) {
-    let (nr, mr, mc) = (geo.nr, f.mr, f.mc);
+fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], blocks: usize, s: &mut Scratch) {
+    let (mr, mc) = (f.mr, f.mc);
     let grid = &mut s.grid[..mr * mc];
     // Fold the filtered spectrum onto the decimated grid (column-major).
     for run in &f.runs {
-        let src = &spectrum[run.src_col * nr..(run.src_col + 1) * nr];
-        let dst = &mut grid[run.dst_col * mr..(run.dst_col + 1) * mr];
+        let src = &spectrum[run.src..run.src + run.len];
+        let dst = &mut grid[run.dst..run.dst + run.len];
         let gains = &f.gains[run.gain_at..run.gain_at + run.len];
-        let mut si = run.fy0.rem_euclid(nr as i64) as usize;
-        let mut di = run.fy0.rem_euclid(mr as i64) as usize;
-        for &g in gains {
-            dst[di] += src[si] * g;
-            si += 1;
-            if si == nr {
-                si = 0;
-            }
-            di += 1;
-            if di == mr {
-                di = 0;
-            }
+        for ((d, s), &g) in dst.iter_mut().zip(src).zip(gains) {
+            *d += *s * g;
         }
     }
     for &c in &f.live_cols {
@@ -453,7 +452,7 @@ fn run_filter(f: &FilterPlan, k: usize, geo: &Geometry, spectrum: &[Complex32], 
         for j in 0..batch {
             let mag = &mut s.mag[..n_len];
             for (m, v) in mag.iter_mut().zip(&rows[j * mc + n_lo..j * mc + n_lo + n_len]) {
-                *m = v.norm();
+                *m = (v.re * v.re + v.im * v.im).sqrt();
             }
             let acc = &mut s.row_acc[(m0 + j - rw.lo) * blocks..(m0 + j - rw.lo + 1) * blocks];
             for (bc, a) in acc.iter_mut().enumerate() {

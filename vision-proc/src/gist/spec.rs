@@ -118,7 +118,6 @@ pub fn prefilter_gain(fx: i64, fy: i64, s1: f64) -> f64 {
 /// One Gabor filter of the bank (section 3).
 #[derive(Debug, Clone, Copy)]
 pub struct Gabor {
-    pub scale: usize,
     pub f0: f64,
     pub b: f64,
     pub theta: f64,
@@ -131,7 +130,7 @@ pub fn gabor_bank(params: &GistParams) -> Vec<Gabor> {
         let f0 = 0.3 / 1.85f64.powi(i as i32);
         let b = 16.0 * (o * o) as f64 / (32.0 * 32.0);
         for j in 0..o {
-            bank.push(Gabor { scale: i, f0, b, theta: std::f64::consts::PI * j as f64 / o as f64 });
+            bank.push(Gabor { f0, b, theta: std::f64::consts::PI * j as f64 / o as f64 });
         }
     }
     bank

@@ -1,0 +1,71 @@
+//! `sim-proc drive`: the auto-pilot drives segments (physics only) and a
+//! per-frame CSV is written.
+
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use super::{load_world_config, CliError};
+use crate::drive::{drive_segment, write_csv_row, CSV_HEADER};
+use crate::town::Town;
+
+#[derive(Debug, clap::Args)]
+pub struct DriveArgs {
+    /// Town spec: town1, town2, town4, town7, urban:SEED or rural:SEED.
+    #[arg(long)]
+    pub town: String,
+    /// Output CSV path.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Drive only this segment (default: all, in order).
+    #[arg(long)]
+    pub segment: Option<usize>,
+    /// TOML file with a `WorldConfig` (gains, speed, limits).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+pub fn run_drive(args: &DriveArgs) -> Result<(), CliError> {
+    let config = load_world_config(args.config.as_deref())?;
+    let town = Arc::new(Town::from_spec(&args.town)?);
+    let segments: Vec<usize> = match args.segment {
+        Some(i) => {
+            town.segment(i)?;
+            vec![i]
+        }
+        None => (0..town.segments.len()).collect(),
+    };
+    let write_err = |source| CliError::Write { path: args.out.clone(), source };
+    let file = std::fs::File::create(&args.out).map_err(write_err)?;
+    let mut csv = BufWriter::new(file);
+    writeln!(csv, "{CSV_HEADER}").map_err(write_err)?;
+    let mut completed = 0;
+    for &i in &segments {
+        let mut io_err = None;
+        let result = drive_segment(Arc::clone(&town), i, &config, |o| {
+            if io_err.is_none() {
+                io_err = write_csv_row(&mut csv, i, o).err();
+            }
+        })?;
+        if let Some(e) = io_err {
+            return Err(write_err(e));
+        }
+        let seg = &town.segments[i];
+        let ends: Vec<&str> = result.end_events.iter().map(|e| e.name()).collect();
+        println!(
+            "segment {i} ({}, {:.0} m): {} after {:.1} s, max distance from route {:.2} m",
+            seg.kind.name(),
+            seg.length(),
+            ends.join("+"),
+            result.frames as f64 * f64::from(config.dt),
+            result.max_route_distance
+        );
+        if result.completed() {
+            completed += 1;
+        }
+    }
+    csv.flush().map_err(write_err)?;
+    println!("completed {completed} of {} segments", segments.len());
+    Ok(())
+}
+

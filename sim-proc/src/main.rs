@@ -1,0 +1,33 @@
+//! sim-proc: the simulated world (towns, physics, auto-pilot, hood camera).
+//! Thin binary: parse, dispatch to `sim_proc::cli`, report errors.
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(name = "sim-proc", about = "Simulated towns, car physics, auto-pilot and hood camera")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// One variant per subcommand; each body lives in `sim_proc::cli`.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Write a town's bird's-eye map (roads, props, numbered segments) as PNG.
+    Map(sim_proc::cli::MapArgs),
+    /// Let the auto-pilot drive segments (physics only) and write a per-frame CSV.
+    Drive(sim_proc::cli::DriveArgs),
+}
+
+fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match &cli.command {
+        Command::Map(a) => sim_proc::cli::run_map(a)?,
+        Command::Drive(a) => sim_proc::cli::run_drive(a)?,
+    }
+    Ok(())
+}

@@ -1,0 +1,52 @@
+//! The binary: map written, drive summary, bad inputs rejected.
+
+use std::process::Command;
+
+fn sim_proc() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sim-proc"))
+}
+
+#[test]
+fn map_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("town2.png");
+    let r = sim_proc().args(["map", "--town", "town2", "--out"]).arg(&out).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert!(img.width() > 200 && img.height() > 200);
+    // Route colour 0 (red) appears: segments are drawn.
+    assert!(img.pixels().any(|p| p.0 == [230, 40, 40]));
+}
+
+#[test]
+fn drive_one_segment_writes_csv_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run.csv");
+    let r = sim_proc().args(["drive", "--town", "town2", "--segment", "0", "--out"]).arg(&out).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert_eq!(stdout.lines().last(), Some("completed 1 of 1 segments"), "{stdout}");
+    let csv = std::fs::read_to_string(&out).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some(sim_proc::drive::CSV_HEADER));
+    let rows: Vec<&str> = lines.collect();
+    assert!(rows.len() > 50);
+    assert!(rows.last().unwrap().ends_with("completed"));
+}
+
+#[test]
+fn bad_inputs_fail_with_the_valid_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x");
+    let cases: [(&[&str], &str); 3] = [
+        (&["map", "--town", "town9", "--out"], "town1, town2, town4, town7"),
+        (&["drive", "--town", "nowhere:3", "--out"], "urban:SEED"),
+        (&["drive", "--town", "town2", "--segment", "500", "--out"], "valid 0..="),
+    ];
+    for (args, want) in cases {
+        let r = sim_proc().args(args).arg(&out).output().unwrap();
+        assert!(!r.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+}

@@ -1,0 +1,103 @@
+//! Town generation: determinism, segment rules, spec errors.
+
+use sim_proc::town::{polyline_length, SegmentKind, Style, Town, TownError};
+
+const CANONICAL: [&str; 4] = ["town1", "town2", "town4", "town7"];
+
+#[test]
+fn same_spec_gives_the_same_town() {
+    for spec in ["town1", "town4", "urban:7", "rural:7", "urban:123456789"] {
+        let a = Town::from_spec(spec).expect(spec);
+        let b = Town::from_spec(spec).expect(spec);
+        assert_eq!(a, b, "{spec} differs between two generations");
+    }
+}
+
+#[test]
+fn different_seeds_give_different_towns() {
+    for style in ["urban", "rural"] {
+        let a = Town::from_spec(&format!("{style}:1")).unwrap();
+        let b = Town::from_spec(&format!("{style}:2")).unwrap();
+        assert_ne!(a.roads, b.roads, "{style}:1 and {style}:2 have the same roads");
+    }
+}
+
+#[test]
+fn canonical_styles_and_sizes() {
+    let t1 = Town::from_spec("town1").unwrap();
+    let t2 = Town::from_spec("town2").unwrap();
+    assert_eq!(t1.style, Style::Urban);
+    assert_eq!(t2.style, Style::Urban);
+    assert_eq!(Town::from_spec("town4").unwrap().style, Style::Rural);
+    assert_eq!(Town::from_spec("town7").unwrap().style, Style::Rural);
+    let area = |t: &Town| t.bounds.size()[0] * t.bounds.size()[1];
+    assert!(area(&t2) < area(&t1), "town2 must be smaller than town1");
+    assert!(!t1.junctions.is_empty(), "an urban grid has junctions");
+}
+
+fn check_segments(town: &Town) {
+    assert!(town.segments.len() >= 8, "{}: only {} segments", town.name, town.segments.len());
+    let has = |k: SegmentKind| town.segments.iter().any(|s| s.kind == k);
+    assert!(has(SegmentKind::Left) && has(SegmentKind::Right), "{}: needs left and right turns", town.name);
+    assert!(has(SegmentKind::Straight), "{}: needs a straight", town.name);
+    for (i, seg) in town.segments.iter().enumerate() {
+        assert!(seg.route.len() >= 2);
+        for w in seg.route.windows(2) {
+            let d = polyline_length(w);
+            assert!(d <= 2.0 + 1e-3, "{} segment {i}: waypoints {d} m apart", town.name);
+        }
+        assert_eq!([seg.start.x, seg.start.y], seg.route[0]);
+        assert_eq!([seg.end.x, seg.end.y], *seg.route.last().unwrap());
+        // Never through a junction: no waypoint inside a junction area.
+        for j in &town.junctions {
+            let r = j.outline.iter().map(|p| (p[0] - j.center[0]).abs()).fold(0.0, f32::max);
+            for p in &seg.route {
+                let inside = (p[0] - j.center[0]).abs() < r && (p[1] - j.center[1]).abs() < r;
+                assert!(!inside, "{} segment {i} passes through the junction at {:?}", town.name, j.center);
+            }
+        }
+        // On its own lane: every waypoint at the lane offset from its road.
+        let road = &town.roads[seg.road];
+        let want = road.lane_center_offset(seg.lane, seg.forward).abs();
+        let line = sim_proc::town::Polyline::new(road.centerline.clone());
+        for p in seg.route.iter().step_by(5) {
+            let d = line.project(*p).distance;
+            assert!((d - want).abs() < 0.3, "{} segment {i}: waypoint {d} m off the road centre, want {want}", town.name);
+        }
+    }
+}
+
+#[test]
+fn segments_follow_the_rules_in_canonical_and_generated_towns() {
+    for spec in CANONICAL.iter().map(|s| s.to_string()).chain((0..5).flat_map(|s| [format!("urban:{s}"), format!("rural:{s}")])) {
+        check_segments(&Town::from_spec(&spec).expect(&spec));
+    }
+}
+
+#[test]
+fn props_stay_off_the_carriageway() {
+    for spec in ["town1", "town4", "rural:3"] {
+        let town = Town::from_spec(spec).unwrap();
+        for prop in town.props.iter().filter(|p| p.kind.is_solid()) {
+            for road in &town.roads {
+                let d = sim_proc::town::Polyline::new(road.centerline.clone()).project(prop.position).distance;
+                assert!(d > road.half_width(), "{spec}: prop {:?} on road {} ({d} m from its centre)", prop.kind, road.id);
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_specs_list_the_valid_ones() {
+    for bad in ["town3", "", "urban", "urban:x", "forest:1", "rural:-1"] {
+        let err = Town::from_spec(bad).expect_err(bad);
+        let msg = err.to_string();
+        assert!(msg.contains("town1") && msg.contains("rural:SEED"), "{bad}: {msg}");
+    }
+    let town = Town::from_spec("town2").unwrap();
+    let n = town.segments.len();
+    match town.segment(n) {
+        Err(TownError::SegmentOutOfRange { count, .. }) => assert_eq!(count, n),
+        other => panic!("expected out of range, got {other:?}"),
+    }
+}

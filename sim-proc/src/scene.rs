@@ -429,6 +429,107 @@ pub fn demo_scene() -> (SceneMesh, Vec<[f64; 2]>, RoadSection) {
     (b.finish(), line, section)
 }
 
+/// Deterministic pseudo-random value in [0, 1) from a position, so prop
+/// colours vary without a random generator and never change between runs.
+fn tint(p: [f32; 2], salt: u32) -> f32 {
+    let mut h = (p[0].to_bits()).wrapping_mul(0x9E37_79B1) ^ (p[1].to_bits()).wrapping_mul(0x85EB_CA77) ^ salt;
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x2C1B_3C6D);
+    h ^= h >> 12;
+    (h & 0xFFFF) as f32 / 65536.0
+}
+
+fn f64x2(p: [f32; 2]) -> [f64; 2] {
+    [f64::from(p[0]), f64::from(p[1])]
+}
+
+/// Cross-section of a town road: carriageway (with shoulder), yellow centre
+/// line, white dashed lane dividers, white edge lines, optional sidewalks.
+pub fn road_section(road: &crate::town::Road) -> RoadSection {
+    let half = f64::from(road.half_width());
+    let paved = f64::from(road.paved_half_width());
+    let edge = if road.shoulder > 0.05 { half } else { half - LINE_WIDTH };
+    let line = |offset, color, style| Marking { offset, width: LINE_WIDTH, color, style };
+    let center = if road.dashed_center { DASHED } else { LineStyle::Solid };
+    let mut markings = vec![
+        line(0.0, colors::YELLOW, center),
+        line(edge, colors::WHITE, LineStyle::Solid),
+        line(-edge, colors::WHITE, LineStyle::Solid),
+    ];
+    markings.extend(road.lane_divider_offsets().into_iter().map(|o| line(f64::from(o), colors::WHITE, DASHED)));
+    RoadSection {
+        left: paved,
+        right: -paved,
+        markings,
+        sidewalk: road.sidewalk.map(|s| (f64::from(s.width), f64::from(s.curb_height))),
+    }
+}
+
+/// All static geometry of a town: ground, roads, junctions, props.
+pub fn build_town(town: &crate::town::Town) -> SceneMesh {
+    use crate::town::PropKind;
+    let mut b = MeshBuilder::new();
+    // Ground far beyond the town so the horizon is ground, not sky.
+    let (lo, hi) = (town.bounds.min, town.bounds.max);
+    let margin = 2000.0;
+    b.ground([f64::from(lo[0]) - margin, f64::from(lo[1]) - margin], [f64::from(hi[0]) + margin, f64::from(hi[1]) + margin], GROUND_Z, colors::GRASS, Material::Grass);
+    for road in &town.roads {
+        let line: Vec<[f64; 2]> = road.centerline.iter().map(|&p| f64x2(p)).collect();
+        b.road(&line, &road_section(road));
+    }
+    for j in &town.junctions {
+        let outline: Vec<[f64; 2]> = j.outline.iter().map(|&p| f64x2(p)).collect();
+        if let Some(s) = j.sidewalk {
+            // Pavement under the corners between the road mouths, below the
+            // roads' own sidewalks and the junction asphalt.
+            let c = f64x2(j.center);
+            let grow = f64::from(s.width) + 0.5;
+            let big: Vec<[f64; 2]> = outline
+                .iter()
+                .map(|p| {
+                    let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+                    let l = dx.hypot(dy).max(1e-6);
+                    [p[0] + dx / l * grow * std::f64::consts::SQRT_2, p[1] + dy / l * grow * std::f64::consts::SQRT_2]
+                })
+                .collect();
+            b.polygon(&big, GROUND_Z + 0.015, colors::CONCRETE, Material::Concrete);
+        }
+        b.polygon(&outline, ROAD_Z, colors::ASPHALT, Material::Asphalt);
+    }
+    for prop in &town.props {
+        let at = f64x2(prop.position);
+        let yaw = f64::from(prop.yaw);
+        let t = tint(prop.position, 1);
+        match prop.kind {
+            PropKind::Building { w, d, h } => {
+                let palette = [[0.55, 0.50, 0.44], [0.45, 0.36, 0.30], [0.60, 0.60, 0.62], [0.50, 0.44, 0.36], [0.35, 0.37, 0.42]];
+                let base = palette[(t * palette.len() as f32) as usize % palette.len()];
+                let k = 0.85 + 0.3 * tint(prop.position, 2);
+                let color = base.map(|c| c * k);
+                b.block(at, [f64::from(w) / 2.0, f64::from(d) / 2.0], yaw, ROAD_Z, f64::from(h), color, Material::Building);
+            }
+            PropKind::Tree { height, crown_radius } => b.tree(at, f64::from(height), f64::from(crown_radius)),
+            PropKind::Pole { height } => b.pole(at, f64::from(height)),
+            PropKind::Barn { w, d, h } => b.barn(at, [f64::from(w) / 2.0, f64::from(d) / 2.0], yaw, f64::from(h)),
+            PropKind::Fence { length, height } => {
+                let (s, c) = yaw.sin_cos();
+                let hl = f64::from(length) / 2.0;
+                b.fence(&[[at[0] - c * hl, at[1] - s * hl], [at[0] + c * hl, at[1] + s * hl]], f64::from(height));
+            }
+            PropKind::Field { w, d } => {
+                let palette = [[0.50, 0.42, 0.16], [0.22, 0.36, 0.10], [0.33, 0.24, 0.14], [0.42, 0.45, 0.15]];
+                let color = palette[(t * palette.len() as f32) as usize % palette.len()];
+                let (s, c) = yaw.sin_cos();
+                let (hw, hd) = (f64::from(w) / 2.0, f64::from(d) / 2.0);
+                let corner = |u: f64, v: f64| [at[0] + c * u - s * v, at[1] + s * u + c * v];
+                let pts = [corner(-hw, -hd), corner(hw, -hd), corner(hw, hd), corner(-hw, hd)];
+                b.polygon(&pts, GROUND_Z + 0.01, color, Material::Field);
+            }
+        }
+    }
+    b.finish()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -78,6 +78,12 @@ pub struct Renderer {
 }
 
 impl Renderer {
+    /// Opens a device (see [`gpu::open_device`]) and uploads the town's
+    /// static geometry once.
+    pub fn new(width: u32, height: u32, town: &crate::town::Town) -> Result<Self, RenderError> {
+        Self::from_mesh(width, height, &crate::scene::build_town(town))
+    }
+
     /// Opens a device and uploads an already built scene.
     pub fn from_mesh(width: u32, height: u32, mesh: &SceneMesh) -> Result<Self, RenderError> {
         if width == 0 || height == 0 {

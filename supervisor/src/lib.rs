@@ -1,4 +1,21 @@
 //! The supervisor: launches and watches the pipeline's processes, enforces
 //! the 20 Hz deadlines, runs experiments and computes the thesis' metrics.
+//!
+//! The runtime (runtime.md) is a library: [`Pipeline`] starts a run's
+//! children and drives frames; the binary is a thin CLI over it.
 
+pub mod children;
+pub mod cleanup;
+pub mod config;
+pub mod error;
+pub mod latency;
 pub mod metrics;
+pub mod pipeline;
+pub mod report;
+pub mod restart;
+
+pub use config::{Mode, RunSpec};
+pub use error::RuntimeError;
+pub use pipeline::{Flow, FrameRecord, Outcome, Pipeline};
+pub use report::RunReport;
+pub use restart::RestartPolicy;

@@ -1,0 +1,36 @@
+//! Errors of message validation and of the transport.
+
+use crate::messages::MessageKind;
+
+/// A received message that must not be used.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum SchemaError {
+    #[error(
+        "schema version mismatch: received a {kind:?} message with schema version {got}, \
+         this process speaks version {expected}; refusing it (rebuild both sides from the same shm-schemas)"
+    )]
+    VersionMismatch { kind: MessageKind, got: u32, expected: u32 },
+    #[error("a {got:?} message arrived on the {expected:?} service")]
+    WrongKind { got: u32, expected: MessageKind },
+    #[error("a {kind:?} message of run {got:#x} arrived in run {expected:#x}")]
+    WrongRun { kind: MessageKind, got: u64, expected: u64 },
+    #[error("{kind:?} frame {frame_id}: field `{field}` is not finite (NaN or infinite); message rejected")]
+    NonFinite { kind: MessageKind, frame_id: u64, field: &'static str },
+    #[error("{kind:?} frame {frame_id}: field `{field}` = {value} is out of range")]
+    OutOfRange { kind: MessageKind, frame_id: u64, field: &'static str, value: u64 },
+}
+
+/// Failure of an iceoryx2 operation, with what was being done.
+#[derive(Debug, thiserror::Error)]
+pub enum TransportError {
+    #[error("iceoryx2: {what}: {detail}")]
+    Iceoryx { what: String, detail: String },
+    #[error("invalid run configuration: {0}")]
+    Config(String),
+}
+
+impl TransportError {
+    pub(crate) fn iox(what: impl Into<String>, e: impl core::fmt::Debug) -> Self {
+        Self::Iceoryx { what: what.into(), detail: format!("{e:?}") }
+    }
+}

@@ -1,0 +1,145 @@
+//! One place for the names of the services and the per-run iceoryx2
+//! configuration: every run gets its own `global.prefix` and root path, so
+//! two runs on one machine never see each other's services or nodes.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use iceoryx2::config::Config;
+use iceoryx2::prelude::{FileName, Path, SemanticString};
+
+use crate::error::TransportError;
+
+/// Environment variable carrying the run id to the children.
+pub const ENV_RUN_ID: &str = "QHEBB_RUN_ID";
+/// Environment variable carrying the iceoryx2 root path to the children.
+pub const ENV_IOX_ROOT: &str = "QHEBB_IOX_ROOT";
+
+/// A publish-subscribe topic and its wake-up event.
+#[derive(Debug, Clone, Copy)]
+pub struct Topic {
+    /// Service of the messages.
+    pub data: &'static str,
+    /// Event service the publisher notifies after each send.
+    pub event: &'static str,
+    /// Samples a subscriber buffers (oldest overwritten beyond: safe overflow).
+    pub buffer: usize,
+    /// Publishers allowed at once (a restarted child's dead publisher
+    /// lingers until its node is cleaned up).
+    pub publishers: usize,
+}
+
+/// The services of the pipeline.
+pub struct Services;
+
+impl Services {
+    pub const FRAME: Topic = Topic { data: "qhebb/sim/frame", event: "qhebb/sim/frame/ev", buffer: 2, publishers: 3 };
+    pub const FEATURES: Topic =
+        Topic { data: "qhebb/vision/features", event: "qhebb/vision/features/ev", buffer: 2, publishers: 3 };
+    pub const CONTROL: Topic =
+        Topic { data: "qhebb/learner/control", event: "qhebb/learner/control/ev", buffer: 4, publishers: 3 };
+    pub const COMMAND: Topic =
+        Topic { data: "qhebb/supervisor/command", event: "qhebb/supervisor/command/ev", buffer: 16, publishers: 1 };
+    pub const STATUS: Topic =
+        Topic { data: "qhebb/status", event: "qhebb/status/ev", buffer: 32, publishers: 10 };
+    /// Subscribers per topic (the consumer, the supervisor, a restarted consumer's leftover).
+    pub const MAX_SUBSCRIBERS: usize = 4;
+    /// Nodes per service.
+    pub const MAX_NODES: usize = 16;
+}
+
+/// Identity of a run: its id and where its iceoryx2 resources live.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunIdentity {
+    pub run_id: u64,
+    /// iceoryx2 root path (node and service directories); removed after the run.
+    pub root: PathBuf,
+}
+
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+impl RunIdentity {
+    /// A run id unique on this machine (pid, monotonic time and a counter).
+    pub fn fresh() -> Self {
+        let pid = std::process::id() as u64;
+        let t = crate::clock::monotonic_ns();
+        let c = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let run_id = (pid << 40) ^ (t & 0xff_ffff_ffff) ^ (c << 36);
+        Self::with_id(run_id)
+    }
+
+    /// The identity of run `run_id` with its default root under the temp dir.
+    pub fn with_id(run_id: u64) -> Self {
+        let root = std::env::temp_dir().join(format!("qhebb-iox2-{run_id:x}"));
+        Self { run_id, root }
+    }
+
+    /// The `global.prefix` of the run: every file iceoryx2 creates (in
+    /// /dev/shm and under the root) starts with it.
+    pub fn prefix(&self) -> String {
+        format!("qh{:x}_", self.run_id)
+    }
+
+    /// Environment for a child of this run.
+    pub fn to_env(&self) -> Vec<(&'static str, String)> {
+        vec![(ENV_RUN_ID, format!("{:x}", self.run_id)), (ENV_IOX_ROOT, self.root.display().to_string())]
+    }
+
+    /// The identity handed down by the supervisor through the environment.
+    pub fn from_env() -> Result<Self, TransportError> {
+        let id = std::env::var(ENV_RUN_ID)
+            .map_err(|_| TransportError::Config(format!("{ENV_RUN_ID} is not set (start me through the supervisor)")))?;
+        let run_id = u64::from_str_radix(&id, 16)
+            .map_err(|e| TransportError::Config(format!("{ENV_RUN_ID}={id:?} is not a hex run id: {e}")))?;
+        let mut run = Self::with_id(run_id);
+        if let Ok(root) = std::env::var(ENV_IOX_ROOT) {
+            run.root = PathBuf::from(root);
+        }
+        Ok(run)
+    }
+
+    /// The iceoryx2 configuration of the run: the global defaults with this
+    /// run's prefix and root path.
+    pub fn iceoryx_config(&self) -> Result<Config, TransportError> {
+        let mut config = Config::default();
+        let prefix = self.prefix();
+        config.global.prefix = FileName::new(prefix.as_bytes())
+            .map_err(|e| TransportError::Config(format!("prefix {prefix:?}: {e:?}")))?;
+        let mut root = self.root.display().to_string();
+        if !root.ends_with('/') {
+            root.push('/');
+        }
+        let path =
+            Path::new(root.as_bytes()).map_err(|e| TransportError::Config(format!("root {root:?}: {e:?}")))?;
+        config.global.set_root_path(&path);
+        Ok(config)
+    }
+
+    /// Paths in `dir` (normally /dev/shm) whose name starts with this run's prefix.
+    pub fn files_in(&self, dir: &std::path::Path) -> Vec<PathBuf> {
+        let prefix = self.prefix();
+        std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+            .map(|e| e.path())
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fresh_ids_differ_and_round_trip_through_env() {
+        let a = RunIdentity::fresh();
+        let b = RunIdentity::fresh();
+        assert_ne!(a.run_id, b.run_id);
+        assert_ne!(a.prefix(), b.prefix());
+        let env = a.to_env();
+        assert_eq!(env[0].1, format!("{:x}", a.run_id));
+        assert!(a.iceoryx_config().is_ok());
+    }
+}

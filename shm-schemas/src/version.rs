@@ -1,0 +1,36 @@
+//! The schema version every message header carries.
+//!
+//! It is a build-time constant; `QHEBB_SCHEMA_VERSION=<n>` at build time
+//! overrides it, so a binary built against another schema can be produced
+//! without editing the source. Receivers compare it with their own value and
+//! refuse a mismatch (see [`crate::Header::check`]).
+
+/// Version of the message layouts and their meaning. Bump it on any change
+/// to a message type or to the meaning of a field.
+pub const SCHEMA_VERSION: u32 = match option_env!("QHEBB_SCHEMA_VERSION") {
+    Some(s) => parse_u32(s),
+    None => 1,
+};
+
+/// `const` decimal parser for the build-time override (a bad value fails the build).
+const fn parse_u32(s: &str) -> u32 {
+    let b = s.as_bytes();
+    assert!(!b.is_empty(), "QHEBB_SCHEMA_VERSION is empty");
+    let mut v: u32 = 0;
+    let mut i = 0;
+    while i < b.len() {
+        assert!(b[i].is_ascii_digit(), "QHEBB_SCHEMA_VERSION must be a decimal number");
+        v = v * 10 + (b[i] - b'0') as u32;
+        i += 1;
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn parses_decimal() {
+        assert_eq!(super::parse_u32("42"), 42);
+        assert_eq!(super::parse_u32("0"), 0);
+    }
+}

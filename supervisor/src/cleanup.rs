@@ -1,0 +1,105 @@
+//! Removal of a run's iceoryx2 resources: stale resources of dead nodes
+//! (`Node::list` + cleanup), the files of the run's prefix in /dev/shm, and
+//! the run's root directory. Also sweeps runs left by crashed supervisors.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use iceoryx2::prelude::*;
+use shm_schemas::RunIdentity;
+
+use crate::report::CleanupReport;
+
+/// Where POSIX shared memory lives on Linux.
+pub const SHM_DIR: &str = "/dev/shm";
+const ROOT_PREFIX: &str = "qhebb-iox2-";
+
+/// Alive and dead nodes of a run.
+pub fn node_counts(run: &RunIdentity) -> (usize, usize) {
+    let Ok(config) = run.iceoryx_config() else { return (0, 0) };
+    let (mut alive, mut dead) = (0, 0);
+    let _ = Node::<ipc::Service>::list(&config, |state| {
+        match state {
+            NodeState::Alive(_) => alive += 1,
+            NodeState::Dead(_) => dead += 1,
+            _ => {}
+        }
+        CallbackProgression::Continue
+    });
+    (alive, dead)
+}
+
+/// Removes the stale resources of the run's dead nodes; returns how many.
+pub fn dead_nodes(run: &RunIdentity) -> u64 {
+    let Ok(config) = run.iceoryx_config() else { return 0 };
+    let mut dead = Vec::new();
+    let _ = Node::<ipc::Service>::list(&config, |state| {
+        if let NodeState::Dead(view) = state {
+            dead.push(view);
+        }
+        CallbackProgression::Continue
+    });
+    let mut cleaned = 0;
+    for view in dead {
+        match view.try_remove_stale_resources() {
+            Ok(()) => cleaned += 1,
+            Err(e) => tracing::warn!("cleanup of a dead node failed: {e:?}"),
+        }
+    }
+    cleaned
+}
+
+/// After the run's nodes are gone: removes what is left of its prefix in
+/// /dev/shm and its root directory.
+pub fn remove_run(run: &RunIdentity) -> CleanupReport {
+    let mut report = CleanupReport { dead_nodes_cleaned: dead_nodes(run), ..Default::default() };
+    for f in run.files_in(Path::new(SHM_DIR)) {
+        if std::fs::remove_file(&f).is_ok() {
+            report.shm_files_swept += 1;
+        }
+    }
+    if report.shm_files_swept > 0 {
+        tracing::warn!(files = report.shm_files_swept, "swept leftover shared-memory files of the run");
+    }
+    let _ = std::fs::remove_dir_all(&run.root);
+    report.root_removed = !run.root.exists();
+    report.shm_files_left = run.files_in(Path::new(SHM_DIR)).len();
+    report
+}
+
+/// Roots of runs under the temp dir.
+fn run_roots() -> Vec<(u64, PathBuf)> {
+    std::fs::read_dir(std::env::temp_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let id = u64::from_str_radix(name.strip_prefix(ROOT_PREFIX)?, 16).ok()?;
+            Some((id, e.path()))
+        })
+        .collect()
+}
+
+/// Removes runs whose nodes are all dead (a supervisor killed with SIGKILL),
+/// and node-less roots older than a minute. A run with a live node is never
+/// touched. Returns the number of runs removed.
+pub fn sweep_stale_runs() -> usize {
+    let mut removed = 0;
+    for (id, root) in run_roots() {
+        let mut run = RunIdentity::with_id(id);
+        run.root = root.clone();
+        let (alive, dead) = node_counts(&run);
+        let old = std::fs::metadata(&root)
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age > Duration::from_secs(60));
+        if alive == 0 && (dead > 0 || old) {
+            tracing::info!(run = format!("{id:x}"), dead, "removing a stale run");
+            remove_run(&run);
+            removed += 1;
+        }
+    }
+    removed
+}

@@ -1,0 +1,109 @@
+//! Latency per stage and end to end, from the timestamps the messages carry.
+
+use std::collections::BTreeMap;
+
+use hdrhistogram::Histogram;
+use serde::Serialize;
+use shm_schemas::{stamp, Header};
+
+/// The spans measured for every frame whose control arrived: (name, from, to).
+pub const SPANS: [(&str, usize, usize); 8] = [
+    ("sim", stamp::STEP_SENT, stamp::FRAME_PUBLISHED),
+    ("hop_frame", stamp::FRAME_PUBLISHED, stamp::VISION_RECEIVED),
+    ("vision", stamp::VISION_RECEIVED, stamp::FEATURES_PUBLISHED),
+    ("hop_features", stamp::FEATURES_PUBLISHED, stamp::LEARNER_RECEIVED),
+    ("learner", stamp::LEARNER_RECEIVED, stamp::CONTROL_PUBLISHED),
+    ("hop_control", stamp::CONTROL_PUBLISHED, stamp::CONTROL_RECEIVED),
+    ("frame_to_control", stamp::FRAME_PUBLISHED, stamp::CONTROL_RECEIVED),
+    ("cycle", stamp::STEP_SENT, stamp::CONTROL_RECEIVED),
+];
+
+/// Percentiles of one span, in microseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SpanSummary {
+    pub count: u64,
+    pub mean_us: f64,
+    pub p50_us: f64,
+    pub p90_us: f64,
+    pub p99_us: f64,
+    pub max_us: f64,
+}
+
+/// One histogram (ns, 3 significant digits) per span.
+pub struct LatencyBook {
+    hists: Vec<Histogram<u64>>,
+}
+
+impl Default for LatencyBook {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl LatencyBook {
+    pub fn new() -> Self {
+        // 1 ns .. 1 h, auto-resizing beyond.
+        let hists = SPANS
+            .iter()
+            .map(|_| {
+                let mut h = Histogram::new_with_bounds(1, 3_600_000_000_000, 3).expect("static bounds are valid");
+                h.auto(true);
+                h
+            })
+            .collect();
+        Self { hists }
+    }
+
+    /// Records every span of `header` whose two stamps are set.
+    pub fn record(&mut self, header: &Header) {
+        for (h, (_, from, to)) in self.hists.iter_mut().zip(SPANS) {
+            if let Some(ns) = header.span_ns(from, to) {
+                let _ = h.record(ns.max(1));
+            }
+        }
+    }
+
+    pub fn summary(&self) -> BTreeMap<String, SpanSummary> {
+        let us = |v: u64| v as f64 / 1000.0;
+        SPANS
+            .iter()
+            .zip(&self.hists)
+            .map(|((name, _, _), h)| {
+                let s = SpanSummary {
+                    count: h.len(),
+                    mean_us: h.mean() / 1000.0,
+                    p50_us: us(h.value_at_quantile(0.5)),
+                    p90_us: us(h.value_at_quantile(0.9)),
+                    p99_us: us(h.value_at_quantile(0.99)),
+                    max_us: us(h.max()),
+                };
+                (name.to_string(), s)
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shm_schemas::MessageKind;
+
+    #[test]
+    fn spans_come_from_the_stamps() {
+        let mut book = LatencyBook::new();
+        let mut h = Header::new(1, MessageKind::Control, 1, 0);
+        for (i, s) in h.stamps.iter_mut().enumerate() {
+            *s = 1_000_000 + i as u64 * 1000; // 1 us per stage
+        }
+        book.record(&h);
+        let s = book.summary();
+        assert_eq!(s["sim"].count, 1);
+        assert!((s["sim"].p50_us - 2.0).abs() < 0.01);
+        assert!((s["cycle"].max_us - 7.0).abs() < 0.01);
+        // A frame without the control stamp records no end-to-end span.
+        h.stamps[stamp::CONTROL_RECEIVED] = 0;
+        book.record(&h);
+        assert_eq!(book.summary()["cycle"].count, 1);
+        assert_eq!(book.summary()["vision"].count, 2);
+    }
+}

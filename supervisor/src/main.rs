@@ -1,0 +1,126 @@
+//! `supervisor`: thin CLI over the supervisor library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use shm_schemas::Stage;
+use supervisor::{Flow, Mode, Pipeline, RunSpec, RuntimeError};
+
+#[derive(Parser)]
+#[command(name = "supervisor", about = "Launches and watches the car stack's processes")]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Runs the pipeline over a town's segments and prints the run summary.
+    Drive(DriveArgs),
+}
+
+#[derive(clap::Args)]
+struct DriveArgs {
+    #[arg(long, value_enum, default_value = "lockstep")]
+    mode: Mode,
+    #[arg(long, default_value = "town1")]
+    town: String,
+    #[arg(long, default_value_t = 200)]
+    frames: u64,
+    #[arg(long, default_value = "autopilot")]
+    strategy: String,
+    /// Learner configuration (TOML) for learner-proc.
+    #[arg(long)]
+    learner_config: Option<PathBuf>,
+    /// Write the summary as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Lockstep deadline of one frame's control (ms).
+    #[arg(long, default_value_t = 1000)]
+    deadline_ms: u64,
+    /// A stage with input but no output for this long is killed and restarted (ms).
+    #[arg(long, default_value_t = 2000)]
+    hang_ms: u64,
+    /// Directory of the child binaries (default: next to this executable).
+    #[arg(long)]
+    bin_dir: Option<PathBuf>,
+    /// Extra argument for a child, as STAGE=ARG (repeatable), e.g. vision=--threads=1.
+    #[arg(long = "child-arg", value_parser = parse_child_arg)]
+    child_args: Vec<(Stage, String)>,
+}
+
+fn parse_child_arg(s: &str) -> Result<(Stage, String), String> {
+    let (stage, arg) = s.split_once('=').ok_or("expected STAGE=ARG")?;
+    let stage = Stage::ALL.into_iter().find(|st| st.name() == stage).ok_or(format!("unknown stage {stage:?}"))?;
+    Ok((stage, arg.to_string()))
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match cli.command {
+        Cmd::Drive(args) => match drive(args) {
+            Ok(code) => code,
+            Err(e) => {
+                eprintln!("supervisor: error: {e:#}");
+                ExitCode::from(1)
+            }
+        },
+    }
+}
+
+fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
+    let mut spec = RunSpec {
+        mode: a.mode,
+        town: a.town,
+        strategy: a.strategy,
+        learner_config: a.learner_config,
+        lockstep_deadline: Duration::from_millis(a.deadline_ms),
+        hang_timeout: Duration::from_millis(a.hang_ms),
+        bin_dir: a.bin_dir,
+        ..RunSpec::default()
+    };
+    for (stage, arg) in a.child_args {
+        spec.child_args.entry(stage).or_default().push(arg);
+    }
+    let mut pipeline = match Pipeline::start(spec) {
+        Ok(p) => p,
+        Err(e @ RuntimeError::SchemaMismatch { .. }) => {
+            eprintln!("supervisor: error: {e}");
+            return Ok(ExitCode::from(3));
+        }
+        Err(e) => return Err(e).context("starting the pipeline"),
+    };
+    let run = pipeline.run();
+    eprintln!("supervisor: run {:x} prefix {} root {}", run.run_id, run.prefix(), run.root.display());
+    let pids: Vec<String> = pipeline.pids().iter().map(|(s, p)| format!("{s}={p}")).collect();
+    eprintln!("supervisor: running pids {}", pids.join(" "));
+    let outcome = pipeline.drive(a.frames, &mut |_| Flow::Continue);
+    let code = match &outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(RuntimeError::Interrupted) => {
+            pipeline.set_interrupted();
+            ExitCode::from(130)
+        }
+        Err(RuntimeError::SchemaMismatch { .. }) => ExitCode::from(3),
+        Err(_) => ExitCode::from(1),
+    };
+    if let Err(e) = &outcome {
+        eprintln!("supervisor: {e}");
+    }
+    let report = pipeline.finish();
+    println!("{report}");
+    if let Some(path) = a.json {
+        let text = serde_json::to_string_pretty(&report)?;
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(code)
+}

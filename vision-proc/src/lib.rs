@@ -4,6 +4,7 @@
 //! The library holds the algorithms; the `vision-proc` binary is a thin CLI.
 
 pub mod channel;
+pub mod feature_stats;
 pub mod gist;
 pub mod image_io;
 pub mod testimage;

@@ -21,7 +21,8 @@ use rustfft::{Fft, FftPlanner};
 use std::sync::Arc;
 
 /// Accuracy knobs of the fast path; the defaults keep the relative L2 error
-/// against the reference around 1e-4 (see docs/vision.md).
+/// against the reference near 1e-6 on 500x350 frames: decimation then only
+/// applies to narrow bands (see docs/vision.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FastOptions {
     /// Filter gains below this are skipped.
@@ -33,7 +34,7 @@ pub struct FastOptions {
 
 impl Default for FastOptions {
     fn default() -> Self {
-        Self { gain_eps: 1e-5, oversample: 2.5 }
+        Self { gain_eps: 1e-5, oversample: 4.0 }
     }
 }
 

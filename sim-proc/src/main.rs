@@ -17,6 +17,8 @@ enum Command {
     Map(sim_proc::cli::MapArgs),
     /// Let the auto-pilot drive segments (physics only) and write a per-frame CSV.
     Drive(sim_proc::cli::DriveArgs),
+    /// Render the hood-camera frame at a segment's start (PNG).
+    Render(sim_proc::render::RenderArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -28,6 +30,7 @@ fn main() -> anyhow::Result<()> {
     match &cli.command {
         Command::Map(a) => sim_proc::cli::run_map(a)?,
         Command::Drive(a) => sim_proc::cli::run_drive(a)?,
+        Command::Render(a) => sim_proc::render::run_render(a)?,
     }
     Ok(())
 }

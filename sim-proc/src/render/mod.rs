@@ -4,10 +4,12 @@
 //! presets and measured times.
 
 mod camera;
+mod command;
 mod gpu;
 mod renderer;
 mod weather;
 
+pub use command::{run_render, RenderArgs, RenderCmdError};
 pub use camera::{Camera, CameraParams, VehiclePose};
 pub use gpu::{BACKEND_ENV, INSTALL_HINT};
 pub use renderer::Renderer;

@@ -1,0 +1,80 @@
+//! `sim-proc render`: the hood-camera frame at a segment's start, as PNG.
+
+use std::path::PathBuf;
+
+use super::{RenderError, Renderer, VehiclePose, Weather, FRAME_HEIGHT, FRAME_WIDTH};
+use crate::town::{Town, TownError};
+
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Town spec: town1, town2, town4, town7, urban:SEED or rural:SEED.
+    #[arg(long)]
+    pub town: String,
+    /// Segment index (the frame is taken at its start pose).
+    #[arg(long, default_value_t = 0)]
+    pub segment: usize,
+    /// Weather preset: clear, cloudy, wet, wet-cloudy, rain, sunset, fog.
+    #[arg(long, default_value = "clear")]
+    pub weather: Weather,
+    /// Metres to move ahead along the route before taking the frame.
+    #[arg(long, default_value_t = 0.0)]
+    pub ahead: f32,
+    /// Output PNG path.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderCmdError {
+    #[error(transparent)]
+    Town(#[from] TownError),
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    #[error("cannot write {path}: {source}")]
+    Write { path: PathBuf, source: image::ImageError },
+}
+
+/// The pose `ahead` metres along a route, heading along it.
+fn pose_along(route: &[[f32; 2]], ahead: f32) -> VehiclePose {
+    let mut acc = 0.0;
+    for w in route.windows(2) {
+        let (dx, dy) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
+        let l = dx.hypot(dy);
+        if acc + l >= ahead && l > 0.0 {
+            let t = (ahead - acc) / l;
+            let yaw = f64::from(dy).atan2(f64::from(dx));
+            return VehiclePose::new(f64::from(w[0][0] + t * dx), f64::from(w[0][1] + t * dy), yaw);
+        }
+        acc += l;
+    }
+    let n = route.len();
+    let (a, b) = (route[n.saturating_sub(2)], route[n - 1]);
+    VehiclePose::new(f64::from(b[0]), f64::from(b[1]), f64::from(b[1] - a[1]).atan2(f64::from(b[0] - a[0])))
+}
+
+pub fn run_render(args: &RenderArgs) -> Result<(), RenderCmdError> {
+    let town = Town::from_spec(&args.town)?;
+    let seg = town.segment(args.segment)?;
+    let pose = if args.ahead > 0.0 && seg.route.len() >= 2 {
+        pose_along(&seg.route, args.ahead)
+    } else {
+        VehiclePose::new(f64::from(seg.start.x), f64::from(seg.start.y), f64::from(seg.start.yaw))
+    };
+    let mut r = Renderer::new(FRAME_WIDTH, FRAME_HEIGHT, &town)?;
+    let mut frame = vec![0u8; r.frame_len()];
+    r.render(&pose, args.weather, &mut frame)?;
+    image::save_buffer(&args.out, &frame, r.width(), r.height(), image::ExtendedColorType::Rgb8)
+        .map_err(|source| RenderCmdError::Write { path: args.out.clone(), source })?;
+    let info = r.adapter_info();
+    println!(
+        "wrote {} segment {} ({}) weather {} to {} [{} via {:?}]",
+        town.name,
+        args.segment,
+        seg.kind.name(),
+        args.weather,
+        args.out.display(),
+        info.name,
+        info.backend
+    );
+    Ok(())
+}

@@ -22,25 +22,40 @@ const ROUTE: [Rgb; 6] = [[230, 40, 40], [40, 90, 230], [240, 160, 20], [200, 40,
 /// Longest image side (pixels); the scale is at most 2 px per metre.
 const MAX_SIDE: f32 = 2400.0;
 
-/// World-to-pixel transform (y flipped so north is up).
-struct View {
-    scale: f32,
+/// World-to-pixel transform of a map (y flipped so north is up); reports
+/// draw driven routes over a map with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Pixels per metre.
+    pub scale: f32,
     min: [f32; 2],
     max_y: f32,
 }
 
 impl View {
-    fn px(&self, p: [f32; 2]) -> [f32; 2] {
+    /// Pixel position of the world point `p`.
+    pub fn px(&self, p: [f32; 2]) -> [f32; 2] {
         [(p[0] - self.min[0]) * self.scale, (self.max_y - p[1]) * self.scale]
     }
 
-    fn line(&self, pts: &[[f32; 2]]) -> Vec<[f32; 2]> {
+    /// Pixel positions of a world polyline.
+    pub fn line(&self, pts: &[[f32; 2]]) -> Vec<[f32; 2]> {
         pts.iter().map(|&p| self.px(p)).collect()
     }
 }
 
-/// Draws the map of `town`.
+/// Draws the map of `town`: roads, props and the numbered segments.
 pub fn render_map(town: &Town) -> Canvas {
+    let (mut c, view) = base_map(town);
+    let (scale, h) = (view.scale, c.height());
+    draw_segments(&mut c, &view, town, scale);
+    let title = format!("{} ({} segments)", town.name, town.segments.len());
+    c.text(8, i64::from(h) - 22, &title, 2, [0, 0, 0]);
+    c
+}
+
+/// Draws roads and props only, and returns the transform for overlays.
+pub fn base_map(town: &Town) -> (Canvas, View) {
     let size = town.bounds.size();
     let scale = (MAX_SIDE / size[0].max(size[1])).min(2.0);
     let view = View { scale, min: town.bounds.min, max_y: town.bounds.max[1] };
@@ -99,6 +114,10 @@ pub fn render_map(town: &Town) -> Canvas {
             PropKind::Field { .. } => {}
         }
     }
+    (c, view)
+}
+
+fn draw_segments(c: &mut Canvas, view: &View, town: &Town, scale: f32) {
     let label_scale = if scale >= 1.5 { 3 } else { 2 };
     for (i, seg) in town.segments.iter().enumerate() {
         let col = ROUTE[i % ROUTE.len()];
@@ -115,9 +134,6 @@ pub fn render_map(town: &Town) -> Canvas {
         c.fill_rect(lx - 2, ly - 2, lx + tw + 2, ly + th + 2, [255, 255, 255]);
         c.text(lx, ly, &label, label_scale, [0, 0, 0]);
     }
-    let title = format!("{} ({} segments)", town.name, town.segments.len());
-    c.text(8, 8, &title, 2, [0, 0, 0]);
-    c
 }
 
 /// Draws the map of `town` and writes it as PNG.

@@ -8,9 +8,11 @@ pub mod children;
 pub mod cleanup;
 pub mod config;
 pub mod error;
+pub mod experiment;
 pub mod latency;
 pub mod metrics;
 pub mod pipeline;
+pub mod plot;
 pub mod report;
 pub mod restart;
 

@@ -9,6 +9,8 @@ use clap::{Parser, Subcommand};
 use shm_schemas::Stage;
 use supervisor::{Flow, Mode, Pipeline, RunSpec, RuntimeError};
 
+mod experiment_cli;
+
 #[derive(Parser)]
 #[command(name = "supervisor", about = "Launches and watches the car stack's processes")]
 struct Cli {
@@ -20,6 +22,21 @@ struct Cli {
 enum Cmd {
     /// Runs the pipeline over a town's segments and prints the run summary.
     Drive(DriveArgs),
+    /// The main job: train online (default: siphon 0.05/0.40 on town1),
+    /// freeze the model, test it on town2 and town7, write the report.
+    Run(experiment_cli::ExperimentArgs),
+    /// The training half of an experiment; saves the model in the run folder.
+    Train(experiment_cli::ExperimentArgs),
+    /// The test half: a saved model drives every segment of the test towns.
+    Test {
+        /// The model file (from `supervisor train`).
+        #[arg(long)]
+        model: PathBuf,
+        #[command(flatten)]
+        args: experiment_cli::ExperimentArgs,
+    },
+    /// The thesis grid: every strategy on town1, 4 x town1 and town4; resumable.
+    Suite(experiment_cli::ExperimentArgs),
 }
 
 #[derive(clap::Args)]
@@ -66,6 +83,22 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
+    let experiment = match &cli.command {
+        Cmd::Run(a) => Some(experiment_cli::run(a)),
+        Cmd::Train(a) => Some(experiment_cli::train(a)),
+        Cmd::Test { model, args } => Some(experiment_cli::test(args, model)),
+        Cmd::Suite(a) => Some(experiment_cli::suite(a)),
+        _ => None,
+    };
+    if let Some(result) = experiment {
+        return match result {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("supervisor: error: {e:#}");
+                ExitCode::from(1)
+            }
+        };
+    }
     match cli.command {
         Cmd::Drive(args) => match drive(args) {
             Ok(code) => code,
@@ -74,6 +107,7 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         },
+        Cmd::Run(_) | Cmd::Train(_) | Cmd::Test { .. } | Cmd::Suite(_) => unreachable!("handled above"),
     }
 }
 

@@ -1,0 +1,234 @@
+//! One experiment, fully described by one TOML file (written into the run
+//! folder as `run.toml`): training set, strategy, model, test towns, seeds.
+
+use std::fmt;
+use std::str::FromStr;
+
+use learner_proc::learner::LearnerConfig;
+use learner_proc::strategy::StrategyConfig;
+use serde::{Deserialize, Serialize};
+
+/// Why an experiment configuration is refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("could not parse experiment configuration {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("could not read {path}: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("training set {spec:?}: {reason}; valid forms: TOWN or NxTOWN (e.g. town1, 4xtown1, town4, rural:7), comma separated")]
+    TrainingSet { spec: String, reason: String },
+    #[error("learner: {0}")]
+    Learner(#[from] learner_proc::learner::ConfigError),
+    #[error("town {spec:?}: {message}")]
+    Town { spec: String, message: String },
+    #[error("weather {name:?}: {message}")]
+    Weather { name: String, message: String },
+}
+
+/// Towns driven in order, each `repeats` times (thesis: town1, 4 x town1, town4).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TownPass {
+    pub town: String,
+    pub repeats: u32,
+}
+
+/// A training set such as `4xtown1` or `town1,town4`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct TrainingSet(pub Vec<TownPass>);
+
+impl FromStr for TrainingSet {
+    type Err = ConfigError;
+
+    fn from_str(spec: &str) -> Result<Self, Self::Err> {
+        let bad = |reason: &str| ConfigError::TrainingSet { spec: spec.to_string(), reason: reason.to_string() };
+        let mut passes = Vec::new();
+        for part in spec.split(',').map(str::trim) {
+            if part.is_empty() {
+                return Err(bad("empty town"));
+            }
+            let (repeats, town) = match part.split_once(['x', '×']) {
+                Some((n, town)) if !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()) => {
+                    (n.parse::<u32>().map_err(|_| bad("repeat count too large"))?, town)
+                }
+                _ => (1, part),
+            };
+            if repeats == 0 {
+                return Err(bad("a town repeated 0 times"));
+            }
+            sim_proc::town::Town::from_spec(town).map_err(|e| bad(&e.to_string()))?;
+            passes.push(TownPass { town: town.to_string(), repeats });
+        }
+        Ok(TrainingSet(passes))
+    }
+}
+
+impl TryFrom<String> for TrainingSet {
+    type Error = ConfigError;
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        s.parse()
+    }
+}
+
+impl From<TrainingSet> for String {
+    fn from(t: TrainingSet) -> String {
+        t.to_string()
+    }
+}
+
+impl fmt::Display for TrainingSet {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let parts: Vec<String> = self
+            .0
+            .iter()
+            .map(|p| if p.repeats == 1 { p.town.clone() } else { format!("{}x{}", p.repeats, p.town) })
+            .collect();
+        f.write_str(&parts.join(","))
+    }
+}
+
+impl TrainingSet {
+    /// The towns in driving order, repeats expanded.
+    pub fn passes(&self) -> impl Iterator<Item = &str> {
+        self.0.iter().flat_map(|p| std::iter::repeat_n(p.town.as_str(), p.repeats as usize))
+    }
+}
+
+/// The training half.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    pub set: TrainingSet,
+    pub weather: String,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self { set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1 }]), weather: "clear".into() }
+    }
+}
+
+/// The test half: the frozen model drives every segment of each town.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TestConfig {
+    pub towns: Vec<String>,
+    pub weather: String,
+    /// Test segment whose hood-camera animation goes into the report
+    /// (town index, segment index).
+    pub animate: Option<(usize, usize)>,
+}
+
+impl Default for TestConfig {
+    fn default() -> Self {
+        Self { towns: vec!["town2".into(), "town7".into()], weather: "clear".into(), animate: Some((0, 0)) }
+    }
+}
+
+/// An experiment: train online, freeze, test.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Name of the run folder under `runs/` (default: derived from the strategy and set).
+    pub name: Option<String>,
+    pub train: TrainConfig,
+    pub test: TestConfig,
+    /// Model, strategy, feature range and the learner's seed.
+    pub learner: LearnerConfig,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        let mut learner = LearnerConfig::default();
+        // The main job: siphon learning with (t_low, t_high) = (0.05, 0.40); tau = t_low.
+        learner.strategy = StrategyConfig::Siphon { t_low: 0.05, t_high: 0.40 };
+        learner.model.tau = 0.05;
+        learner.feature_range = crate::experiment::DEFAULT_FEATURE_RANGE.clone();
+        learner.seed = 1;
+        Self { name: None, train: TrainConfig::default(), test: TestConfig::default(), learner }
+    }
+}
+
+impl ExperimentConfig {
+    /// Parses and validates a TOML configuration (`path` names it in errors).
+    pub fn from_toml(text: &str, path: &str) -> Result<Self, ConfigError> {
+        let c: Self = toml::from_str(text).map_err(|e| ConfigError::Parse { path: path.into(), message: e.to_string() })?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Reads and validates a TOML file.
+    pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read { path: path.display().to_string(), source })?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The configuration as TOML (what `run.toml` holds).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# could not serialise: {e}\n"))
+    }
+
+    /// Checks every part; errors name what is wrong and list what is valid.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.learner.model.validate().map_err(learner_proc::learner::ConfigError::from)?;
+        self.learner.strategy.validate().map_err(learner_proc::learner::ConfigError::from)?;
+        for town in &self.test.towns {
+            sim_proc::town::Town::from_spec(town).map_err(|e| ConfigError::Town { spec: town.clone(), message: e.to_string() })?;
+        }
+        for w in [&self.train.weather, &self.test.weather] {
+            w.parse::<sim_proc::render::Weather>().map_err(|e| ConfigError::Weather { name: w.clone(), message: e.to_string() })?;
+        }
+        Ok(())
+    }
+
+    /// A folder name that says what ran: `siphon-0.05-0.40_town1`.
+    pub fn default_name(&self) -> String {
+        let s = match self.learner.strategy {
+            StrategyConfig::Autopilot => format!("autopilot-tau{}", self.learner.model.tau),
+            StrategyConfig::Noisy { noise, .. } => match noise {
+                learner_proc::strategy::NoiseKind::Uniform { r } => format!("noisy-u{r}"),
+                learner_proc::strategy::NoiseKind::Gaussian { sigma } => format!("noisy-n{sigma}"),
+            },
+            StrategyConfig::GuidedEqual => "guided-equal".into(),
+            StrategyConfig::GuidedLogistic { .. } => "guided-logistic".into(),
+            StrategyConfig::Siphon { t_low, t_high } => format!("siphon-{t_low:.2}-{t_high:.2}"),
+        };
+        format!("{s}_{}", self.train.set.to_string().replace(',', "+").replace(':', "-"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn training_sets_parse() {
+        let t: TrainingSet = "4xtown1".parse().unwrap();
+        assert_eq!(t.passes().collect::<Vec<_>>(), vec!["town1"; 4]);
+        let t: TrainingSet = "town1, town4".parse().unwrap();
+        assert_eq!(t.passes().collect::<Vec<_>>(), vec!["town1", "town4"]);
+        assert_eq!(t.to_string(), "town1,town4");
+        assert!("0xtown1".parse::<TrainingSet>().is_err());
+        assert!("town99".parse::<TrainingSet>().is_err());
+        assert!("".parse::<TrainingSet>().is_err());
+    }
+
+    #[test]
+    fn default_round_trips_through_toml() {
+        let c = ExperimentConfig::default();
+        let back = ExperimentConfig::from_toml(&c.to_toml(), "run.toml").unwrap();
+        assert_eq!(c, back);
+        assert_eq!(c.default_name(), "siphon-0.05-0.40_town1");
+    }
+
+    #[test]
+    fn bad_values_are_refused() {
+        let mut c = ExperimentConfig::default();
+        c.test.towns.push("town3".into());
+        assert!(matches!(c.validate(), Err(ConfigError::Town { .. })));
+        let mut c = ExperimentConfig::default();
+        c.train.weather = "snow".into();
+        assert!(matches!(c.validate(), Err(ConfigError::Weather { .. })));
+        assert!(ExperimentConfig::from_toml("nonsense = 1", "x.toml").is_err());
+    }
+}

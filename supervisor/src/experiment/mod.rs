@@ -1,0 +1,226 @@
+//! Online-learning experiments (thesis 4.3 to 4.5): train a model online
+//! with a strategy through the full pipeline in lockstep, freeze it, test it
+//! on unseen towns, compute the metrics and write the report.
+
+pub mod config;
+pub mod drive;
+pub mod figures;
+pub mod report;
+pub mod suite;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use learner_proc::input::FeatureRange;
+use serde::Serialize;
+use shm_schemas::{CommandKind, Stage};
+
+use crate::config::{Mode, RunSpec};
+use crate::metrics::{town_metrics, TownMetrics};
+use crate::pipeline::Pipeline;
+use crate::RuntimeError;
+use config::ExperimentConfig;
+use drive::{drive_segments, Sample, TownDrive};
+
+/// Coding range of the GIST features used by online runs unless a
+/// configuration says otherwise: chosen from the feature statistics of
+/// recorded frames (thesis 4.2.1; `vision-proc feature-stats`, experiments.md).
+pub static DEFAULT_FEATURE_RANGE: FeatureRange = FeatureRange::Shared([0.0, 0.25]);
+
+/// Frames a segment may take before the experiment gives up on it (the sim's
+/// own time-out normally ends it first).
+pub const MAX_FRAMES_PER_SEGMENT: u64 = 4000;
+
+/// Why an experiment failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    #[error(transparent)]
+    Config(#[from] config::ConfigError),
+    #[error("pipeline: {0}")]
+    Runtime(#[from] RuntimeError),
+    #[error("{what} {path}: {source}")]
+    Io { what: &'static str, path: String, source: std::io::Error },
+    #[error("learner did not write the model {path} within {waited_s} s")]
+    ModelNotSaved { path: String, waited_s: u64 },
+    #[error("model file {path}: {message}")]
+    Model { path: String, message: String },
+    #[error("report: {0}")]
+    Report(String),
+}
+
+fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> ExperimentError + 'a {
+    move |source| ExperimentError::Io { what, path: path.display().to_string(), source }
+}
+
+/// Where the child binaries are and how long a lockstep frame may take.
+#[derive(Debug, Clone, Default)]
+pub struct Launch {
+    pub bin_dir: Option<PathBuf>,
+    /// Print progress on stderr.
+    pub progress: bool,
+}
+
+/// The training half's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrainResult {
+    pub towns: Vec<TownDrive>,
+    pub frames: u64,
+    pub trained: u64,
+    pub takeovers: u64,
+    pub misses: u64,
+    pub wall_s: f64,
+    pub model: PathBuf,
+}
+
+/// One test town's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct TestTown {
+    pub drive: TownDrive,
+    pub metrics: Option<TownMetrics>,
+}
+
+/// The test half's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct TestResult {
+    pub towns: Vec<TestTown>,
+    pub wall_s: f64,
+}
+
+fn run_spec(town: &str, weather: &str, learner_config: &Path, launch: &Launch, learner_args: Vec<String>) -> RunSpec {
+    let mut spec = RunSpec {
+        mode: Mode::Lockstep,
+        town: town.to_string(),
+        learner_config: Some(learner_config.to_path_buf()),
+        bin_dir: launch.bin_dir.clone(),
+        ..RunSpec::default()
+    };
+    spec.child_args.insert(Stage::Sim, vec![format!("--weather={weather}")]);
+    spec.child_args.insert(Stage::Learner, learner_args);
+    spec
+}
+
+/// Writes the learner's configuration where learner-proc reads it.
+fn write_learner_config(cfg: &ExperimentConfig, dir: &Path) -> Result<PathBuf, ExperimentError> {
+    let path = dir.join("learner.toml");
+    let text = toml::to_string_pretty(&cfg.learner).map_err(|e| ExperimentError::Report(e.to_string()))?;
+    std::fs::write(&path, text).map_err(io("writing", &path))?;
+    Ok(path)
+}
+
+/// Asks the learner to save its model to `path` and waits until the file is
+/// there (the learner writes a temporary file and renames it).
+fn save_model(pipeline: &Pipeline, path: &Path) -> Result<(), ExperimentError> {
+    let _ = std::fs::remove_file(path);
+    pipeline.command(CommandKind::SaveModel, Stage::Learner.bit(), 0, &path.display().to_string())?;
+    let t0 = Instant::now();
+    let limit = Duration::from_secs(30);
+    while !path.exists() {
+        if t0.elapsed() > limit {
+            return Err(ExperimentError::ModelNotSaved { path: path.display().to_string(), waited_s: limit.as_secs() });
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Ok(())
+}
+
+fn progress_printer(enabled: bool, label: String) -> impl FnMut(&Sample) {
+    let mut n = 0u64;
+    let mut trained = 0u64;
+    move |s: &Sample| {
+        n += 1;
+        trained += u64::from(s.trained);
+        if enabled && n % 200 == 0 {
+            eprintln!("  {label}: {n} frames, {trained} trained");
+        }
+    }
+}
+
+/// Trains online over the configured training set; the model ends in
+/// `dir/model.qhebb`. Consecutive passes over one town share one pipeline;
+/// the model is carried from town to town through its file.
+pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<TrainResult, ExperimentError> {
+    let t0 = Instant::now();
+    let learner_toml = write_learner_config(cfg, dir)?;
+    let model = dir.join("model.qhebb");
+    let _ = std::fs::remove_file(&model);
+    let mut towns = Vec::new();
+    for pass in &cfg.train.set.0 {
+        let mut args = Vec::new();
+        if model.exists() {
+            args.push(format!("--model={}", model.display()));
+        }
+        let spec = run_spec(&pass.town, &cfg.train.weather, &learner_toml, launch, args);
+        let mut pipeline = Pipeline::start(spec)?;
+        let segments: Vec<usize> = (0..pipeline.segments() as usize).collect();
+        if launch.progress {
+            eprintln!("training on {} ({} segments x {})", pass.town, segments.len(), pass.repeats);
+        }
+        let mut progress = progress_printer(launch.progress, format!("train {}", pass.town));
+        let drives = drive_segments(&mut pipeline, &pass.town, &segments, pass.repeats, MAX_FRAMES_PER_SEGMENT, &mut progress)?;
+        save_model(&pipeline, &model)?;
+        let run = pipeline.finish();
+        towns.push(TownDrive { town: pass.town.clone(), segments: drives, run });
+    }
+    let samples = || towns.iter().flat_map(|t| t.segments.iter()).flat_map(|s| s.samples.iter());
+    Ok(TrainResult {
+        frames: samples().count() as u64,
+        trained: samples().filter(|s| s.trained).count() as u64,
+        takeovers: towns.iter().flat_map(|t| t.segments.iter()).map(|s| s.takeovers() as u64).sum(),
+        misses: towns.iter().map(|t| t.run.misses).sum(),
+        wall_s: t0.elapsed().as_secs_f64(),
+        model,
+        towns,
+    })
+}
+
+/// Tests the frozen model in `model` on every segment of each test town.
+pub fn test(cfg: &ExperimentConfig, model: &Path, dir: &Path, launch: &Launch) -> Result<TestResult, ExperimentError> {
+    let t0 = Instant::now();
+    if !model.exists() {
+        return Err(ExperimentError::Model { path: model.display().to_string(), message: "no such file".into() });
+    }
+    learner_proc::QHebbModel::load(model)
+        .map_err(|e| ExperimentError::Model { path: model.display().to_string(), message: e.to_string() })?;
+    let learner_toml = write_learner_config(cfg, dir)?;
+    let mut towns = Vec::new();
+    for town in &cfg.test.towns {
+        let args = vec![format!("--model={}", model.display()), "--frozen".to_string()];
+        let spec = run_spec(town, &cfg.test.weather, &learner_toml, launch, args);
+        let mut pipeline = Pipeline::start(spec)?;
+        let segments: Vec<usize> = (0..pipeline.segments() as usize).collect();
+        if launch.progress {
+            eprintln!("testing on {town} ({} segments)", segments.len());
+        }
+        let mut progress = progress_printer(launch.progress, format!("test {town}"));
+        let drives = drive_segments(&mut pipeline, town, &segments, 1, MAX_FRAMES_PER_SEGMENT, &mut progress)?;
+        let run = pipeline.finish();
+        let t = sim_proc::town::Town::from_spec(town)
+            .map_err(|e| config::ConfigError::Town { spec: town.clone(), message: e.to_string() })?;
+        let traces: Vec<_> = drives.iter().map(|d| d.trace(&t.segments[d.segment].route)).collect();
+        towns.push(TestTown { metrics: town_metrics(&traces), drive: TownDrive { town: town.clone(), segments: drives, run } });
+    }
+    Ok(TestResult { towns, wall_s: t0.elapsed().as_secs_f64() })
+}
+
+/// The run folder for `cfg` under `root`.
+pub fn run_dir(cfg: &ExperimentConfig, root: &Path) -> PathBuf {
+    root.join(cfg.name.clone().unwrap_or_else(|| cfg.default_name()))
+}
+
+/// Creates the run folder and writes the configuration into it.
+pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path) -> Result<(), ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(io("creating", dir))?;
+    let path = dir.join("run.toml");
+    std::fs::write(&path, cfg.to_toml()).map_err(io("writing", &path))
+}
+
+/// Trains, tests, and writes the report into `dir`.
+pub fn run(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<report::Report, ExperimentError> {
+    prepare_dir(cfg, dir)?;
+    let train = train(cfg, dir, launch)?;
+    let test = test(cfg, &train.model, dir, launch)?;
+    let report = report::Report::new(cfg, Some(train), test);
+    report.write(dir)?;
+    figures::write_all(&report, cfg, dir)?;
+    Ok(report)
+}

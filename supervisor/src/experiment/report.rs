@@ -1,0 +1,198 @@
+//! The experiment report: `report.json` (everything) and `report.md`
+//! (tables like thesis tables 5.5 to 5.14), and the console table.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::config::ExperimentConfig;
+use super::{ExperimentError, TestResult, TrainResult};
+
+/// One row of the results table: a test town.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct TownRow {
+    pub town: String,
+    pub completed: usize,
+    pub segments: usize,
+    pub mu_delta: Option<f64>,
+    pub asld: Option<f64>,
+    pub mrdg: Option<f64>,
+    pub frames: usize,
+    pub misses: u64,
+    /// Outcome per segment, in order (`completed`, `collision`, ...).
+    pub outcomes: Vec<String>,
+}
+
+/// Summary numbers of the experiment.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Summary {
+    pub name: String,
+    pub strategy: String,
+    pub training_set: String,
+    pub train_frames: u64,
+    pub trained_frames: u64,
+    pub takeovers: u64,
+    pub train_misses: u64,
+    pub towns: Vec<TownRow>,
+    pub wall_s: f64,
+}
+
+/// Everything the experiment produced.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub summary: Summary,
+    pub config: ExperimentConfig,
+    pub train: Option<TrainResult>,
+    pub test: TestResult,
+    /// Limits that decide a segment's failure (learning.md: report the limits used).
+    pub limits: Limits,
+}
+
+/// The failure limits of the simulator, as used.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Limits {
+    pub offroad_limit_m: f32,
+    pub timeout_factor: f32,
+    pub timeout_margin_s: f32,
+    pub completion_distance_m: f32,
+    pub target_speed_kmh: f32,
+}
+
+impl Limits {
+    pub fn current() -> Self {
+        let w = sim_proc::world::WorldConfig::default();
+        Self {
+            offroad_limit_m: w.offroad_limit,
+            timeout_factor: w.timeout_factor,
+            timeout_margin_s: w.timeout_margin_s,
+            completion_distance_m: w.completion_distance,
+            target_speed_kmh: w.target_speed_kmh,
+        }
+    }
+}
+
+fn outcome_name(o: crate::metrics::Outcome) -> String {
+    serde_json::to_value(o).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
+}
+
+impl Report {
+    pub fn new(cfg: &ExperimentConfig, train: Option<TrainResult>, test: TestResult) -> Self {
+        let towns = test
+            .towns
+            .iter()
+            .map(|t| TownRow {
+                town: t.drive.town.clone(),
+                completed: t.metrics.map_or(0, |m| m.completed),
+                segments: t.drive.segments.len(),
+                mu_delta: t.metrics.map(|m| m.mu_delta),
+                asld: t.metrics.map(|m| m.asld),
+                mrdg: t.metrics.map(|m| m.mrdg),
+                frames: t.drive.segments.iter().map(|s| s.samples.len()).sum(),
+                misses: t.drive.run.misses,
+                outcomes: t.drive.segments.iter().map(|s| outcome_name(s.outcome)).collect(),
+            })
+            .collect();
+        let summary = Summary {
+            name: cfg.name.clone().unwrap_or_else(|| cfg.default_name()),
+            strategy: format!("{:?}", cfg.learner.strategy),
+            training_set: cfg.train.set.to_string(),
+            train_frames: train.as_ref().map_or(0, |t| t.frames),
+            trained_frames: train.as_ref().map_or(0, |t| t.trained),
+            takeovers: train.as_ref().map_or(0, |t| t.takeovers),
+            train_misses: train.as_ref().map_or(0, |t| t.misses),
+            towns,
+            wall_s: train.as_ref().map_or(0.0, |t| t.wall_s) + test.wall_s,
+        };
+        Self { summary, config: cfg.clone(), train, test, limits: Limits::current() }
+    }
+
+    /// The results table (console and report.md).
+    pub fn table(&self) -> String {
+        let s = &self.summary;
+        let mut out = String::new();
+        let _ = writeln!(out, "| test town | completed | mu_delta (m) | ASLD | MRDG | frames | misses |");
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+        let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
+        for t in &s.towns {
+            let _ = writeln!(
+                out,
+                "| {} | {} of {} | {} | {} | {} | {} | {} |",
+                t.town,
+                t.completed,
+                t.segments,
+                f(t.mu_delta),
+                f(t.asld),
+                f(t.mrdg),
+                t.frames,
+                t.misses
+            );
+        }
+        out
+    }
+
+    /// One line of training numbers.
+    pub fn training_line(&self) -> String {
+        let s = &self.summary;
+        format!(
+            "training on {}: {} frames driven, {} trained, {} take-overs, {} deadline misses; wall time {:.1} s",
+            s.training_set, s.train_frames, s.trained_frames, s.takeovers, s.train_misses, s.wall_s
+        )
+    }
+
+    /// report.md.
+    pub fn markdown(&self) -> String {
+        let s = &self.summary;
+        let mut md = String::new();
+        let _ = writeln!(md, "# {}\n", s.name);
+        let _ = writeln!(md, "Strategy `{}`, training set `{}`.\n", s.strategy, s.training_set);
+        let _ = writeln!(md, "{}\n", self.training_line());
+        let _ = writeln!(md, "## Test results\n\n{}", self.table());
+        let _ = writeln!(md, "## Segments\n");
+        let _ = writeln!(md, "| test town | segment | outcome | frames |\n|---|---|---|---|");
+        for t in &self.test.towns {
+            for seg in &t.drive.segments {
+                let _ = writeln!(md, "| {} | {} | {} | {} |", t.drive.town, seg.segment, outcome_name(seg.outcome), seg.samples.len());
+            }
+        }
+        let l = &self.limits;
+        let _ = writeln!(
+            md,
+            "\n## Limits\n\nA segment fails on a collision, on leaving the road (more than {} m from the route), \
+             or on a time-out ({} x route length / target speed + {} s); it is completed within {} m of the route's end. \
+             Speed {} km/h.\n",
+            l.offroad_limit_m, l.timeout_factor, l.timeout_margin_s, l.completion_distance_m, l.target_speed_kmh
+        );
+        let _ = writeln!(md, "## Figures\n");
+        for t in &self.test.towns {
+            let _ = writeln!(md, "![{0} routes]({0}-routes.png)\n\n![{0} steering]({0}-steering.png)\n", t.drive.town);
+        }
+        if self.train.is_some() {
+            let _ = writeln!(md, "![training steering](train-steering.png)\n");
+        }
+        let _ = writeln!(md, "![hood camera](test-segment.gif)\n");
+        let _ = writeln!(md, "## Configuration\n\n```toml\n{}```", self.config.to_toml());
+        md
+    }
+
+    /// Writes report.json, summary.json and report.md into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<(), ExperimentError> {
+        let json = serde_json::to_string_pretty(self).map_err(|e| ExperimentError::Report(e.to_string()))?;
+        let p = dir.join("report.json");
+        std::fs::write(&p, json).map_err(super::io("writing", &p))?;
+        let json = serde_json::to_string_pretty(&self.summary).map_err(|e| ExperimentError::Report(e.to_string()))?;
+        let p = dir.join("summary.json");
+        std::fs::write(&p, json).map_err(super::io("writing", &p))?;
+        let p = dir.join("report.md");
+        std::fs::write(&p, self.markdown()).map_err(super::io("writing", &p))
+    }
+
+}
+
+impl Summary {
+    /// Reads the summary.json of a finished run.
+    pub fn load(path: &Path) -> Result<Self, ExperimentError> {
+        let text = std::fs::read_to_string(path).map_err(super::io("reading", path))?;
+        serde_json::from_str(&text).map_err(|e| ExperimentError::Report(format!("{}: {e}", path.display())))
+    }
+}

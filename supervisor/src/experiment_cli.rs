@@ -1,0 +1,151 @@
+//! Command-line front of the experiments: `run` (the main job), `train`,
+//! `test` and `suite`. Flags override the TOML configuration.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use learner_proc::strategy::StrategyConfig;
+use supervisor::experiment::config::{ExperimentConfig, TrainingSet};
+use supervisor::experiment::{self, report::Report, suite, Launch};
+
+/// Options shared by the experiment commands.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ExperimentArgs {
+    /// Experiment configuration (TOML); flags below override it.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Training set: TOWN or NxTOWN, comma separated (town1, 4xtown1, town4, rural:7).
+    #[arg(long)]
+    train_set: Option<String>,
+    /// Strategy: autopilot | noisy-uniform:R[,HOLD] | noisy-gauss:SIGMA[,HOLD] | guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH.
+    #[arg(long)]
+    strategy: Option<String>,
+    /// Training threshold tau (siphon: t_low unless given).
+    #[arg(long)]
+    tau: Option<f32>,
+    /// Weather of the training drives.
+    #[arg(long)]
+    train_weather: Option<String>,
+    /// Test towns, comma separated.
+    #[arg(long)]
+    test_towns: Option<String>,
+    /// Weather of the test drives.
+    #[arg(long)]
+    test_weather: Option<String>,
+    /// Seed of the learner's random draws.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Name of the run folder (default: from strategy and training set).
+    #[arg(long)]
+    name: Option<String>,
+    /// Folder holding the run folders.
+    #[arg(long, default_value = "runs")]
+    out: PathBuf,
+    /// Directory of the child binaries (default: next to this executable).
+    #[arg(long)]
+    bin_dir: Option<PathBuf>,
+    /// No progress lines on stderr.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl ExperimentArgs {
+    /// The configuration: file (or defaults), then the flags.
+    fn config(&self) -> anyhow::Result<ExperimentConfig> {
+        let mut cfg = match &self.config {
+            Some(p) => ExperimentConfig::load(p)?,
+            None => ExperimentConfig::default(),
+        };
+        if let Some(s) = &self.train_set {
+            cfg.train.set = s.parse::<TrainingSet>()?;
+        }
+        if let Some(s) = &self.strategy {
+            cfg.learner.strategy = s.parse::<StrategyConfig>()?;
+            if let StrategyConfig::Siphon { t_low, .. } = cfg.learner.strategy {
+                cfg.learner.model.tau = t_low;
+            }
+        }
+        if let Some(t) = self.tau {
+            cfg.learner.model.tau = t;
+        }
+        if let Some(w) = &self.train_weather {
+            cfg.train.weather = w.clone();
+        }
+        if let Some(t) = &self.test_towns {
+            cfg.test.towns = t.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+        }
+        if let Some(w) = &self.test_weather {
+            cfg.test.weather = w.clone();
+        }
+        if let Some(s) = self.seed {
+            cfg.learner.seed = s;
+        }
+        if self.name.is_some() {
+            cfg.name = self.name.clone();
+        }
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    fn launch(&self) -> Launch {
+        Launch { bin_dir: self.bin_dir.clone(), progress: !self.quiet }
+    }
+}
+
+fn print_results(report: &Report, dir: &std::path::Path) {
+    println!("{}", report.training_line());
+    println!();
+    print!("{}", report.table());
+    println!();
+    println!("report: {}", dir.join("report.md").display());
+}
+
+/// `supervisor run`: train, freeze, test, report.
+pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
+    let cfg = args.config()?;
+    let dir = experiment::run_dir(&cfg, &args.out);
+    let report = experiment::run(&cfg, &dir, &args.launch()).context("running the experiment")?;
+    print_results(&report, &dir);
+    Ok(())
+}
+
+/// `supervisor train`: the training half; the model is saved in the run folder.
+pub fn train(args: &ExperimentArgs) -> anyhow::Result<()> {
+    let cfg = args.config()?;
+    let dir = experiment::run_dir(&cfg, &args.out);
+    experiment::prepare_dir(&cfg, &dir)?;
+    let t = experiment::train(&cfg, &dir, &args.launch()).context("training")?;
+    println!(
+        "trained on {}: {} frames driven, {} trained, {} take-overs, {} deadline misses",
+        cfg.train.set, t.frames, t.trained, t.takeovers, t.misses
+    );
+    println!("model: {}", t.model.display());
+    Ok(())
+}
+
+/// `supervisor test --model FILE`: the test half of a saved model.
+pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()> {
+    let mut cfg = args.config()?;
+    if cfg.name.is_none() {
+        let stem = model.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "model".into());
+        cfg.name = Some(format!("test-{stem}"));
+    }
+    let dir = experiment::run_dir(&cfg, &args.out);
+    experiment::prepare_dir(&cfg, &dir)?;
+    let result = experiment::test(&cfg, model, &dir, &args.launch()).context("testing")?;
+    let report = Report::new(&cfg, None, result);
+    report.write(&dir)?;
+    experiment::figures::write_all(&report, &cfg, &dir)?;
+    print_results(&report, &dir);
+    Ok(())
+}
+
+/// `supervisor suite`: the thesis grid, resumable.
+pub fn suite(args: &ExperimentArgs) -> anyhow::Result<()> {
+    let cfg = args.config()?;
+    let root = args.out.join("suite");
+    let results = suite::run_suite(&cfg, &root, &args.launch()).context("running the suite")?;
+    print!("{}", suite::table(&results));
+    println!("suite: {}", root.join("suite.md").display());
+    Ok(())
+}

@@ -43,7 +43,9 @@ fn main() {
     let frames = if quick { 20 } else { 300 };
     let town_name = std::env::var("RENDER_BENCH_TOWN").unwrap_or_else(|_| "town1".into());
     let town = Town::from_spec(&town_name).unwrap_or_else(|e| panic!("{e}"));
-    let mut r = Renderer::new(FRAME_WIDTH, FRAME_HEIGHT, &town).unwrap_or_else(|e| panic!("{e}"));
+    let mesh = sim_proc::scene::build_town(&town);
+    println!("scene: {} vertices, {} triangles", mesh.vertices.len(), mesh.indices.len() / 3);
+    let mut r = Renderer::from_mesh(FRAME_WIDTH, FRAME_HEIGHT, &mesh).unwrap_or_else(|e| panic!("{e}"));
     let info = r.adapter_info().clone();
     let mut out = vec![0u8; r.frame_len()];
     let seg = town.segments.first().map(|s| s.route.clone()).unwrap_or_default();

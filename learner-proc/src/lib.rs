@@ -7,6 +7,8 @@ pub mod error;
 pub mod input;
 pub mod learner;
 pub mod model;
+/// The IPC node (`learner-proc serve`) of the supervised pipeline.
+pub mod node;
 pub mod offline;
 pub mod params;
 pub mod persist;

@@ -15,6 +15,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run as the pipeline's learner node (started by the supervisor).
+    Serve(learner_proc::node::ServeArgs),
     /// Print a model file's parameters and statistics.
     Inspect {
         /// Model file written by the learner.
@@ -50,5 +52,12 @@ fn main() -> anyhow::Result<()> {
     tracing_subscriber::fmt().with_env_filter(tracing_subscriber::EnvFilter::from_default_env()).init();
     match Cli::parse().command {
         Command::Inspect { model } => inspect(&model),
+        Command::Serve(a) => {
+            if let Err(e) = learner_proc::node::serve(&a) {
+                eprintln!("learner-proc: error: {e}");
+                std::process::exit(e.exit_code());
+            }
+            Ok(())
+        }
     }
 }

@@ -6,6 +6,7 @@
 pub mod clock;
 pub mod error;
 pub mod messages;
+pub mod node;
 pub mod run;
 pub mod transport;
 pub mod version;

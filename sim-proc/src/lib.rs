@@ -13,3 +13,5 @@ pub mod map;
 pub mod drive;
 /// Command-line subcommands (thin wrappers over the library).
 pub mod cli;
+/// The IPC node (`sim-proc serve`) of the supervised pipeline.
+pub mod node;

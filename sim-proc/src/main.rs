@@ -19,6 +19,8 @@ enum Command {
     Drive(sim_proc::cli::DriveArgs),
     /// Render the hood-camera frame at a segment's start (PNG).
     Render(sim_proc::render::RenderArgs),
+    /// Run as the pipeline's simulator node (started by the supervisor).
+    Serve(sim_proc::node::ServeArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -31,6 +33,12 @@ fn main() -> anyhow::Result<()> {
         Command::Map(a) => sim_proc::cli::run_map(a)?,
         Command::Drive(a) => sim_proc::cli::run_drive(a)?,
         Command::Render(a) => sim_proc::render::run_render(a)?,
+        Command::Serve(a) => {
+            if let Err(e) = sim_proc::node::serve(a) {
+                eprintln!("sim-proc: error: {e}");
+                std::process::exit(e.exit_code());
+            }
+        }
     }
     Ok(())
 }

@@ -8,3 +8,5 @@ pub mod feature_stats;
 pub mod gist;
 pub mod image_io;
 pub mod testimage;
+/// The IPC node (`vision-proc serve`) of the supervised pipeline.
+pub mod node;

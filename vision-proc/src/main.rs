@@ -20,6 +20,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run as the pipeline's vision node (started by the supervisor).
+    Serve(vision_proc::node::ServeArgs),
     /// Print the GIST descriptor of an image, one value per line.
     Gist {
         image: PathBuf,
@@ -48,6 +50,12 @@ fn main() -> Result<()> {
         None => GistParams::default(),
     };
     match cli.command {
+        Command::Serve(a) => {
+            if let Err(e) = vision_proc::node::serve(&a, &params) {
+                eprintln!("vision-proc: error: {e}");
+                std::process::exit(e.exit_code());
+            }
+        }
         Command::Gist { image, json } => {
             let g = gist_of(&params, &image, &mut None)?;
             if json {

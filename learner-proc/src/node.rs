@@ -1,0 +1,148 @@
+//! The learner-proc IPC node (`learner-proc serve`): for each features
+//! message it predicts, lets the strategy choose the control and the
+//! training decision, trains, and publishes the control (runtime.md).
+//! Commands: save / load / reset the model, freeze (test mode).
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use shm_schemas::clock::monotonic_ns;
+use shm_schemas::node::{wait, NodeError, NodeLink, Wake};
+use shm_schemas::{stamp, text, Command, CommandKind, Control, Features, Header, MessageKind, Services, Stage, StageState};
+
+use crate::learner::{Learner, LearnerConfig};
+use crate::model::QHebbModel;
+use crate::strategy::{DriverMode, StrategyConfig};
+
+/// `learner-proc serve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeArgs {
+    /// Exploration strategy (overrides the configuration's), e.g. autopilot, siphon:0.01,0.15.
+    #[arg(long)]
+    pub strategy: Option<String>,
+    /// Learner configuration (TOML).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Start from this saved model (e.g. the checkpoint of a previous incarnation).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Speak this schema version instead of the built one (tests of the schema check).
+    #[arg(long, hide = true)]
+    pub schema_version: Option<u32>,
+}
+
+fn err(e: impl std::error::Error + Send + Sync + 'static) -> NodeError {
+    NodeError::stage(Stage::Learner, e)
+}
+
+fn mode_code(m: DriverMode) -> u32 {
+    match m {
+        DriverMode::Autopilot => 0,
+        DriverMode::Model => 1,
+        DriverMode::Blend => 2,
+    }
+}
+
+fn load_config(args: &ServeArgs) -> Result<LearnerConfig, NodeError> {
+    let mut config = match &args.config {
+        Some(p) => {
+            let t = std::fs::read_to_string(p).map_err(err)?;
+            LearnerConfig::from_toml(&t).map_err(err)?
+        }
+        None => LearnerConfig::default(),
+    };
+    if let Some(s) = &args.strategy {
+        config.strategy = s.parse::<StrategyConfig>().map_err(err)?;
+    }
+    Ok(config)
+}
+
+fn build(config: &LearnerConfig, model: Option<&Path>) -> Result<Learner, NodeError> {
+    match model {
+        Some(p) => Learner::with_model(QHebbModel::load(p).map_err(err)?, config).map_err(err),
+        None => Learner::from_config(config).map_err(err),
+    }
+}
+
+/// Runs the node until a stop command or SIGINT/SIGTERM.
+pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
+    let config = load_config(args)?;
+    let mut learner = build(&config, args.model.as_deref())?;
+    let link = NodeLink::join(Stage::Learner, args.schema_version)?;
+    let features = link.endpoint.receiver::<Features>(&Services::FEATURES)?;
+    let controls = link.endpoint.sender::<Control>(&Services::CONTROL)?;
+    let ws = link.endpoint.waitset()?;
+    let attach = |l| ws.attach_notification(l).map_err(|e| err(std::io::Error::other(format!("waitset attach: {e:?}"))));
+    let _g = [attach(link.commands.listener())?, attach(features.listener())?];
+    link.report(StageState::Ready, "")?;
+    loop {
+        if wait(&ws, Duration::from_secs(1))? == Wake::Terminate {
+            break;
+        }
+        link.commands.drain_events();
+        while let Some(cmd) = link.next_command()? {
+            if NodeLink::is_stop(&cmd) {
+                let _ = link.report(StageState::Stopping, "");
+                return Ok(());
+            }
+            command(&mut learner, &config, &cmd)?;
+        }
+        features.drain_events();
+        while let Some(f) = features.receive()? {
+            let f = match f {
+                Ok(f) => f,
+                Err(r) => {
+                    link.refused("vision-proc", r)?;
+                    continue;
+                }
+            };
+            let received = monotonic_ns();
+            let out = match learner.step(&f.gist, f.info.autopilot) {
+                Ok(o) => o,
+                Err(e) => {
+                    // The learner refuses non-finite input itself; counted like a NaN message.
+                    tracing::warn!("learner-proc rejected frame {}: {e}", f.header.frame_id);
+                    let mut t = link.rejections.get();
+                    t.nan += 1;
+                    link.rejections.set(t);
+                    continue;
+                }
+            };
+            let mut header = Header::new(link.endpoint.version(), MessageKind::Control, link.endpoint.run().run_id, f.header.frame_id);
+            header.sim_time_ns = f.header.sim_time_ns;
+            header.stamps = f.header.stamps;
+            header.stamps[stamp::LEARNER_RECEIVED] = received;
+            let mut loan = controls.loan()?;
+            let msg = loan.msg();
+            *msg = Control {
+                header,
+                info: f.info,
+                applied: out.applied,
+                predicted: out.predicted.unwrap_or(0.0),
+                certainty: out.certainty,
+                has_prediction: out.predicted.is_some() as u32,
+                label: f.info.autopilot,
+                mode: mode_code(out.mode),
+                trained: out.trained as u32,
+            };
+            drop(f);
+            msg.header.stamps[stamp::CONTROL_PUBLISHED] = monotonic_ns();
+            loan.send()?;
+            link.count_processed();
+        }
+    }
+    let _ = link.report(StageState::Stopping, "");
+    Ok(())
+}
+
+fn command(learner: &mut Learner, config: &LearnerConfig, cmd: &Command) -> Result<(), NodeError> {
+    let path = PathBuf::from(text(&cmd.text));
+    match CommandKind::from_u32(cmd.kind) {
+        Some(CommandKind::SaveModel) => learner.model().save(&path).map_err(err)?,
+        Some(CommandKind::LoadModel) => *learner = build(config, Some(&path))?,
+        Some(CommandKind::ResetModel) => *learner = build(config, None)?,
+        Some(CommandKind::SetLearning) if cmd.value == 0 => learner.freeze(),
+        _ => {}
+    }
+    Ok(())
+}

@@ -1,0 +1,144 @@
+//! What every child process shares: its endpoint in the run, the command
+//! subscription, the status publication (ready, counters, fatal errors) and
+//! the handling of refused messages. Each process's `node.rs` adds its data
+//! ports and its work.
+
+use core::cell::Cell;
+use core::time::Duration;
+
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+
+use crate::error::{SchemaError, TransportError};
+use crate::messages::{set_text, Command, CommandKind, Message, Rejections, Stage, StageState, Status};
+use crate::run::{RunIdentity, Services};
+use crate::transport::{Endpoint, Receiver, Refused, Sender};
+
+/// Exit code of a child that refused a peer's schema version.
+pub const EXIT_SCHEMA_MISMATCH: i32 = 3;
+
+/// Why a node stops with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error("{stage}: {error}")]
+    SchemaMismatch { stage: Stage, error: SchemaError },
+    #[error("{stage}: {source}")]
+    Stage { stage: Stage, #[source] source: Box<dyn std::error::Error + Send + Sync>, },
+}
+
+impl NodeError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            NodeError::SchemaMismatch { .. } => EXIT_SCHEMA_MISMATCH,
+            _ => 1,
+        }
+    }
+
+    pub fn stage(stage: Stage, e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        NodeError::Stage { stage, source: Box::new(e) }
+    }
+}
+
+/// Result of waiting for work.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Wake {
+    /// Something may have arrived (or the timeout passed).
+    Work,
+    /// SIGINT/SIGTERM.
+    Terminate,
+}
+
+/// The control plane of a child.
+pub struct NodeLink {
+    pub stage: Stage,
+    pub commands: Receiver<Command>,
+    status: Sender<Status>,
+    /// Tallies; cells because the WaitSet holds a borrow of the ports.
+    pub rejections: Cell<Rejections>,
+    pub processed: Cell<u64>,
+    pub segments: u32,
+    // Last: ports before their node.
+    pub endpoint: Endpoint,
+}
+
+impl NodeLink {
+    /// Joins the run given by the supervisor's environment.
+    pub fn join(stage: Stage, version: Option<u32>) -> Result<Self, NodeError> {
+        let run = RunIdentity::from_env()?;
+        let version = version.unwrap_or(crate::SCHEMA_VERSION);
+        let endpoint = Endpoint::new(&run, &format!("{}-{}", stage.binary(), std::process::id()), version)?;
+        Ok(Self {
+            stage,
+            commands: endpoint.receiver(&Services::COMMAND)?,
+            status: endpoint.sender(&Services::STATUS)?,
+            rejections: Cell::new(Rejections::default()),
+            processed: Cell::new(0),
+            segments: 0,
+            endpoint,
+        })
+    }
+
+    /// Publishes a status.
+    pub fn report(&self, state: StageState, text: &str) -> Result<(), NodeError> {
+        let e = &self.endpoint;
+        let mut s = Status::new(e.version(), e.run().run_id, self.stage, state);
+        s.segments = self.segments;
+        s.processed = self.processed.get();
+        s.rejected_nan = self.rejections.get().nan;
+        s.rejected_header = self.rejections.get().header;
+        set_text(&mut s.text, text);
+        self.status.send_value(s)?;
+        Ok(())
+    }
+
+    /// A refused message: a foreign schema version is fatal (reported, then
+    /// the process exits with [`EXIT_SCHEMA_MISMATCH`]); NaN and the rest
+    /// are logged and counted, and the message is dropped.
+    pub fn refused<T: Message>(&self, from: &str, r: Refused<T>) -> Result<(), NodeError> {
+        let mut tally = self.rejections.get();
+        tally.count(&r.error);
+        self.rejections.set(tally);
+        if let SchemaError::VersionMismatch { .. } = r.error {
+            let text = format!("{} refused a message from {from}: {}", self.stage.binary(), r.error);
+            tracing::error!("{text}");
+            let _ = self.report(StageState::Failed, &text);
+            return Err(NodeError::SchemaMismatch { stage: self.stage, error: r.error });
+        }
+        tracing::warn!("{} rejected a message from {from}: {}", self.stage.binary(), r.error);
+        Ok(())
+    }
+
+    /// The next command for this stage (`None` when there is none).
+    pub fn next_command(&self) -> Result<Option<Command>, NodeError> {
+        while let Some(c) = self.commands.receive()? {
+            match c {
+                Ok(c) if c.is_for(self.stage) => return Ok(Some(*c.payload())),
+                Ok(_) => {}
+                Err(r) => self.refused("supervisor", r)?,
+            }
+        }
+        Ok(None)
+    }
+
+    /// Counts one processed message.
+    pub fn count_processed(&self) {
+        self.processed.set(self.processed.get() + 1);
+    }
+
+    /// Whether `c` asks this node to exit.
+    pub fn is_stop(c: &Command) -> bool {
+        c.kind == CommandKind::Stop as u32
+    }
+}
+
+/// Sleeps in `ws` until an attachment fires or `timeout` passes.
+pub fn wait(ws: &WaitSet<ipc::Service>, timeout: Duration) -> Result<Wake, NodeError> {
+    match ws.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
+        Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => Ok(Wake::Terminate),
+        Ok(_) => Ok(Wake::Work),
+        Err(e) => Err(TransportError::Iceoryx { what: "waitset".into(), detail: format!("{e:?}") }.into()),
+    }
+}

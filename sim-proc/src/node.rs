@@ -1,0 +1,141 @@
+//! The sim-proc IPC node (`sim-proc serve`): on each step command from the
+//! supervisor it applies the control, steps the world, renders the hood
+//! camera straight into a loaned shared-memory frame and publishes it
+//! (runtime.md). Sleeps in a WaitSet between commands.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use shm_schemas::clock::monotonic_ns;
+use shm_schemas::node::{wait, NodeError, NodeLink, Wake};
+use shm_schemas::{
+    event, source, stamp, CameraFrame, Command, CommandKind, FrameInfo, Header, MessageKind, Services, Stage,
+    StageState, VehicleState, FRAME_HEIGHT, FRAME_WIDTH,
+};
+
+use crate::render::{Renderer, VehiclePose, Weather};
+use crate::town::Town;
+use crate::world::{Event, World, WorldConfig};
+
+/// `sim-proc serve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeArgs {
+    /// Town spec (e.g. town1).
+    #[arg(long, default_value = "town1")]
+    pub town: String,
+    /// Speak this schema version instead of the built one (tests of the schema check).
+    #[arg(long, hide = true)]
+    pub schema_version: Option<u32>,
+}
+
+fn err(e: impl std::error::Error + Send + Sync + 'static) -> NodeError {
+    NodeError::stage(Stage::Sim, e)
+}
+
+fn event_bits(events: &[Event]) -> u32 {
+    events.iter().fold(0, |b, e| {
+        b | match e {
+            Event::Completed => event::COMPLETED,
+            Event::Collision { .. } => event::COLLISION,
+            Event::OffRoad { .. } => event::OFF_ROAD,
+            Event::Timeout => event::TIMEOUT,
+        }
+    })
+}
+
+/// Runs the node until a stop command or SIGINT/SIGTERM.
+pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
+    let mut link = NodeLink::join(Stage::Sim, args.schema_version)?;
+    let frames = link.endpoint.sender::<CameraFrame>(&Services::FRAME)?;
+    let town = Arc::new(Town::from_spec(&args.town).map_err(err)?);
+    let mut renderer = Renderer::new(FRAME_WIDTH as u32, FRAME_HEIGHT as u32, &town).map_err(err)?;
+    let config = WorldConfig::default();
+    link.segments = town.segments.len() as u32;
+    let ws = link.endpoint.waitset()?;
+    let _guard = ws
+        .attach_notification(link.commands.listener())
+        .map_err(|e| err(std::io::Error::other(format!("waitset attach: {e:?}"))))?;
+    link.report(StageState::Ready, "")?;
+    let mut world: Option<World> = None;
+    let mut last_events = 0u32;
+    loop {
+        if wait(&ws, Duration::from_secs(1))? == Wake::Terminate {
+            break;
+        }
+        link.commands.drain_events();
+        while let Some(cmd) = link.next_command()? {
+            if NodeLink::is_stop(&cmd) {
+                let _ = link.report(StageState::Stopping, "");
+                return Ok(());
+            }
+            if cmd.kind != CommandKind::Step as u32 {
+                continue;
+            }
+            let received = monotonic_ns();
+            let mut info = FrameInfo::default();
+            let same = world.as_ref().is_some_and(|w| w.segment_index() == cmd.segment as usize);
+            if !same || cmd.apply == 0 {
+                world = Some(World::with_shared_town(Arc::clone(&town), cmd.segment as usize, &config).map_err(err)?);
+                info.events |= event::SEGMENT_START;
+                last_events = 0;
+            }
+            let w = world.as_mut().expect("world was just created");
+            if info.events & event::SEGMENT_START == 0 {
+                if w.is_done() {
+                    // Repeat the end of the segment until the supervisor moves on.
+                    info.events = last_events;
+                } else {
+                    let steer = if cmd.control_source == source::FALLBACK_AUTOPILOT { w.autopilot_steer() } else { cmd.control };
+                    let out = w.step(steer).map_err(err)?;
+                    info.applied = steer;
+                    info.applied_source = cmd.control_source;
+                    info.events = event_bits(&out.events);
+                    last_events = info.events;
+                }
+            }
+            publish(&frames, &link, &mut renderer, w, &cmd, info, received)?;
+            link.count_processed();
+        }
+    }
+    let _ = link.report(StageState::Stopping, "");
+    Ok(())
+}
+
+/// Renders the world's state into a loaned frame and sends it.
+fn publish(
+    frames: &shm_schemas::Sender<CameraFrame>,
+    link: &NodeLink,
+    renderer: &mut Renderer,
+    w: &World,
+    cmd: &Command,
+    mut info: FrameInfo,
+    received: u64,
+) -> Result<(), NodeError> {
+    let s = w.state();
+    info.state = VehicleState {
+        x: s.pose.x,
+        y: s.pose.y,
+        heading: s.pose.yaw,
+        speed: s.speed,
+        lateral_offset: s.route_distance,
+        progress: s.progress,
+    };
+    info.autopilot = w.autopilot_steer();
+    info.segment = w.segment_index() as u32;
+    info.weather = 0;
+    let mut loan = frames.loan()?;
+    let msg = loan.msg();
+    let mut header = Header::new(link.endpoint.version(), MessageKind::Frame, link.endpoint.run().run_id, cmd.header.frame_id);
+    header.sim_time_ns = (s.time * 1e9) as u64;
+    header.stamps = cmd.header.stamps;
+    header.stamps[stamp::SIM_RECEIVED] = received;
+    msg.header = header;
+    msg.info = info;
+    msg.width = FRAME_WIDTH as u32;
+    msg.height = FRAME_HEIGHT as u32;
+    let pose = VehiclePose::new(f64::from(s.pose.x), f64::from(s.pose.y), f64::from(s.pose.yaw));
+    renderer.render(&pose, Weather::Clear, &mut msg.pixels).map_err(err)?;
+    msg.header.stamps[stamp::FRAME_PUBLISHED] = monotonic_ns();
+    loan.send()?;
+    Ok(())
+}

@@ -1,0 +1,91 @@
+//! The vision-proc IPC node (`vision-proc serve`): for each camera frame in
+//! shared memory it computes the GIST descriptor and its channel coding
+//! directly into a loaned features message and publishes it (runtime.md).
+
+use std::time::Duration;
+
+use shm_schemas::clock::monotonic_ns;
+use shm_schemas::node::{wait, NodeError, NodeLink, Wake};
+use shm_schemas::{stamp, CameraFrame, Features, Header, MessageKind, Services, Stage, StageState, FRAME_HEIGHT, FRAME_WIDTH};
+
+use crate::channel::ChannelCoder;
+use crate::gist::{Gist, GistParams};
+
+/// `vision-proc serve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeArgs {
+    /// Channels per feature of the coding carried in the features message.
+    #[arg(long, default_value_t = 7)]
+    pub channels: usize,
+    /// Coding range of the features.
+    #[arg(long, default_value_t = 0.0)]
+    pub feature_lo: f32,
+    #[arg(long, default_value_t = 1.0)]
+    pub feature_hi: f32,
+    /// Speak this schema version instead of the built one (tests of the schema check).
+    #[arg(long, hide = true)]
+    pub schema_version: Option<u32>,
+}
+
+fn err(e: impl std::error::Error + Send + Sync + 'static) -> NodeError {
+    NodeError::stage(Stage::Vision, e)
+}
+
+/// Runs the node until a stop command or SIGINT/SIGTERM.
+pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
+    let link = NodeLink::join(Stage::Vision, args.schema_version)?;
+    let frames = link.endpoint.receiver::<CameraFrame>(&Services::FRAME)?;
+    let features = link.endpoint.sender::<Features>(&Services::FEATURES)?;
+    let mut gist = Gist::new(params, FRAME_HEIGHT, FRAME_WIDTH).map_err(err)?;
+    let coder = ChannelCoder::new(args.channels, args.feature_lo, args.feature_hi).map_err(err)?;
+    let ws = link.endpoint.waitset()?;
+    let attach = |l| ws.attach_notification(l).map_err(|e| err(std::io::Error::other(format!("waitset attach: {e:?}"))));
+    let _g = [attach(link.commands.listener())?, attach(frames.listener())?];
+    link.report(StageState::Ready, "")?;
+    loop {
+        if wait(&ws, Duration::from_secs(1))? == Wake::Terminate {
+            break;
+        }
+        link.commands.drain_events();
+        while let Some(cmd) = link.next_command()? {
+            if NodeLink::is_stop(&cmd) {
+                let _ = link.report(StageState::Stopping, "");
+                return Ok(());
+            }
+        }
+        frames.drain_events();
+        while let Some(frame) = frames.receive()? {
+            let frame = match frame {
+                Ok(f) => f,
+                Err(r) => {
+                    link.refused("sim-proc", r)?;
+                    continue;
+                }
+            };
+            let received = monotonic_ns();
+            let mut loan = features.loan()?;
+            let msg = loan.msg();
+            let mut header = Header::new(link.endpoint.version(), MessageKind::Features, link.endpoint.run().run_id, frame.header.frame_id);
+            header.sim_time_ns = frame.header.sim_time_ns;
+            header.stamps = frame.header.stamps;
+            header.stamps[stamp::VISION_RECEIVED] = received;
+            msg.header = header;
+            msg.info = frame.info;
+            msg.channels = args.channels as u32;
+            msg.lo = args.feature_lo;
+            msg.hi = args.feature_hi;
+            gist.compute_rgb(&frame.pixels, &mut msg.gist).map_err(err)?;
+            for i in 0..msg.gist.len() {
+                let s = coder.encode(msg.gist[i]);
+                msg.first[i] = s.first;
+                msg.values[i] = s.values;
+            }
+            drop(frame);
+            msg.header.stamps[stamp::FEATURES_PUBLISHED] = monotonic_ns();
+            loan.send()?;
+            link.count_processed();
+        }
+    }
+    let _ = link.report(StageState::Stopping, "");
+    Ok(())
+}

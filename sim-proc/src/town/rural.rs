@@ -69,7 +69,9 @@ pub fn generate(name: &str, p: &RuralParams, seed: u64) -> Result<Town, String> 
         let mut found = None;
         for _attempt in 0..200 {
             let pts = winding_road(&mut rng, [0.0, y0], p.road_length, (min_r, p.radius.1.max(min_r + 10.0)));
-            if self_clear(&pts, 2.0 * half + 6.0) {
+            let in_band = pts.iter().all(|q| (q[1] - y0).abs() <= 1.5 * BAND_HALF);
+            let apart = roads.iter().all(|r| far_from(&pts, &r.centerline, half + r.paved_half_width() + 15.0));
+            if in_band && apart && self_clear(&pts, 2.0 * half + 6.0) {
                 found = Some(pts);
                 break;
             }
@@ -96,8 +98,9 @@ pub fn generate(name: &str, p: &RuralParams, seed: u64) -> Result<Town, String> 
 /// the heading within ±100° of east and the road within its band.
 fn winding_road(rng: &mut ChaCha8Rng, start: [f32; 2], length: f32, radius: (f32, f32)) -> Vec<[f32; 2]> {
     let mut t = Turtle::new(start, 0.0, 1.0);
-    t.straight(30.0);
-    let mut travelled = 30.0;
+    // A long first straight guarantees the town a straight segment.
+    t.straight(80.0);
+    let mut travelled = 80.0;
     let max_heading = 100f32.to_radians();
     while travelled < length {
         let choice = rng.random_range(0..10);
@@ -147,6 +150,11 @@ fn winding_road(rng: &mut ChaCha8Rng, start: [f32; 2], length: f32, radius: (f32
     }
     t.straight(30.0);
     t.points
+}
+
+/// Whether every point of `a` is at least `min_dist` from every point of `b`.
+fn far_from(a: &[[f32; 2]], b: &[[f32; 2]], min_dist: f32) -> bool {
+    a.iter().step_by(3).all(|p| b.iter().step_by(3).all(|q| dist(*p, *q) >= min_dist))
 }
 
 /// Whether no two parts of the road that are far apart along it come

@@ -24,7 +24,7 @@ pub(crate) struct SegmentTargets {
 
 impl SegmentTargets {
     pub fn urban() -> Self {
-        Self { count: 10, lead: 22.0, end_margin: 4.0, straight_len: 50.0, max_len: 120.0 }
+        Self { count: 10, lead: 22.0, end_margin: 4.0, straight_len: 40.0, max_len: 130.0 }
     }
 
     pub fn rural() -> Self {
@@ -121,7 +121,7 @@ fn candidates_on(road: &Road, lane: u8, forward: bool, t: &SegmentTargets, out: 
     // Straights: gaps between turning regions.
     let mut gap_start = lo;
     for &(a, b) in regions.iter().chain(std::iter::once(&(hi, hi))) {
-        if a - gap_start >= t.straight_len + 10.0 {
+        if a - gap_start >= t.straight_len + 8.0 {
             let s0 = gap_start + 5.0;
             out.push(Candidate { road: road.id, lane, forward, s0, s1: s0 + t.straight_len, kind: SegmentKind::Straight });
         }
@@ -169,6 +169,11 @@ pub(crate) fn pick_segments(roads: &[Road], t: &SegmentTargets, rng: &mut ChaCha
         }
         if !progressed {
             break;
+        }
+    }
+    for kind in [SegmentKind::Left, SegmentKind::Right, SegmentKind::Straight] {
+        if !chosen.iter().any(|c| c.kind == kind) {
+            return Err(format!("no {} segment found", kind.name()));
         }
     }
     if chosen.len() < 8 {

@@ -43,7 +43,7 @@ impl UrbanParams {
         Self {
             cols: rng.random_range(3..=5),
             rows: rng.random_range(3..=4),
-            spacing: (rng.random_range(60.0..70.0), rng.random_range(75.0..100.0)),
+            spacing: (rng.random_range(75.0..80.0), rng.random_range(85.0..105.0)),
             remove_prob: rng.random_range(0.0..0.4),
             ..Self::base()
         }

@@ -26,6 +26,9 @@ pub struct ServeArgs {
     /// Start from this saved model (e.g. the checkpoint of a previous incarnation).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Test mode from the start: the model drives (`u = p`) and nothing is trained.
+    #[arg(long)]
+    pub frozen: bool,
     /// Speak this schema version instead of the built one (tests of the schema check).
     #[arg(long, hide = true)]
     pub schema_version: Option<u32>,
@@ -68,6 +71,9 @@ fn build(config: &LearnerConfig, model: Option<&Path>) -> Result<Learner, NodeEr
 pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     let config = load_config(args)?;
     let mut learner = build(&config, args.model.as_deref())?;
+    if args.frozen {
+        learner.freeze();
+    }
     let link = NodeLink::join(Stage::Learner, args.schema_version)?;
     let features = link.endpoint.receiver::<Features>(&Services::FEATURES)?;
     let controls = link.endpoint.sender::<Control>(&Services::CONTROL)?;

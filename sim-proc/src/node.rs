@@ -23,6 +23,9 @@ pub struct ServeArgs {
     /// Town spec (e.g. town1).
     #[arg(long, default_value = "town1")]
     pub town: String,
+    /// Weather preset of the rendered frames.
+    #[arg(long, default_value = "clear")]
+    pub weather: Weather,
     /// Speak this schema version instead of the built one (tests of the schema check).
     #[arg(long, hide = true)]
     pub schema_version: Option<u32>,
@@ -93,7 +96,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
                     last_events = info.events;
                 }
             }
-            publish(&frames, &link, &mut renderer, w, &cmd, info, received)?;
+            publish(&frames, &link, (&mut renderer, args.weather), w, &cmd, info, received)?;
             link.count_processed();
         }
     }
@@ -105,7 +108,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
 fn publish(
     frames: &shm_schemas::Sender<CameraFrame>,
     link: &NodeLink,
-    renderer: &mut Renderer,
+    (renderer, weather): (&mut Renderer, Weather),
     w: &World,
     cmd: &Command,
     mut info: FrameInfo,
@@ -122,7 +125,7 @@ fn publish(
     };
     info.autopilot = w.autopilot_steer();
     info.segment = w.segment_index() as u32;
-    info.weather = 0;
+    info.weather = weather as u32;
     let mut loan = frames.loan()?;
     let msg = loan.msg();
     let mut header = Header::new(link.endpoint.version(), MessageKind::Frame, link.endpoint.run().run_id, cmd.header.frame_id);
@@ -134,7 +137,7 @@ fn publish(
     msg.width = FRAME_WIDTH as u32;
     msg.height = FRAME_HEIGHT as u32;
     let pose = VehiclePose::new(f64::from(s.pose.x), f64::from(s.pose.y), f64::from(s.pose.yaw));
-    renderer.render(&pose, Weather::Clear, &mut msg.pixels).map_err(err)?;
+    renderer.render(&pose, weather, &mut msg.pixels).map_err(err)?;
     msg.header.stamps[stamp::FRAME_PUBLISHED] = monotonic_ns();
     loan.send()?;
     Ok(())

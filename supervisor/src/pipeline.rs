@@ -160,11 +160,11 @@ impl Pipeline {
                 Stage::Sim => vec!["--town".to_string(), spec.town.clone()],
                 Stage::Vision => vec![],
                 Stage::Learner => {
-                    let mut a = vec!["--strategy".to_string(), spec.strategy.clone()];
-                    if let Some(c) = &spec.learner_config {
-                        a.extend(["--config".to_string(), c.display().to_string()]);
+                    // A learner configuration carries its own strategy.
+                    match &spec.learner_config {
+                        Some(c) => vec!["--config".to_string(), c.display().to_string()],
+                        None => vec!["--strategy".to_string(), spec.strategy.clone()],
                     }
-                    a
                 }
             };
             args.extend(spec.child_args.get(&stage).cloned().unwrap_or_default());

@@ -1,12 +1,14 @@
 //! GIST speed: the fast path (1 and 2 threads) against the straightforward
-//! reference in the same process, plus channel coding of 2048 features.
-//! `cargo bench -p vision-proc --bench gist`. Set `GIST_SWEEP=1` to also
-//! print accuracy and time for a grid of fast-path options.
+//! implementation (f32, precomputed filters and plans, one full-size inverse
+//! 2-D FFT per filter) in the same process, plus channel coding of 2048
+//! features. `cargo bench -p vision-proc --bench gist`. `GIST_SWEEP=1` also
+//! prints accuracy and time for a grid of fast-path options.
 
 use std::hint::black_box;
 use std::time::Instant;
 use vision_proc::channel::{ChannelCoder, SparseChannels};
-use vision_proc::gist::{reference, FastOptions, Gist, GistParams};
+use vision_proc::gist::straightforward::Straightforward;
+use vision_proc::gist::{reference, FastOptions, Gist, GistParams, PhaseTimes};
 use vision_proc::testimage;
 
 const ROWS: usize = 350;
@@ -34,27 +36,47 @@ fn rel_l2(a: &[f32], b: &[f32]) -> f64 {
     (num / den).sqrt()
 }
 
+fn ms(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
 fn main() {
     let params = GistParams::default();
     let frame = testimage::road_scene(ROWS, COLS, 0.3, 7);
     let mut out = vec![0f32; params.n_features()];
-
-    let t_ref = time(1, 5, || {
-        black_box(reference::gist(&params, &frame, ROWS, COLS).ok());
-    });
     let want = reference::gist(&params, &frame, ROWS, COLS).expect("reference");
-    println!("reference (one full inverse FFT per filter, f64): {:8.3} ms", t_ref * 1e3);
+
+    let mut plain = Straightforward::new(&params, ROWS, COLS).expect("plan");
+    let t_base = time(2, 15, || {
+        plain.compute_rgb(black_box(&frame), &mut out).ok();
+    });
+    println!(
+        "straightforward (f32, 1 fwd + 32 full inverse 2-D FFTs):  {:8.3} ms   rel L2 {:.2e}",
+        t_base * 1e3,
+        rel_l2(&out, &want)
+    );
 
     for threads in [1, 2] {
         let mut gist = Gist::new(&params, ROWS, COLS).expect("plan").with_threads(threads);
+        let mut phases = Vec::new();
         let t = time(20, 200, || {
             gist.compute_rgb(black_box(&frame), &mut out).ok();
+            phases.push(gist.last_phase_times());
         });
+        phases.sort_by(|a: &PhaseTimes, b| (a.grey + a.prefilter + a.forward + a.filters).cmp(&(b.grey + b.prefilter + b.forward + b.filters)));
+        let p = phases[phases.len() / 2];
         let err = rel_l2(&out, &want);
         println!(
-            "fast, {threads} thread(s):                          {:8.3} ms   x{:.1} vs reference   rel L2 {err:.2e}",
+            "fast, {threads} thread(s):                                     {:8.3} ms   x{:.1} vs straightforward   rel L2 {err:.2e}",
             t * 1e3,
-            t_ref / t
+            t_base / t
+        );
+        println!(
+            "  phases (median frame): grey {:.3}  prefilter {:.3}  forward {:.3}  filters {:.3} ms",
+            ms(p.grey),
+            ms(p.prefilter),
+            ms(p.forward),
+            ms(p.filters)
         );
     }
 
@@ -65,22 +87,31 @@ fn main() {
             *c = coder.encode(v);
         }
     });
-    println!("channel coding of {} features (K = 7):       {:8.4} ms   target 0.1 ms", out.len(), t * 1e3);
+    println!("channel coding of {} features (K = 7):                  {:8.4} ms   target 0.1 ms", out.len(), t * 1e3);
 
     if std::env::var_os("GIST_SWEEP").is_some() {
         let noise = testimage::noise(ROWS, COLS, 3);
         let want_noise = reference::gist(&params, &noise, ROWS, COLS).expect("reference");
-        for eps in [1e-3, 1e-4, 1e-5, 1e-6] {
-            for oversample in [1.5, 2.0, 2.5, 3.0, 4.0, f64::INFINITY] {
-                let opts = FastOptions { gain_eps: eps, oversample };
-                let mut gist = Gist::with_options(&params, ROWS, COLS, opts).expect("plan");
-                let t = time(5, 30, || {
-                    gist.compute_rgb(&frame, &mut out).ok();
-                });
-                let e_road = rel_l2(&out, &want);
-                gist.compute_rgb(&noise, &mut out).ok();
-                let e_noise = rel_l2(&out, &want_noise);
-                println!("sweep eps {eps:.0e} oversample {oversample:4}: {:7.3} ms  road {e_road:.2e}  noise {e_noise:.2e}", t * 1e3);
+        let road2 = testimage::road_scene(ROWS, COLS, -0.6, 11);
+        let want_road2 = reference::gist(&params, &road2, ROWS, COLS).expect("reference");
+        for gain_eps in [1e-4] {
+            for band_eps in [1e-2, 1e-3] {
+                for oversample in [1.5, 2.0, 2.5, 3.0] {
+                    let opts = FastOptions { gain_eps, band_eps, oversample };
+                    let mut gist = Gist::with_options(&params, ROWS, COLS, opts).expect("plan");
+                    let t = time(3, 15, || {
+                        gist.compute_rgb(&frame, &mut out).ok();
+                    });
+                    let e_road = rel_l2(&out, &want);
+                    gist.compute_rgb(&road2, &mut out).ok();
+                    let e_road2 = rel_l2(&out, &want_road2);
+                    gist.compute_rgb(&noise, &mut out).ok();
+                    let e_noise = rel_l2(&out, &want_noise);
+                    println!(
+                        "sweep gain {gain_eps:.0e} band {band_eps:.0e} oversample {oversample:4}: {:7.3} ms  road {e_road:.2e}  road2 {e_road2:.2e}  noise {e_noise:.2e}",
+                        t * 1e3
+                    );
+                }
             }
         }
     }

@@ -2,7 +2,9 @@
 //! `shared/data/gist-reference/` (every `NAME.png` with its `NAME.gist.txt`).
 
 use std::path::PathBuf;
+use vision_proc::gist::straightforward::Straightforward;
 use vision_proc::gist::{reference, Gist, GistParams};
+use vision_proc::testimage;
 use vision_proc::image_io::load_rgb;
 
 fn reference_dir() -> PathBuf {
@@ -64,5 +66,41 @@ fn fast_implementation_matches_vectors_and_reference() {
             eprintln!("fast ({threads} thread) {name}: rel L2 vs vector {err:.3e}");
             assert!(err <= 1e-3, "{name}: relative L2 error {err:.3e} > 1e-3");
         }
+    }
+}
+
+#[test]
+fn straightforward_implementation_matches_vectors() {
+    for (name, path, want) in cases() {
+        let frame = load_rgb(&path).expect("load");
+        let params = GistParams::default();
+        let mut plain = Straightforward::new(&params, frame.rows, frame.cols).expect("plan");
+        let mut out = vec![0f32; params.n_features()];
+        plain.compute_rgb(&frame.data, &mut out).expect("gist");
+        let err = rel_l2(&out, &want);
+        eprintln!("straightforward {name}: rel L2 vs vector {err:.3e}");
+        assert!(err <= 1e-3, "{name}: relative L2 error {err:.3e} > 1e-3");
+    }
+}
+
+/// Synthetic road frames (curves both ways) and noise: fast path against
+/// the f64 reference implementation.
+#[test]
+fn fast_implementation_matches_reference_on_synthetic_frames() {
+    let params = GistParams::default();
+    let (rows, cols) = (350, 500);
+    let frames = [
+        ("road +0.3", testimage::road_scene(rows, cols, 0.3, 7)),
+        ("road -0.6", testimage::road_scene(rows, cols, -0.6, 11)),
+        ("noise", testimage::noise(rows, cols, 3)),
+    ];
+    let mut gist = Gist::new(&params, rows, cols).expect("plan").with_threads(2);
+    let mut out = vec![0f32; params.n_features()];
+    for (name, frame) in frames {
+        let want: Vec<f64> = reference::gist(&params, &frame, rows, cols).expect("gist").iter().map(|&v| v as f64).collect();
+        gist.compute_rgb(&frame, &mut out).expect("gist");
+        let err = rel_l2(&out, &want);
+        eprintln!("fast {name}: rel L2 vs reference {err:.3e}");
+        assert!(err <= 1e-3, "{name}: relative L2 error {err:.3e} > 1e-3");
     }
 }

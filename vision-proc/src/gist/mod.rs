@@ -6,11 +6,14 @@
 //! inverse FFT per filter), kept as the accuracy and speed baseline.
 
 mod fast;
+mod filters;
 mod prefilter;
 pub mod reference;
 pub(crate) mod spec;
+pub mod straightforward;
+mod workers;
 
-pub use fast::{FastOptions, Gist};
+pub use fast::{FastOptions, Gist, PhaseTimes};
 pub use spec::smooth;
 
 use serde::{Deserialize, Serialize};

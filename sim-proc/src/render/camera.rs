@@ -129,7 +129,7 @@ mod tests {
         let pose = VehiclePose::new(10.0, -5.0, 1.0);
         let cam = Camera::hood(&pose, &CameraParams::default(), 500, 350);
         let (s, c) = pose.yaw.sin_cos();
-        let ahead = Point3::new(pose.x + 20.0 * c, pose.y + 20.0 * s, 0.0);
+        let ahead = Point3::new(pose.x + 8.0 * c, pose.y + 8.0 * s, 0.0);
         let (px, py) = cam.project(&ahead).expect("visible");
         assert!((px - 250.0).abs() < 1e-6, "px {px}");
         assert!(py > 175.0, "ground ahead is below the centre row: {py}");

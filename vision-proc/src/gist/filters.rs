@@ -34,7 +34,7 @@ pub struct FastOptions {
 
 impl Default for FastOptions {
     fn default() -> Self {
-        Self { gain_eps: 1e-4, band_eps: 1e-2, oversample: 3.0 }
+        Self { gain_eps: 1e-4, band_eps: 1e-2, oversample: 3.5 }
     }
 }
 

@@ -1,11 +1,15 @@
 //! The qHebb model: linkage matrix, prediction (both rules) and the update.
 //!
-//! Layout: the linkage matrix `C` (K_out x inputs) is stored column-major as
-//! `C = scale * M`, so that the forgetting part of an update (every entry
-//! times `(1 - gamma)^(1/q)`) is one multiplication of `scale`; only the
-//! non-zeros of `D = C(a) x^T` touch `M`. For the coherence rule each column
-//! also keeps `w_j = coh_j^kappa * n_j`, which a global scale does not change,
-//! refreshed only for the columns an update touches. See docs/learning-impl.md.
+//! Layout: the linkage matrix `C` (K_out x inputs) is stored column-major by
+//! its q-th powers, `C^q = scale * P`. The update `C^q <- (1 - gamma) C^q +
+//! gamma D^q` is then linear: the forgetting part is one multiplication of
+//! `scale`, and only the non-zeros of `D = C(a) x^T` touch `P`, each with one
+//! multiply-add. Roots are taken only for the entries an update changes:
+//! `R = P^(1/q)` (so `C = scale^(1/q) R`) is kept entry by entry, and for the
+//! coherence rule each column also keeps `w_j = coh_j^kappa * n_j` (computed
+//! from `R`, a global scale does not change it), refreshed only for the
+//! columns an update touches. `R` and `w` are pure functions of `P`, so a
+//! loaded model matches the saved one bit for bit. See docs/learning-impl.md.
 
 use vision_proc::channel::{ChannelCoder, Decoded, SparseChannels};
 
@@ -13,7 +17,7 @@ use crate::error::LearnError;
 use crate::params::{ModelParams, ParamError, PredictionRule};
 use crate::power::{Power, Root};
 
-/// Below this `scale`, `M` is multiplied by `scale` and `scale` reset to 1,
+/// Below this `scale`, `P` is multiplied by `scale` and `scale` reset to 1,
 /// long before `scale` or `1 / scale` leave f64's range.
 pub const DEFAULT_RENORM_BELOW: f64 = 1e-30;
 
@@ -57,17 +61,32 @@ pub struct MatrixStats {
 pub struct QHebbModel {
     params: ModelParams,
     out_coder: ChannelCoder,
-    /// `M`, column-major (column j at `j * K .. j * K + K`); `C = scale * M`.
-    m: Vec<f64>,
+    /// `P`, column-major (column j at `j * K .. j * K + K`); `C^q = scale * P`.
+    p: Vec<f64>,
     scale: f64,
-    /// Coherence rule only: `w_j = coh_j^kappa / mass_j * M[:, j]`, column-major.
+    /// `R = P^(1/q)` entry by entry, column-major: `C = root_scale * R`.
+    r: Vec<f64>,
+    /// `scale^(1/q)`.
+    root_scale: f64,
+    /// Coherence rule only: `w_j = coh_j^kappa / mass_j * R[:, j]`, column-major.
     weighted: Vec<f64>,
     counters: ModelCounters,
-    decay: f64,
     pow_q: Power,
     root_q: Root,
     pow_kappa: Power,
     renorm_below: f64,
+    touched: Scratch,
+}
+
+/// Work buffer of the update (the touched entries' new `P`, then their
+/// roots). Not part of the model's value: equal whatever it holds.
+#[derive(Debug, Clone, Default)]
+struct Scratch(Vec<f64>);
+
+impl PartialEq for Scratch {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl QHebbModel {
@@ -84,36 +103,38 @@ impl QHebbModel {
         Ok(Self {
             params,
             out_coder,
-            m: vec![0.0; entries],
+            p: vec![0.0; entries],
             scale: 1.0,
+            r: vec![0.0; entries],
+            root_scale: 1.0,
             weighted,
             counters: ModelCounters::default(),
-            decay: (1.0 - params.gamma).powf(1.0 / params.q),
             pow_q: Power::new(params.q),
             root_q: Root::new(params.q),
             pow_kappa: Power::new(kappa),
             renorm_below: DEFAULT_RENORM_BELOW,
+            touched: Scratch(vec![0.0; 9 * params.features]),
         })
     }
 
-    /// Rebuilds a model from persisted parts (`m.len()` checked by the caller).
+    /// Rebuilds a model from persisted parts (`p.len()` checked by the caller).
     pub(crate) fn from_parts(
         params: ModelParams,
-        m: Vec<f64>,
+        p: Vec<f64>,
         scale: f64,
         counters: ModelCounters,
     ) -> Result<Self, ParamError> {
         let mut model = Self::new(params)?;
-        model.m = m;
+        model.p = p;
         model.scale = scale;
         model.counters = counters;
-        model.refresh_all_columns();
+        model.rebuild_derived();
         Ok(model)
     }
 
-    /// Raw storage for persistence: `(M, scale)`.
+    /// Raw storage for persistence: `(P, scale)` with `C^q = scale * P`.
     pub(crate) fn raw(&self) -> (&[f64], f64) {
-        (&self.m, self.scale)
+        (&self.p, self.scale)
     }
 
     /// Test hook: renormalise whenever `scale` drops below `threshold`.
@@ -138,7 +159,7 @@ impl QHebbModel {
 
     /// Entry `C[k, j]`.
     pub fn entry(&self, k: usize, j: usize) -> f64 {
-        self.scale * self.m[j * self.params.k_out + k]
+        self.root_scale * self.r[j * self.params.k_out + k]
     }
 
     /// `C` as a dense row-major `K x inputs` matrix (for tests and tools).
@@ -158,7 +179,7 @@ impl QHebbModel {
     pub(crate) fn prediction_matrix(&self) -> (&[f64], f64) {
         match self.params.prediction {
             PredictionRule::Coherence { .. } => (&self.weighted, 1.0),
-            PredictionRule::Plain => (&self.m, self.scale),
+            PredictionRule::Plain => (&self.r, self.root_scale),
         }
     }
 
@@ -166,17 +187,17 @@ impl QHebbModel {
         let k_out = self.params.k_out;
         let mut s = MatrixStats {
             nonzeros: 0,
-            entries: self.m.len(),
+            entries: self.r.len(),
             min_nonzero: 0.0,
             max: 0.0,
             columns_used: 0,
         };
         let mut min = f64::INFINITY;
-        for col in self.m.chunks_exact(k_out) {
+        for col in self.r.chunks_exact(k_out) {
             let mut used = false;
             for &v in col {
                 if v > 0.0 {
-                    let c = v * self.scale;
+                    let c = v * self.root_scale;
                     s.nonzeros += 1;
                     min = min.min(c);
                     s.max = s.max.max(c);
@@ -322,63 +343,85 @@ impl QHebbModel {
         self.counters.frames_seen += 1;
     }
 
-    /// The qHebb step `C <- ((1 - gamma) C^q + gamma D^q)^(1/q)`, O(nnz(D)).
+    /// The qHebb step `C <- ((1 - gamma) C^q + gamma D^q)^(1/q)`, O(nnz(D)):
+    /// `C^q = scale * P` turns it into `scale *= 1 - gamma` and
+    /// `P += gamma / scale * D^q` on the 3 x 3 entries per feature of `D`;
+    /// then the roots of those entries and the touched columns' cache.
     fn update_unchecked(&mut self, x: &[SparseChannels], label: f32) {
         let (k_out, k_in) = (self.params.k_out, self.params.k_in);
         let gamma = self.params.gamma;
         let y = self.out_coder.encode(label);
-        let yq = y.values.map(|v| self.pow_q.apply(f64::from(v)));
         let y0 = y.first as usize;
         if gamma >= 1.0 {
             // Everything is forgotten: C = D. O(size), only for gamma = 1.
-            self.m.fill(0.0);
+            self.p.fill(0.0);
+            self.r.fill(0.0);
             self.weighted.fill(0.0);
             self.scale = 1.0;
         }
-        let old = self.scale;
-        let new = if gamma >= 1.0 { 1.0 } else { old * self.decay };
-        let keep = 1.0 - gamma;
-        let inv_new = 1.0 / new;
-        for (f, sc) in x.iter().enumerate() {
-            for (r, &xv) in sc.values.iter().enumerate() {
-                if xv == 0.0 {
-                    continue; // a zero column of D: the global scale covers it
-                }
-                let xq = gamma * self.pow_q.apply(f64::from(xv));
-                let j = f * k_in + sc.first as usize + r;
-                let col = &mut self.m[j * k_out..(j + 1) * k_out];
-                for (slot, &yqk) in col[y0..y0 + 3].iter_mut().zip(&yq) {
-                    let c = old * *slot;
-                    *slot = self.root_q.apply(keep * self.pow_q.apply(c) + xq * yqk) * inv_new;
-                }
-                if !self.weighted.is_empty() {
-                    let w = &mut self.weighted[j * k_out..(j + 1) * k_out];
-                    refresh_column(&self.m[j * k_out..(j + 1) * k_out], w, self.pow_kappa);
+        let new = if gamma >= 1.0 { 1.0 } else { self.scale * (1.0 - gamma) };
+        let coef = gamma / new;
+        let yq = y.values.map(|v| coef * self.pow_q.apply(f64::from(v)));
+        // 1. P += coef * y^q x^q; the new values of the touched entries, 9 per feature.
+        let touched = &mut self.touched.0;
+        for (f, (sc, out)) in x.iter().zip(touched.chunks_exact_mut(9)).enumerate() {
+            let base = (f * k_in + sc.first as usize) * k_out + y0;
+            for (r, (&xv, out)) in sc.values.iter().zip(out.chunks_exact_mut(3)).enumerate() {
+                let xq = self.pow_q.apply(f64::from(xv));
+                let at = base + r * k_out;
+                for ((slot, o), &yqk) in self.p[at..at + 3].iter_mut().zip(out).zip(&yq) {
+                    *slot += yqk * xq;
+                    *o = *slot;
                 }
             }
         }
-        self.scale = new;
+        // 2. Their roots, in one vectorised pass.
+        self.root_q.apply_slice(touched);
+        // 3. Store R and refresh the touched columns' coherence cache.
+        for (f, (sc, roots)) in x.iter().zip(touched.chunks_exact(9)).enumerate() {
+            let first_col = f * k_in + sc.first as usize;
+            for (r, roots) in roots.chunks_exact(3).enumerate() {
+                let col = (first_col + r) * k_out;
+                let rc = &mut self.r[col..col + k_out];
+                rc[y0..y0 + 3].copy_from_slice(roots);
+                if !self.weighted.is_empty() {
+                    refresh_column(rc, &mut self.weighted[col..col + k_out], self.pow_kappa);
+                }
+            }
+        }
+        self.set_scale(new);
         if self.scale < self.renorm_below {
             self.renormalise();
         }
     }
 
-    /// Folds `scale` into `M`; the coherence cache is recomputed so that it
-    /// stays a pure function of `M` (a loaded model then matches bit for bit).
-    fn renormalise(&mut self) {
-        let s = self.scale;
-        self.m.iter_mut().for_each(|v| *v *= s);
-        self.scale = 1.0;
-        self.refresh_all_columns();
+    fn set_scale(&mut self, scale: f64) {
+        self.scale = scale;
+        self.root_scale = scale.powf(1.0 / self.params.q);
     }
 
-    fn refresh_all_columns(&mut self) {
+    /// Folds `scale` into `P`; `R` and the coherence cache are recomputed so
+    /// that they stay pure functions of `P` (a loaded model then matches bit
+    /// for bit). O(size), every ~135 updates at gamma 0.4 (the fastest decay
+    /// of the grid).
+    fn renormalise(&mut self) {
+        let s = self.scale;
+        self.p.iter_mut().for_each(|v| *v *= s);
+        self.scale = 1.0;
+        self.rebuild_derived();
+    }
+
+    /// `root_scale`, `R` and the coherence cache from `P` and `scale`.
+    fn rebuild_derived(&mut self) {
+        self.set_scale(self.scale);
+        self.r.copy_from_slice(&self.p);
+        self.root_q.apply_slice(&mut self.r);
         if self.weighted.is_empty() {
             return;
         }
         let k_out = self.params.k_out;
-        for (m, w) in self.m.chunks_exact(k_out).zip(self.weighted.chunks_exact_mut(k_out)) {
-            refresh_column(m, w, self.pow_kappa);
+        for (r, w) in self.r.chunks_exact(k_out).zip(self.weighted.chunks_exact_mut(k_out)) {
+            refresh_column(r, w, self.pow_kappa);
         }
     }
 }

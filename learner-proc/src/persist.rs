@@ -5,7 +5,8 @@
 //! `magic "QHEBBLM\0" | version u32 | k_out u32 | k_in u32 | features u32 |
 //! gamma f64 | q f64 | tau f32 | rule u8 (0 plain, 1 coherence) | kappa f64 |
 //! frames_seen u64 | frames_trained u64 | frames_rejected u64 | scale f64 |
-//! entries u64 | M (entries x f64, column-major) | crc32 u32 of all before`.
+//! entries u64 | P (entries x f64, column-major) | crc32 u32 of all before`,
+//! with `C^q = scale * P` (version 2; version 1 stored `C = scale * M`).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -14,7 +15,7 @@ use crate::model::{ModelCounters, QHebbModel};
 use crate::params::{ModelParams, ParamError, PredictionRule};
 
 pub const MAGIC: [u8; 8] = *b"QHEBBLM\0";
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 4 * 3 + 8 + 8 + 4 + 1 + 8 + 8 * 3 + 8 + 8;
 
 /// Why a model file cannot be written or read.
@@ -42,7 +43,7 @@ pub enum PersistError {
 pub fn to_bytes(model: &QHebbModel) -> Vec<u8> {
     let p = model.params();
     let c = model.counters();
-    let (m, scale) = model.raw();
+    let (m, scale) = model.raw(); // P and its scale
     let mut b = Vec::with_capacity(HEADER + 8 * m.len() + 4);
     b.extend_from_slice(&MAGIC);
     b.extend_from_slice(&VERSION.to_le_bytes());

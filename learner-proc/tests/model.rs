@@ -170,11 +170,14 @@ fn corrupt_truncated_and_foreign_files_are_refused() {
     let mut longer = good.clone();
     longer.push(0);
     assert!(matches!(check(&longer, "long"), PersistError::Trailing { .. }));
-    let mut version = good.clone();
-    version[8..12].copy_from_slice(&2u32.to_le_bytes());
-    let err = check(&version, "ver");
-    assert!(matches!(err, PersistError::Version { found: 2, .. }));
-    assert!(err.to_string().contains("version 2"));
+    // The next version and the older one (which stored C, not C^q) alike.
+    for other in [persist::VERSION + 1, persist::VERSION - 1] {
+        let mut version = good.clone();
+        version[8..12].copy_from_slice(&other.to_le_bytes());
+        let err = check(&version, "ver");
+        assert!(matches!(err, PersistError::Version { found, .. } if found == other));
+        assert!(err.to_string().contains(&format!("version {other}")));
+    }
     let mut magic = good.clone();
     magic[0] = b'X';
     assert!(matches!(check(&magic, "magic"), PersistError::Magic { .. }));

@@ -1,9 +1,20 @@
 //! Helpers shared by the end-to-end tests: locate the workspace's built
 //! binaries (build them first: `cargo build --workspace --bins`), run the
-//! supervisor, read its JSON report.
+//! supervisor in the background, signal its children, read its JSON report
+//! and check what a run must leave behind (nothing).
 
-use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// How long any run of a test may take before the test gives up (and kills it).
+pub const RUN_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// Directory of the built binaries: `$CARGO_TARGET_DIR/debug` or the one
 /// holding this test executable's parent.
@@ -19,26 +30,176 @@ pub fn bin_dir() -> PathBuf {
     dir
 }
 
-/// `supervisor drive <args> --json <tmp>`, spawned.
-pub fn spawn_drive(args: &[&str], json: &std::path::Path) -> Child {
-    Command::new(bin_dir().join("supervisor"))
-        .arg("drive")
-        .args(args)
-        .arg("--json")
-        .arg(json)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start supervisor")
+/// Lines read so far from one of the supervisor's pipes, with a wake-up for waiters.
+#[derive(Default)]
+struct Lines {
+    text: Mutex<(Vec<String>, bool)>,
+    grown: Condvar,
 }
 
-/// Runs a drive to its end; returns the output and the parsed report (if written).
-pub fn drive(args: &[&str]) -> (Output, Option<serde_json::Value>) {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let json = dir.path().join("report.json");
-    let out = spawn_drive(args, &json).wait_with_output().expect("supervisor output");
-    let report = std::fs::read_to_string(&json).ok().and_then(|t| serde_json::from_str(&t).ok());
-    (out, report)
+/// Reads `pipe` to its end on a thread. The pipes must be drained for the
+/// whole run: a supervisor whose stderr is closed fails on its next log line.
+fn drain(pipe: impl Read + Send + 'static) -> (Arc<Lines>, JoinHandle<()>) {
+    let lines = Arc::new(Lines::default());
+    let l = Arc::clone(&lines);
+    let handle = std::thread::spawn(move || {
+        for line in BufReader::new(pipe).lines() {
+            let Ok(line) = line else { break };
+            l.text.lock().expect("lines lock").0.push(line);
+            l.grown.notify_all();
+        }
+        l.text.lock().expect("lines lock").1 = true;
+        l.grown.notify_all();
+    });
+    (lines, handle)
+}
+
+/// A `supervisor drive` running in the background. Dropping it kills the
+/// supervisor (its children follow through their parent-death signal).
+pub struct Drive {
+    child: Child,
+    stderr: Arc<Lines>,
+    readers: Vec<JoinHandle<()>>,
+    stdout: Arc<Lines>,
+    json: PathBuf,
+    _dir: tempfile::TempDir,
+}
+
+/// A finished drive.
+pub struct Finished {
+    pub status: ExitStatus,
+    pub stderr: String,
+    pub stdout: String,
+    /// The JSON report, if the supervisor wrote one.
+    pub report: Option<Value>,
+}
+
+impl Finished {
+    /// The report, or a panic that shows the supervisor's log.
+    pub fn report(&self) -> &Value {
+        self.report.as_ref().unwrap_or_else(|| panic!("no report written ({}): {}", self.status, self.stderr))
+    }
+
+    /// Asserts exit code 0.
+    pub fn assert_success(&self) {
+        assert!(self.status.success(), "supervisor failed ({}): {}", self.status, self.stderr);
+    }
+}
+
+impl Drive {
+    /// `supervisor drive <args> --json <tmp>`.
+    pub fn start(args: &[&str]) -> Self {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let json = dir.path().join("report.json");
+        let mut child = Command::new(bin_dir().join("supervisor"))
+            .arg("drive")
+            .args(args)
+            .arg("--json")
+            .arg(&json)
+            .env("NO_COLOR", "1")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start supervisor");
+        let (stderr, e) = drain(child.stderr.take().expect("stderr piped"));
+        let (stdout, o) = drain(child.stdout.take().expect("stdout piped"));
+        Self { child, stderr, readers: vec![e, o], stdout, json, _dir: dir }
+    }
+
+    /// The supervisor's pid.
+    pub fn pid(&self) -> i32 {
+        self.child.id() as i32
+    }
+
+    /// The first stderr line starting with `prefix` (waits up to [`RUN_TIMEOUT`]).
+    pub fn wait_line(&self, prefix: &str) -> String {
+        let deadline = Instant::now() + RUN_TIMEOUT;
+        let mut g = self.stderr.text.lock().expect("lines lock");
+        loop {
+            if let Some(l) = g.0.iter().find(|l| l.starts_with(prefix)) {
+                return l.clone();
+            }
+            let now = Instant::now();
+            assert!(!g.1 && now < deadline, "no stderr line {prefix:?}; stderr so far:\n{}", g.0.join("\n"));
+            g = self.stderr.grown.wait_timeout(g, deadline - now).expect("lines lock").0;
+        }
+    }
+
+    /// The run id (hex), from `supervisor: run <id> prefix ..`.
+    pub fn run_id(&self) -> String {
+        let line = self.wait_line("supervisor: run ");
+        line["supervisor: run ".len()..].split_whitespace().next().expect("run id").to_string()
+    }
+
+    /// Pids of the children by stage, from `supervisor: running pids sim=.. vision=.. learner=..`
+    /// (printed once every stage is ready and the run begins).
+    pub fn pids(&self) -> BTreeMap<String, i32> {
+        let line = self.wait_line("supervisor: running pids ");
+        line["supervisor: running pids ".len()..]
+            .split_whitespace()
+            .filter_map(|kv| kv.split_once('='))
+            .map(|(k, v)| (k.to_string(), v.parse().expect("pid")))
+            .collect()
+    }
+
+    /// The pid of one stage's (first) process.
+    pub fn stage_pid(&self, stage: &str) -> i32 {
+        *self.pids().get(stage).unwrap_or_else(|| panic!("no pid for {stage}"))
+    }
+
+    /// Waits for the end of the run (killing it after [`RUN_TIMEOUT`]).
+    pub fn finish(mut self) -> Finished {
+        let deadline = Instant::now() + RUN_TIMEOUT;
+        let status = loop {
+            if let Some(s) = self.child.try_wait().expect("waitpid") {
+                break s;
+            }
+            if Instant::now() > deadline {
+                let _ = self.child.kill();
+                let _ = self.child.wait();
+                panic!("supervisor still running after {RUN_TIMEOUT:?}: {}", join(&self.stderr));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        for r in self.readers.drain(..) {
+            let _ = r.join();
+        }
+        let report = std::fs::read_to_string(&self.json).ok().and_then(|t| serde_json::from_str(&t).ok());
+        Finished { status, stderr: join(&self.stderr), stdout: join(&self.stdout), report }
+    }
+}
+
+impl Drop for Drive {
+    fn drop(&mut self) {
+        if matches!(self.child.try_wait(), Ok(None)) {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+fn join(lines: &Lines) -> String {
+    lines.text.lock().expect("lines lock").0.join("\n")
+}
+
+/// Runs a drive to its end.
+pub fn drive(args: &[&str]) -> Finished {
+    Drive::start(args).finish()
+}
+
+/// kill(2); panics when the process is gone (the test would prove nothing).
+pub fn signal(pid: i32, sig: i32) {
+    // SAFETY: plain kill(2).
+    let r = unsafe { libc::kill(pid, sig) };
+    assert_eq!(r, 0, "kill({pid}, {sig}): {}", std::io::Error::last_os_error());
+}
+
+/// CLOCK_MONOTONIC in ns: the clock of the report's timestamps.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: valid out pointer.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
 /// Files of a run's prefix in /dev/shm.
@@ -51,4 +212,35 @@ pub fn shm_files(run_id: &str) -> Vec<String> {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| n.starts_with(&prefix))
         .collect()
+}
+
+/// Nothing of the run is left: no file of its prefix in /dev/shm, root removed.
+pub fn assert_no_shm_left(report: &Value) {
+    let run_id = report["run_id"].as_str().expect("run_id");
+    let left = shm_files(run_id);
+    assert!(left.is_empty(), "files of run {run_id} left in /dev/shm: {left:?}");
+    assert_eq!(report["cleanup"]["shm_files_left"], 0);
+    assert_eq!(report["cleanup"]["root_removed"], true);
+    assert!(!Path::new(&format!("{}/qhebb-iox2-{run_id}", std::env::temp_dir().display())).exists());
+}
+
+/// Every one of the `frames` frames has an outcome (control or miss), none twice.
+pub fn assert_all_accounted(report: &Value, frames: u64) {
+    assert_eq!(report["frames_accounted"], frames, "frames accounted");
+    let outcomes = outcomes(report);
+    assert_eq!(outcomes.len() as u64, frames, "{outcomes}");
+    assert!(outcomes.chars().all(|c| c == 'c' || c == 'm'), "{outcomes}");
+    let (c, m) = (report["controlled"].as_u64().expect("controlled"), report["misses"].as_u64().expect("misses"));
+    assert_eq!(c + m, frames);
+    assert_eq!(outcomes.matches('m').count() as u64, m);
+}
+
+/// The outcome of each frame: `c` controlled, `m` missed (fallback).
+pub fn outcomes(report: &Value) -> &str {
+    report["outcomes"].as_str().expect("outcomes")
+}
+
+/// A per-stage counter of the report (`restarts`, `hang_kills`, `misses_by_stage`), 0 when absent.
+pub fn by_stage(report: &Value, field: &str, stage: &str) -> u64 {
+    report[field][stage].as_u64().unwrap_or(0)
 }

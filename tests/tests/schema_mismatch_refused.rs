@@ -3,9 +3,9 @@
 
 #[test]
 fn schema_mismatch_refused() {
-    let (out, _) = e2e_tests::drive(&["--frames", "10", "--child-arg", "vision=--schema-version=999"]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    let run = e2e_tests::drive(&["--frames", "10", "--child-arg", "vision=--schema-version=999"]);
+    let stderr = &run.stderr;
+    assert_eq!(run.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("schema version mismatch"), "{stderr}");
     assert!(stderr.contains("999"), "{stderr}");
     assert!(stderr.contains("vision-proc"), "{stderr}");

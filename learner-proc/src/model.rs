@@ -348,7 +348,19 @@ impl QHebbModel {
     /// `P += gamma / scale * D^q` on the 3 x 3 entries per feature of `D`;
     /// then the roots of those entries and the touched columns' cache.
     fn update_unchecked(&mut self, x: &[SparseChannels], label: f32) {
-        let (k_out, k_in) = (self.params.k_out, self.params.k_in);
+        // The grid's K_out as constants, so that the per-column loops unroll.
+        match self.params.k_out {
+            5 => self.update_with(x, label, 5),
+            7 => self.update_with(x, label, 7),
+            9 => self.update_with(x, label, 9),
+            k => self.update_with(x, label, k),
+        }
+    }
+
+    /// The update for `k_out == self.params.k_out`, inlined per constant.
+    #[inline(always)]
+    fn update_with(&mut self, x: &[SparseChannels], label: f32, k_out: usize) {
+        let k_in = self.params.k_in;
         let gamma = self.params.gamma;
         let y = self.out_coder.encode(label);
         let y0 = y.first as usize;
@@ -378,14 +390,17 @@ impl QHebbModel {
         // 2. Their roots, in one vectorised pass.
         self.root_q.apply_slice(touched);
         // 3. Store R and refresh the touched columns' coherence cache.
+        let coherence = !self.weighted.is_empty();
         for (f, (sc, roots)) in x.iter().zip(touched.chunks_exact(9)).enumerate() {
-            let first_col = f * k_in + sc.first as usize;
-            for (r, roots) in roots.chunks_exact(3).enumerate() {
-                let col = (first_col + r) * k_out;
-                let rc = &mut self.r[col..col + k_out];
+            let at = (f * k_in + sc.first as usize) * k_out;
+            let block = &mut self.r[at..at + 3 * k_out];
+            for (rc, roots) in block.chunks_exact_mut(k_out).zip(roots.chunks_exact(3)) {
                 rc[y0..y0 + 3].copy_from_slice(roots);
-                if !self.weighted.is_empty() {
-                    refresh_column(rc, &mut self.weighted[col..col + k_out], self.pow_kappa);
+            }
+            if coherence {
+                let wb = &mut self.weighted[at..at + 3 * k_out];
+                for (rc, w) in block.chunks_exact(k_out).zip(wb.chunks_exact_mut(k_out)) {
+                    refresh_column(rc, w, self.pow_kappa);
                 }
             }
         }
@@ -428,15 +443,22 @@ impl QHebbModel {
 
 /// `w = coh^kappa * n` with `n = m / sum(m)` and `coh` the largest sum of
 /// three adjacent entries of `n`; a zero column stays zero.
-#[inline]
+#[inline(always)]
 fn refresh_column(m: &[f64], w: &mut [f64], pow_kappa: Power) {
-    let mass: f64 = m.iter().sum();
+    let mut mass = 0.0;
+    for &v in m {
+        mass += v;
+    }
     if !(mass > 0.0) {
         w.fill(0.0);
         return;
     }
     let inv = 1.0 / mass;
-    let window = m.windows(3).map(|t| t[0] + t[1] + t[2]).fold(0.0, f64::max);
+    let mut window = 0.0;
+    for t in m.windows(3) {
+        let s = t[0] + t[1] + t[2];
+        window = if s > window { s } else { window };
+    }
     let f = pow_kappa.apply(window * inv) * inv;
     for (o, &v) in w.iter_mut().zip(m) {
         *o = v * f;

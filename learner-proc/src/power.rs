@@ -31,6 +31,11 @@ impl Power {
                 let x2 = x * x;
                 x2 * x2
             }
+            Some(8) => {
+                let x2 = x * x;
+                let x4 = x2 * x2;
+                x4 * x4
+            }
             Some(n) => {
                 // Square-and-multiply: a few multiplications, no libm call.
                 let (mut acc, mut base, mut n) = (1.0, x, n as u32);

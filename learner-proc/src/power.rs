@@ -1,7 +1,8 @@
 //! `x^q` and `x^(1/q)` for a fixed exponent. The update runs ~6k powers and
 //! ~18k roots per frame, so integer powers are multiplication chains and the
 //! root is a branch-free polynomial `2^(log2(x) / q)` evaluated over whole
-//! slices (vectorised; AVX2 where the CPU has it, same bits either way).
+//! slices (vectorised; AVX-512 or AVX2 where the CPU has it, same bits
+//! either way: no FMA, so every path rounds identically).
 
 /// `x^e` for a fixed `e >= 0`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,6 +148,15 @@ unsafe fn roots_avx2(v: &mut [f64], inv_q: f64, sub_in: f64) {
     }
 }
 
+/// Eight lanes where the CPU has AVX-512 (again without FMA).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn roots_avx512(v: &mut [f64], inv_q: f64, sub_in: f64) {
+    for x in v {
+        *x = root_poly(*x, inv_q, sub_in);
+    }
+}
+
 impl Root {
     pub(crate) fn new(q: f64) -> Self {
         let poly = (2.0..=15.0).contains(&q).then(|| 2f64.powf(64.0 * q));
@@ -168,6 +178,12 @@ impl Root {
             v.iter_mut().for_each(|x| *x = x.powf(self.inv));
             return;
         };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            unsafe { roots_avx512(v, self.inv, sub_in) };
+            return;
+        }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).

@@ -55,6 +55,9 @@ struct DriveArgs {
     /// Write the summary as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Real-time cycle period (ms); 50 = 20 Hz. Longer periods let slow builds keep up.
+    #[arg(long, default_value_t = 50)]
+    period_ms: u64,
     /// Lockstep deadline of one frame's control (ms).
     #[arg(long, default_value_t = 1000)]
     deadline_ms: u64,
@@ -117,6 +120,7 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
         town: a.town,
         strategy: a.strategy,
         learner_config: a.learner_config,
+        period: Duration::from_millis(a.period_ms.max(1)),
         lockstep_deadline: Duration::from_millis(a.deadline_ms),
         hang_timeout: Duration::from_millis(a.hang_ms),
         bin_dir: a.bin_dir,

@@ -455,9 +455,11 @@ impl Drop for Pipeline {
     }
 }
 
+/// `Interrupt` is any EINTR (SIGCONT, a profiler's signal), not a stop: a real
+/// SIGINT/SIGTERM comes back from the next wait as `TerminationRequest`.
 fn wait(ws: &WaitSet<ipc::Service>, timeout: Duration) -> Result<(), RuntimeError> {
     match ws.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
-        Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => Err(RuntimeError::Interrupted),
+        Ok(WaitSetRunResult::TerminationRequest) => Err(RuntimeError::Interrupted),
         Ok(_) => Ok(()),
         Err(e) => Err(RuntimeError::WaitSet(format!("{e:?}"))),
     }

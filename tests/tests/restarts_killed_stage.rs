@@ -23,6 +23,7 @@ fn restarts_killed(stage: &str) {
         assert_eq!(by_stage(r, "restarts", other), 0, "{other} restarted: {}", r["restarts"]);
     }
     let o = outcomes(r);
+    eprintln!("{stage} killed: restarts {}, misses {}: {o}", r["restarts"], r["misses"]);
     assert!(r["misses"].as_u64().expect("misses") > 0, "no miss counted: {o}");
     let (first_miss, last_miss) = (o.find('m').expect("a miss"), o.rfind('m').expect("a miss"));
     assert!(o[..first_miss].contains('c'), "the kill must land mid-run: {o}");

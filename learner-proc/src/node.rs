@@ -4,10 +4,9 @@
 //! Commands: save / load / reset the model, freeze (test mode).
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use shm_schemas::clock::monotonic_ns;
-use shm_schemas::node::{wait, NodeError, NodeLink, Wake};
+use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{stamp, text, Command, CommandKind, Control, Features, Header, MessageKind, Services, Stage, StageState};
 
 use crate::learner::{Learner, LearnerConfig};
@@ -81,18 +80,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     let attach = |l| ws.attach_notification(l).map_err(|e| err(std::io::Error::other(format!("waitset attach: {e:?}"))));
     let _g = [attach(link.commands.listener())?, attach(features.listener())?];
     link.report(StageState::Ready, "")?;
-    loop {
-        if wait(&ws, Duration::from_secs(1))? == Wake::Terminate {
-            break;
-        }
-        link.commands.drain_events();
-        while let Some(cmd) = link.next_command()? {
-            if NodeLink::is_stop(&cmd) {
-                let _ = link.report(StageState::Stopping, "");
-                return Ok(());
-            }
-            command(&mut learner, &config, &cmd)?;
-        }
+    while link.next_turn(&ws, |cmd| command(&mut learner, &config, cmd))? {
         features.drain_events();
         while let Some(f) = features.receive()? {
             let f = match f {

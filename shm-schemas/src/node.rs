@@ -132,6 +132,29 @@ impl NodeLink {
     pub fn is_stop(c: &Command) -> bool {
         c.kind == CommandKind::Stop as u32
     }
+
+    /// One turn of a node's loop: waits in `ws` (at most a second), then
+    /// hands every pending command but `Stop` to `on_command`, in order.
+    /// Returns `false` when the node must exit (a stop command, or
+    /// SIGINT/SIGTERM; the caller reports `Stopping`); the caller processes
+    /// its inputs only when this returned `true`.
+    pub fn next_turn(
+        &self,
+        ws: &WaitSet<ipc::Service>,
+        mut on_command: impl FnMut(&Command) -> Result<(), NodeError>,
+    ) -> Result<bool, NodeError> {
+        if wait(ws, Duration::from_secs(1))? == Wake::Terminate {
+            return Ok(false);
+        }
+        self.commands.drain_events();
+        while let Some(cmd) = self.next_command()? {
+            if Self::is_stop(&cmd) {
+                return Ok(false);
+            }
+            on_command(&cmd)?;
+        }
+        Ok(true)
+    }
 }
 
 /// Sleeps in `ws` until an attachment fires or `timeout` passes.

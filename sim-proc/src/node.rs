@@ -4,10 +4,9 @@
 //! (runtime.md). Sleeps in a WaitSet between commands.
 
 use std::sync::Arc;
-use std::time::Duration;
 
 use shm_schemas::clock::monotonic_ns;
-use shm_schemas::node::{wait, NodeError, NodeLink, Wake};
+use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{
     event, source, stamp, CameraFrame, Command, CommandKind, FrameInfo, Header, MessageKind, Services, Stage,
     StageState, VehicleState, FRAME_HEIGHT, FRAME_WIDTH,
@@ -61,45 +60,38 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     link.report(StageState::Ready, "")?;
     let mut world: Option<World> = None;
     let mut last_events = 0u32;
-    loop {
-        if wait(&ws, Duration::from_secs(1))? == Wake::Terminate {
-            break;
+    let mut step = |cmd: &Command| -> Result<(), NodeError> {
+        if cmd.kind != CommandKind::Step as u32 {
+            return Ok(());
         }
-        link.commands.drain_events();
-        while let Some(cmd) = link.next_command()? {
-            if NodeLink::is_stop(&cmd) {
-                let _ = link.report(StageState::Stopping, "");
-                return Ok(());
-            }
-            if cmd.kind != CommandKind::Step as u32 {
-                continue;
-            }
-            let received = monotonic_ns();
-            let mut info = FrameInfo::default();
-            let same = world.as_ref().is_some_and(|w| w.segment_index() == cmd.segment as usize);
-            if !same || cmd.apply == 0 {
-                world = Some(World::with_shared_town(Arc::clone(&town), cmd.segment as usize, &config).map_err(err)?);
-                info.events |= event::SEGMENT_START;
-                last_events = 0;
-            }
-            let w = world.as_mut().expect("world was just created");
-            if info.events & event::SEGMENT_START == 0 {
-                if w.is_done() {
-                    // Repeat the end of the segment until the supervisor moves on.
-                    info.events = last_events;
-                } else {
-                    let steer = if cmd.control_source == source::FALLBACK_AUTOPILOT { w.autopilot_steer() } else { cmd.control };
-                    let out = w.step(steer).map_err(err)?;
-                    info.applied = steer;
-                    info.applied_source = cmd.control_source;
-                    info.events = event_bits(&out.events);
-                    last_events = info.events;
-                }
-            }
-            publish(&frames, &link, (&mut renderer, args.weather), w, &cmd, info, received)?;
-            link.count_processed();
+        let received = monotonic_ns();
+        let mut info = FrameInfo::default();
+        let same = world.as_ref().is_some_and(|w| w.segment_index() == cmd.segment as usize);
+        if !same || cmd.apply == 0 {
+            world = Some(World::with_shared_town(Arc::clone(&town), cmd.segment as usize, &config).map_err(err)?);
+            info.events |= event::SEGMENT_START;
+            last_events = 0;
         }
-    }
+        let w = world.as_mut().expect("world was just created");
+        if info.events & event::SEGMENT_START == 0 {
+            if w.is_done() {
+                // Repeat the end of the segment until the supervisor moves on.
+                info.events = last_events;
+            } else {
+                let steer = if cmd.control_source == source::FALLBACK_AUTOPILOT { w.autopilot_steer() } else { cmd.control };
+                let out = w.step(steer).map_err(err)?;
+                info.applied = steer;
+                info.applied_source = cmd.control_source;
+                info.events = event_bits(&out.events);
+                last_events = info.events;
+            }
+        }
+        publish(&frames, &link, (&mut renderer, args.weather), w, cmd, info, received)?;
+        link.count_processed();
+        Ok(())
+    };
+    // All of the simulator's work is driven by step commands.
+    while link.next_turn(&ws, &mut step)? {}
     let _ = link.report(StageState::Stopping, "");
     Ok(())
 }

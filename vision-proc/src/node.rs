@@ -2,10 +2,9 @@
 //! shared memory it computes the GIST descriptor and its channel coding
 //! directly into a loaned features message and publishes it (runtime.md).
 
-use std::time::Duration;
 
 use shm_schemas::clock::monotonic_ns;
-use shm_schemas::node::{wait, NodeError, NodeLink, Wake};
+use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{stamp, CameraFrame, Features, Header, MessageKind, Services, Stage, StageState, FRAME_HEIGHT, FRAME_WIDTH};
 
 use crate::channel::ChannelCoder;
@@ -42,17 +41,8 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
     let attach = |l| ws.attach_notification(l).map_err(|e| err(std::io::Error::other(format!("waitset attach: {e:?}"))));
     let _g = [attach(link.commands.listener())?, attach(frames.listener())?];
     link.report(StageState::Ready, "")?;
-    loop {
-        if wait(&ws, Duration::from_secs(1))? == Wake::Terminate {
-            break;
-        }
-        link.commands.drain_events();
-        while let Some(cmd) = link.next_command()? {
-            if NodeLink::is_stop(&cmd) {
-                let _ = link.report(StageState::Stopping, "");
-                return Ok(());
-            }
-        }
+    // Vision takes no commands but Stop.
+    while link.next_turn(&ws, |_| Ok(()))? {
         frames.drain_events();
         while let Some(frame) = frames.receive()? {
             let frame = match frame {

@@ -2,7 +2,7 @@
 
 use vision_proc::channel::Decoded;
 
-use super::{exceeds, predicted_value, Decision, DriverMode, Strategy, StrategyCounters};
+use super::{predicted_value, Decision, DriverMode, Strategy, StrategyCounters};
 
 /// `u = a`; train when `|p - a| > tau`.
 #[derive(Debug, Clone)]
@@ -20,13 +20,7 @@ impl AutopilotStrategy {
 impl Strategy for AutopilotStrategy {
     fn decide(&mut self, autopilot: f32, prediction: Option<Decoded>) -> Decision {
         let p = predicted_value(prediction);
-        let d = Decision {
-            applied: autopilot.clamp(-1.0, 1.0),
-            train: exceeds(p, autopilot, self.tau),
-            mode: DriverMode::Autopilot,
-        };
-        self.counters.record(&d);
-        d
+        self.counters.record_thresholded(self.tau, p, autopilot, autopilot, DriverMode::Autopilot)
     }
 
     fn counters(&self) -> StrategyCounters {

@@ -3,7 +3,7 @@
 
 use vision_proc::channel::Decoded;
 
-use super::{exceeds, predicted_value, Decision, DriverMode, Strategy, StrategyCounters};
+use super::{predicted_value, Decision, DriverMode, Strategy, StrategyCounters};
 
 /// `u = 0.5 p + 0.5 a`; train when `|p - a| > tau`.
 #[derive(Debug, Clone)]
@@ -21,13 +21,7 @@ impl GuidedEqual {
 impl Strategy for GuidedEqual {
     fn decide(&mut self, autopilot: f32, prediction: Option<Decoded>) -> Decision {
         let p = predicted_value(prediction);
-        let d = Decision {
-            applied: (0.5 * p + 0.5 * autopilot).clamp(-1.0, 1.0),
-            train: exceeds(p, autopilot, self.tau),
-            mode: DriverMode::Blend,
-        };
-        self.counters.record(&d);
-        d
+        self.counters.record_thresholded(self.tau, p, autopilot, 0.5 * p + 0.5 * autopilot, DriverMode::Blend)
     }
 
     fn counters(&self) -> StrategyCounters {
@@ -68,13 +62,7 @@ impl Strategy for GuidedLogistic {
     fn decide(&mut self, autopilot: f32, prediction: Option<Decoded>) -> Decision {
         let p = predicted_value(prediction);
         let w = self.weight((p - autopilot).abs());
-        let d = Decision {
-            applied: (w * p + (1.0 - w) * autopilot).clamp(-1.0, 1.0),
-            train: exceeds(p, autopilot, self.tau),
-            mode: DriverMode::Blend,
-        };
-        self.counters.record(&d);
-        d
+        self.counters.record_thresholded(self.tau, p, autopilot, w * p + (1.0 - w) * autopilot, DriverMode::Blend)
     }
 
     fn counters(&self) -> StrategyCounters {

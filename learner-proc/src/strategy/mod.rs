@@ -50,6 +50,14 @@ pub struct StrategyCounters {
 }
 
 impl StrategyCounters {
+    /// The decision of a strategy that trains when `|p - a| > tau` (all but
+    /// siphon): `applied` clamped into `[-1, 1]`, recorded.
+    pub(crate) fn record_thresholded(&mut self, tau: f32, p: f32, a: f32, applied: f32, mode: DriverMode) -> Decision {
+        let d = Decision { applied: applied.clamp(-1.0, 1.0), train: exceeds(p, a, tau), mode };
+        self.record(&d);
+        d
+    }
+
     /// Records one decision.
     pub fn record(&mut self, d: &Decision) {
         self.frames += 1;

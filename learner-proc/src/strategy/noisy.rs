@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use vision_proc::channel::Decoded;
 
-use super::{exceeds, predicted_value, Decision, DriverMode, NoiseKind, Strategy, StrategyCounters};
+use super::{predicted_value, Decision, DriverMode, NoiseKind, Strategy, StrategyCounters};
 
 /// `u = clip(a + e, -1, 1)`, `e` drawn from the noise (a fresh draw every
 /// `hold` frames); trains when `|p - a| > tau` (the label stays `a`).
@@ -56,13 +56,7 @@ impl Strategy for NoisyStrategy {
     fn decide(&mut self, autopilot: f32, prediction: Option<Decoded>) -> Decision {
         let p = predicted_value(prediction);
         let e = self.noise_now();
-        let d = Decision {
-            applied: (autopilot + e).clamp(-1.0, 1.0),
-            train: exceeds(p, autopilot, self.tau),
-            mode: DriverMode::Autopilot,
-        };
-        self.counters.record(&d);
-        d
+        self.counters.record_thresholded(self.tau, p, autopilot, autopilot + e, DriverMode::Autopilot)
     }
 
     fn counters(&self) -> StrategyCounters {

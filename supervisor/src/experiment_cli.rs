@@ -133,9 +133,7 @@ pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()
     let dir = experiment::run_dir(&cfg, &args.out);
     experiment::prepare_dir(&cfg, &dir)?;
     let result = experiment::test(&cfg, model, &dir, &args.launch()).context("testing")?;
-    let report = Report::new(&cfg, None, result);
-    report.write(&dir)?;
-    experiment::figures::write_all(&report, &cfg, &dir)?;
+    let report = experiment::write_report(&cfg, None, result, &dir)?;
     print_results(&report, &dir);
     Ok(())
 }

@@ -88,10 +88,12 @@ pub struct TestResult {
     pub wall_s: f64,
 }
 
-fn run_spec(town: &str, weather: &str, learner_config: &Path, launch: &Launch, learner_args: Vec<String>) -> RunSpec {
+fn run_spec(cfg: &ExperimentConfig, town: &str, weather: &str, learner_config: &Path, launch: &Launch, learner_args: Vec<String>) -> RunSpec {
     let mut spec = RunSpec {
         mode: Mode::Lockstep,
         town: town.to_string(),
+        // Only a label here: learner-proc reads the strategy from `learner_config`.
+        strategy: format!("{:?}", cfg.learner.strategy),
         learner_config: Some(learner_config.to_path_buf()),
         bin_dir: launch.bin_dir.clone(),
         ..RunSpec::default()
@@ -151,7 +153,7 @@ pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<Trai
         if model.exists() {
             args.push(format!("--model={}", model.display()));
         }
-        let spec = run_spec(&pass.town, &cfg.train.weather, &learner_toml, launch, args);
+        let spec = run_spec(cfg, &pass.town, &cfg.train.weather, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
         let segments: Vec<usize> = (0..pipeline.segments() as usize).collect();
         if launch.progress {
@@ -187,7 +189,7 @@ pub fn test(cfg: &ExperimentConfig, model: &Path, dir: &Path, launch: &Launch) -
     let mut towns = Vec::new();
     for town in &cfg.test.towns {
         let args = vec![format!("--model={}", model.display()), "--frozen".to_string()];
-        let spec = run_spec(town, &cfg.test.weather, &learner_toml, launch, args);
+        let spec = run_spec(cfg, town, &cfg.test.weather, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
         let segments: Vec<usize> = (0..pipeline.segments() as usize).collect();
         if launch.progress {
@@ -221,7 +223,18 @@ pub fn run(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<report
     prepare_dir(cfg, dir)?;
     let train = train(cfg, dir, launch)?;
     let test = test(cfg, &train.model, dir, launch)?;
-    let report = report::Report::new(cfg, Some(train), test);
+    write_report(cfg, Some(train), test, dir)
+}
+
+/// Builds the report of a finished experiment and writes it, with its
+/// figures, into `dir`.
+pub fn write_report(
+    cfg: &ExperimentConfig,
+    train: Option<TrainResult>,
+    test: TestResult,
+    dir: &Path,
+) -> Result<report::Report, ExperimentError> {
+    let report = report::Report::new(cfg, train, test);
     report.write(dir)?;
     figures::write_all(&report, cfg, dir)?;
     Ok(report)

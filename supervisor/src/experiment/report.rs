@@ -170,7 +170,9 @@ impl Report {
         if self.train.is_some() {
             let _ = writeln!(md, "![training steering](train-steering.png)\n");
         }
-        let _ = writeln!(md, "![hood camera](test-segment.gif)\n");
+        if self.config.test.animate.is_some() {
+            let _ = writeln!(md, "![hood camera](test-segment.gif)\n");
+        }
         let _ = writeln!(md, "## Configuration\n\n```toml\n{}```", self.config.to_toml());
         md
     }

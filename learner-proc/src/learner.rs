@@ -2,7 +2,7 @@
 //! strategy decide the control and the training flag, update the model.
 
 use serde::{Deserialize, Serialize};
-use vision_proc::channel::SparseChannels;
+use vision_proc::channel::{Decoded, SparseChannels};
 
 use crate::error::LearnError;
 use crate::input::{FeatureRange, InputCoder, InputError};
@@ -71,6 +71,8 @@ pub struct Learner {
     coder: InputCoder,
     mode: Mode,
     coded: Vec<SparseChannels>,
+    /// Monotonic ns at which the last frame's prediction was made (latency profile).
+    predicted_ns: u64,
 }
 
 impl std::fmt::Debug for Learner {
@@ -109,14 +111,14 @@ impl Learner {
         let coder = InputCoder::new(p.k_in, p.features, &config.feature_range)?;
         check_coder(&model, &coder, config.model.k_in)?;
         let strategy = strategy::build(&config.strategy, p.tau, config.seed)?;
-        Ok(Self { model, coder, mode: Mode::Training(strategy), coded: Vec::with_capacity(p.features) })
+        Ok(Self { model, coder, mode: Mode::Training(strategy), coded: Vec::with_capacity(p.features), predicted_ns: 0 })
     }
 
     /// A learner in test mode: the model drives, nothing is trained.
     pub fn frozen(model: QHebbModel, range: &FeatureRange) -> Result<Self, ConfigError> {
         let p = *model.params();
         let coder = InputCoder::new(p.k_in, p.features, range)?;
-        Ok(Self { model, coder, mode: Mode::Frozen, coded: Vec::with_capacity(p.features) })
+        Ok(Self { model, coder, mode: Mode::Frozen, coded: Vec::with_capacity(p.features), predicted_ns: 0 })
     }
 
     /// Switches to test mode (keeps the model).
@@ -134,6 +136,31 @@ impl Learner {
 
     pub fn into_model(self) -> QHebbModel {
         self.model
+    }
+
+    /// The coded input of the last frame [`Learner::step`] accepted (what an
+    /// update applied; the write-ahead log stores it).
+    pub fn last_coded(&self) -> &[SparseChannels] {
+        &self.coded
+    }
+
+    /// When the last frame's prediction was made (`CLOCK_MONOTONIC` ns).
+    pub fn predicted_ns(&self) -> u64 {
+        self.predicted_ns
+    }
+
+    /// Replays one logged decision through the strategy alone (its state --
+    /// RNG, driver mode, counters -- advances as it did); `None` when frozen.
+    pub fn replay_strategy(&mut self, autopilot: f32, prediction: Option<Decoded>) -> Option<Decision> {
+        match &mut self.mode {
+            Mode::Training(s) => Some(s.decide(autopilot, prediction)),
+            Mode::Frozen => None,
+        }
+    }
+
+    /// The model, for replaying logged updates (durability).
+    pub(crate) fn model_mut(&mut self) -> &mut QHebbModel {
+        &mut self.model
     }
 
     /// The strategy's counters (`None` when frozen).
@@ -156,6 +183,7 @@ impl Learner {
             Mode::Frozen => {
                 self.model.count_seen();
                 let p = self.model.predict(&self.coded);
+                self.predicted_ns = shm_schemas::clock::monotonic_ns();
                 Ok(FrameOutput {
                     applied: p.map_or(0.0, |d| d.value),
                     predicted: p.map(|d| d.value),
@@ -170,7 +198,9 @@ impl Learner {
                     return Err(LearnError::NonFiniteAutopilot(autopilot));
                 }
                 let mut decision: Option<Decision> = None;
+                let predicted_ns = &mut self.predicted_ns;
                 let outcome = self.model.train_decided(&self.coded, autopilot, |p| {
+                    *predicted_ns = shm_schemas::clock::monotonic_ns();
                     let d = strategy.decide(autopilot, p);
                     decision = Some(d);
                     d.train

@@ -3,6 +3,8 @@
 //! what the car does and whether the model learns, and offline training.
 
 pub mod dense_reference;
+/// Write-ahead log and checkpoints: a killed learner loses no acknowledged update.
+pub mod durability;
 pub mod error;
 pub mod input;
 pub mod learner;

@@ -9,7 +9,8 @@ use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{stamp, text, Command, CommandKind, Control, Features, Header, MessageKind, Services, Stage, StageState};
 
-use crate::learner::{Learner, LearnerConfig};
+use crate::durability::{DieAt, Durable, Kind, Point, Record, Seen};
+use crate::learner::{FrameOutput, Learner, LearnerConfig};
 use crate::model::QHebbModel;
 use crate::strategy::{DriverMode, StrategyConfig};
 
@@ -31,6 +32,16 @@ pub struct ServeArgs {
     /// Speak this schema version instead of the built one (tests of the schema check).
     #[arg(long, hide = true)]
     pub schema_version: Option<u32>,
+    /// Write-ahead log and checkpoints here (durability.md); a restarted
+    /// learner given the same directory recovers every acknowledged update.
+    #[arg(long)]
+    pub state_dir: Option<PathBuf>,
+    /// Frames between checkpoints (each empties the log).
+    #[arg(long, default_value_t = 200)]
+    pub checkpoint_every: u64,
+    /// Fault injection for tests: abort at FRAME@received|logged|published,... (once each).
+    #[arg(long, hide = true, default_value = "")]
+    pub die_at: DieAt,
 }
 
 fn err(e: impl std::error::Error + Send + Sync + 'static) -> NodeError {
@@ -74,13 +85,22 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
         learner.freeze();
     }
     let link = NodeLink::join(Stage::Learner, args.schema_version)?;
+    let mut durable = match &args.state_dir {
+        Some(dir) => {
+            let (d, l) = Durable::open(dir, link.endpoint.run().run_id, args.checkpoint_every, &config, learner).map_err(err)?;
+            tracing::info!(dir = %dir.display(), recovery = ?d.recovery, "learner state recovered");
+            learner = l;
+            Some(d)
+        }
+        None => None,
+    };
     let features = link.endpoint.receiver::<Features>(&Services::FEATURES)?;
     let controls = link.endpoint.sender::<Control>(&Services::CONTROL)?;
     let ws = link.endpoint.waitset()?;
     let attach = |l| ws.attach_notification(l).map_err(|e| err(std::io::Error::other(format!("waitset attach: {e:?}"))));
     let _g = [attach(link.commands.listener())?, attach(features.listener())?];
     link.report(StageState::Ready, "")?;
-    while link.next_turn(&ws, |cmd| command(&mut learner, &config, cmd))? {
+    while link.next_turn(&ws, |cmd| command(&mut learner, &mut durable, &config, cmd))? {
         features.drain_events();
         while let Some(f) = features.receive()? {
             let f = match f {
@@ -91,52 +111,97 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
                 }
             };
             let received = monotonic_ns();
+            let id = f.header.frame_id;
+            let die = |point| args.state_dir.as_deref().map(|d| args.die_at.check(d, id, point));
+            die(Point::Received);
+            let mut stamps = f.header.stamps;
+            stamps[stamp::LEARNER_RECEIVED] = received;
+            match durable.as_ref().map_or(Seen::New, |d| d.seen(id)) {
+                Seen::New => {}
+                Seen::Logged(out) => {
+                    // Logged by a previous incarnation, maybe never acknowledged: acknowledge it now.
+                    publish(&controls, &link, &f, stamps, &out)?;
+                    continue;
+                }
+                Seen::Old => continue,
+            }
+            let kind = if learner.is_frozen() { Kind::Frozen } else { Kind::Training };
             let out = match learner.step(&f.gist, f.info.autopilot) {
                 Ok(o) => o,
                 Err(e) => {
                     // The learner refuses non-finite input itself; counted like a NaN message.
-                    tracing::warn!("learner-proc rejected frame {}: {e}", f.header.frame_id);
+                    tracing::warn!("learner-proc rejected frame {id}: {e}");
                     let mut t = link.rejections.get();
                     t.nan += 1;
                     link.rejections.set(t);
+                    if let Some(d) = &mut durable {
+                        let rec = Record { frame_id: id, kind: Kind::Rejected, autopilot: f.info.autopilot, output: None, update: Vec::new() };
+                        d.log(&rec).map_err(err)?;
+                    }
                     continue;
                 }
             };
-            let mut header = Header::new(link.endpoint.version(), MessageKind::Control, link.endpoint.run().run_id, f.header.frame_id);
-            header.sim_time_ns = f.header.sim_time_ns;
-            header.stamps = f.header.stamps;
-            header.stamps[stamp::LEARNER_RECEIVED] = received;
-            let mut loan = controls.loan()?;
-            let msg = loan.msg();
-            *msg = Control {
-                header,
-                info: f.info,
-                applied: out.applied,
-                predicted: out.predicted.unwrap_or(0.0),
-                certainty: out.certainty,
-                has_prediction: out.predicted.is_some() as u32,
-                label: f.info.autopilot,
-                mode: mode_code(out.mode),
-                trained: out.trained as u32,
-            };
-            drop(f);
-            msg.header.stamps[stamp::CONTROL_PUBLISHED] = monotonic_ns();
-            loan.send()?;
+            stamps[stamp::PREDICT_DONE] = learner.predicted_ns();
+            stamps[stamp::TRAIN_DONE] = monotonic_ns();
+            if let Some(d) = &mut durable {
+                let update = if out.trained { learner.last_coded().to_vec() } else { Vec::new() };
+                d.log(&Record { frame_id: id, kind, autopilot: f.info.autopilot, output: Some(out), update }).map_err(err)?;
+                stamps[stamp::LOGGED] = monotonic_ns();
+            }
+            die(Point::Logged);
+            publish(&controls, &link, &f, stamps, &out)?;
             link.count_processed();
+            die(Point::Published);
+            if let Some(d) = &mut durable {
+                d.maybe_checkpoint(&learner).map_err(err)?;
+            }
         }
     }
     let _ = link.report(StageState::Stopping, "");
     Ok(())
 }
 
-fn command(learner: &mut Learner, config: &LearnerConfig, cmd: &Command) -> Result<(), NodeError> {
+/// Publishes the control of features `f`: `out`, with the upstream `stamps`.
+fn publish(
+    controls: &shm_schemas::Sender<Control>,
+    link: &NodeLink,
+    f: &Features,
+    stamps: [u64; stamp::COUNT],
+    out: &FrameOutput,
+) -> Result<(), NodeError> {
+    let mut header = Header::new(link.endpoint.version(), MessageKind::Control, link.endpoint.run().run_id, f.header.frame_id);
+    header.sim_time_ns = f.header.sim_time_ns;
+    header.stamps = stamps;
+    let mut loan = controls.loan()?;
+    let msg = loan.msg();
+    *msg = Control {
+        header,
+        info: f.info,
+        applied: out.applied,
+        predicted: out.predicted.unwrap_or(0.0),
+        certainty: out.certainty,
+        has_prediction: out.predicted.is_some() as u32,
+        label: f.info.autopilot,
+        mode: mode_code(out.mode),
+        trained: out.trained as u32,
+    };
+    msg.header.stamps[stamp::CONTROL_PUBLISHED] = monotonic_ns();
+    loan.send()?;
+    Ok(())
+}
+
+fn command(learner: &mut Learner, durable: &mut Option<Durable>, config: &LearnerConfig, cmd: &Command) -> Result<(), NodeError> {
     let path = PathBuf::from(text(&cmd.text));
     match CommandKind::from_u32(cmd.kind) {
         Some(CommandKind::SaveModel) => learner.model().save(&path).map_err(err)?,
         Some(CommandKind::LoadModel) => *learner = build(config, Some(&path))?,
         Some(CommandKind::ResetModel) => *learner = build(config, None)?,
         Some(CommandKind::SetLearning) if cmd.value == 0 => learner.freeze(),
-        _ => {}
+        _ => return Ok(()),
+    }
+    // A changed learner is checkpointed before the next frame (SaveModel: harmless).
+    if let Some(d) = durable {
+        d.rebuilt(learner).map_err(err)?;
     }
     Ok(())
 }

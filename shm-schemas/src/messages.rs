@@ -99,8 +99,20 @@ pub mod stamp {
     pub const CONTROL_PUBLISHED: usize = 6;
     /// Supervisor received the control.
     pub const CONTROL_RECEIVED: usize = 7;
+    /// sim-proc stepped the physics (or started the segment).
+    pub const PHYSICS_DONE: usize = 8;
+    /// sim-proc computed the auto-pilot's steering (then it renders).
+    pub const AUTOPILOT_DONE: usize = 9;
+    /// vision-proc computed the GIST descriptor (then it codes the channels).
+    pub const GIST_DONE: usize = 10;
+    /// learner-proc predicted (then the strategy decides and it trains).
+    pub const PREDICT_DONE: usize = 11;
+    /// learner-proc applied the training update (or decided not to train).
+    pub const TRAIN_DONE: usize = 12;
+    /// learner-proc wrote the frame to its write-ahead log (durability.md).
+    pub const LOGGED: usize = 13;
     /// Number of stamps.
-    pub const COUNT: usize = 8;
+    pub const COUNT: usize = 14;
 }
 
 /// Common header of every message.
@@ -118,7 +130,7 @@ pub struct Header {
     pub frame_id: u64,
     /// Simulated time of the frame in ns since the segment start.
     pub sim_time_ns: u64,
-    /// Monotonic ns per [`stamp`] index.
+    /// Monotonic ns per [`stamp`] index (schema version 2 added indices 8..14).
     pub stamps: [u64; stamp::COUNT],
 }
 

@@ -34,8 +34,10 @@ pub struct Services;
 
 impl Services {
     pub const FRAME: Topic = Topic { data: "qhebb/sim/frame", event: "qhebb/sim/frame/ev", buffer: 2, publishers: 3 };
+    /// Publishers: vision, a restarted vision's leftover, and the supervisor,
+    /// which re-delivers a frame's features to a restarted learner (durability.md).
     pub const FEATURES: Topic =
-        Topic { data: "qhebb/vision/features", event: "qhebb/vision/features/ev", buffer: 2, publishers: 3 };
+        Topic { data: "qhebb/vision/features", event: "qhebb/vision/features/ev", buffer: 2, publishers: 4 };
     pub const CONTROL: Topic =
         Topic { data: "qhebb/learner/control", event: "qhebb/learner/control/ev", buffer: 4, publishers: 3 };
     pub const COMMAND: Topic =

@@ -9,7 +9,8 @@
 /// to a message type or to the meaning of a field.
 pub const SCHEMA_VERSION: u32 = match option_env!("QHEBB_SCHEMA_VERSION") {
     Some(s) => parse_u32(s),
-    None => 1,
+    // 2: sub-stage stamps (physics, auto-pilot, GIST, predict, train, logged).
+    None => 2,
 };
 
 /// `const` decimal parser for the build-time override (a bad value fails the build).

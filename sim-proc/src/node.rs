@@ -106,6 +106,7 @@ fn publish(
     mut info: FrameInfo,
     received: u64,
 ) -> Result<(), NodeError> {
+    let physics_done = monotonic_ns();
     let s = w.state();
     info.state = VehicleState {
         x: s.pose.x,
@@ -116,6 +117,7 @@ fn publish(
         progress: s.progress,
     };
     info.autopilot = w.autopilot_steer();
+    let autopilot_done = monotonic_ns();
     info.segment = w.segment_index() as u32;
     info.weather = weather as u32;
     let mut loan = frames.loan()?;
@@ -124,6 +126,8 @@ fn publish(
     header.sim_time_ns = (s.time * 1e9) as u64;
     header.stamps = cmd.header.stamps;
     header.stamps[stamp::SIM_RECEIVED] = received;
+    header.stamps[stamp::PHYSICS_DONE] = physics_done;
+    header.stamps[stamp::AUTOPILOT_DONE] = autopilot_done;
     msg.header = header;
     msg.info = info;
     msg.width = FRAME_WIDTH as u32;

@@ -7,7 +7,9 @@ use serde::Serialize;
 use shm_schemas::{stamp, Header};
 
 /// The spans measured for every frame whose control arrived: (name, from, to).
-pub const SPANS: [(&str, usize, usize); 8] = [
+/// The first eight are whole stages, hops and end to end; the rest split
+/// the stages (schema version 2 stamps; docs/profile.md).
+pub const SPANS: [(&str, usize, usize); 17] = [
     ("sim", stamp::STEP_SENT, stamp::FRAME_PUBLISHED),
     ("hop_frame", stamp::FRAME_PUBLISHED, stamp::VISION_RECEIVED),
     ("vision", stamp::VISION_RECEIVED, stamp::FEATURES_PUBLISHED),
@@ -16,6 +18,16 @@ pub const SPANS: [(&str, usize, usize); 8] = [
     ("hop_control", stamp::CONTROL_PUBLISHED, stamp::CONTROL_RECEIVED),
     ("frame_to_control", stamp::FRAME_PUBLISHED, stamp::CONTROL_RECEIVED),
     ("cycle", stamp::STEP_SENT, stamp::CONTROL_RECEIVED),
+    ("hop_step", stamp::STEP_SENT, stamp::SIM_RECEIVED),
+    ("physics", stamp::SIM_RECEIVED, stamp::PHYSICS_DONE),
+    ("autopilot", stamp::PHYSICS_DONE, stamp::AUTOPILOT_DONE),
+    ("render", stamp::AUTOPILOT_DONE, stamp::FRAME_PUBLISHED),
+    ("gist", stamp::VISION_RECEIVED, stamp::GIST_DONE),
+    ("coding", stamp::GIST_DONE, stamp::FEATURES_PUBLISHED),
+    ("predict", stamp::LEARNER_RECEIVED, stamp::PREDICT_DONE),
+    ("train", stamp::PREDICT_DONE, stamp::TRAIN_DONE),
+    // The write-ahead log's append (when the learner has one) and the publication.
+    ("log_publish", stamp::TRAIN_DONE, stamp::CONTROL_PUBLISHED),
 ];
 
 /// Percentiles of one span, in microseconds.
@@ -25,8 +37,12 @@ pub struct SpanSummary {
     pub mean_us: f64,
     pub p50_us: f64,
     pub p90_us: f64,
+    pub p95_us: f64,
     pub p99_us: f64,
+    pub p999_us: f64,
     pub max_us: f64,
+    /// Jitter: the standard deviation.
+    pub stdev_us: f64,
 }
 
 /// One histogram (ns, 3 significant digits) per span.
@@ -42,16 +58,7 @@ impl Default for LatencyBook {
 
 impl LatencyBook {
     pub fn new() -> Self {
-        // 1 ns .. 1 h, auto-resizing beyond.
-        let hists = SPANS
-            .iter()
-            .map(|_| {
-                let mut h = Histogram::new_with_bounds(1, 3_600_000_000_000, 3).expect("static bounds are valid");
-                h.auto(true);
-                h
-            })
-            .collect();
-        Self { hists }
+        Self { hists: SPANS.iter().map(|_| histogram()).collect() }
     }
 
     /// Records every span of `header` whose two stamps are set.
@@ -64,22 +71,37 @@ impl LatencyBook {
     }
 
     pub fn summary(&self) -> BTreeMap<String, SpanSummary> {
-        let us = |v: u64| v as f64 / 1000.0;
-        SPANS
-            .iter()
-            .zip(&self.hists)
-            .map(|((name, _, _), h)| {
-                let s = SpanSummary {
-                    count: h.len(),
-                    mean_us: h.mean() / 1000.0,
-                    p50_us: us(h.value_at_quantile(0.5)),
-                    p90_us: us(h.value_at_quantile(0.9)),
-                    p99_us: us(h.value_at_quantile(0.99)),
-                    max_us: us(h.max()),
-                };
-                (name.to_string(), s)
-            })
-            .collect()
+        SPANS.iter().zip(&self.hists).map(|((name, _, _), h)| (name.to_string(), summarise(h))).collect()
+    }
+}
+
+/// A new histogram of nanoseconds: 1 ns .. 1 h, 3 significant digits, auto-resizing beyond.
+pub fn histogram() -> Histogram<u64> {
+    let mut h = Histogram::new_with_bounds(1, 3_600_000_000_000, 3).expect("static bounds are valid");
+    h.auto(true);
+    h
+}
+
+/// Percentiles of a histogram of nanoseconds, in microseconds.
+pub fn summarise(h: &Histogram<u64>) -> SpanSummary {
+    let us = |v: u64| v as f64 / 1000.0;
+    SpanSummary {
+        count: h.len(),
+        mean_us: h.mean() / 1000.0,
+        p50_us: us(h.value_at_quantile(0.5)),
+        p90_us: us(h.value_at_quantile(0.9)),
+        p95_us: us(h.value_at_quantile(0.95)),
+        p99_us: us(h.value_at_quantile(0.99)),
+        p999_us: us(h.value_at_quantile(0.999)),
+        max_us: us(h.max()),
+        stdev_us: if h.len() > 1 { h.stdev() / 1000.0 } else { 0.0 },
+    }
+}
+
+impl LatencyBook {
+    /// The histogram of span `name` (one of [`SPANS`]).
+    pub fn histogram(&self, name: &str) -> Option<&Histogram<u64>> {
+        SPANS.iter().position(|(n, _, _)| *n == name).map(|i| &self.hists[i])
     }
 }
 

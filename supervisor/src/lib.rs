@@ -11,13 +11,17 @@ pub mod error;
 pub mod experiment;
 pub mod latency;
 pub mod metrics;
+mod output;
 pub mod pipeline;
 pub mod plot;
+pub mod procfs;
+pub mod profile;
 pub mod report;
 pub mod restart;
+pub mod soak;
 
 pub use config::{Mode, RunSpec};
 pub use error::RuntimeError;
-pub use pipeline::{Flow, FrameRecord, Outcome, Pipeline};
+pub use pipeline::{Flow, FrameRecord, Outcome, PidBoard, Pipeline};
 pub use report::RunReport;
 pub use restart::RestartPolicy;

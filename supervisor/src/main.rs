@@ -10,6 +10,7 @@ use shm_schemas::Stage;
 use supervisor::{Flow, Mode, Pipeline, RunSpec, RuntimeError};
 
 mod experiment_cli;
+mod ops_cli;
 
 #[derive(Parser)]
 #[command(name = "supervisor", about = "Launches and watches the car stack's processes")]
@@ -37,6 +38,10 @@ enum Cmd {
     },
     /// The thesis grid: every strategy on town1, 4 x town1 and town4; resumable.
     Suite(experiment_cli::ExperimentArgs),
+    /// Lockstep on and on, optionally with faults (--chaos SEED); fails on growth, lost frames, no recovery.
+    Soak(ops_cli::SoakArgs),
+    /// Real-time run measured per stage, sub-stage and IPC hop; JSON, PNG plots, Perfetto trace.
+    Profile(ops_cli::ProfileArgs),
 }
 
 #[derive(clap::Args)]
@@ -70,6 +75,9 @@ struct DriveArgs {
     /// Extra argument for a child, as STAGE=ARG (repeatable), e.g. vision=--threads=1.
     #[arg(long = "child-arg", value_parser = parse_child_arg)]
     child_args: Vec<(Stage, String)>,
+    /// At the end, have the learner save its model here (SaveModel command).
+    #[arg(long)]
+    save_model: Option<PathBuf>,
 }
 
 fn parse_child_arg(s: &str) -> Result<(Stage, String), String> {
@@ -103,6 +111,14 @@ fn main() -> ExitCode {
         };
     }
     match cli.command {
+        Cmd::Soak(a) => ops_cli::soak(&a).unwrap_or_else(|e| {
+            eprintln!("supervisor: error: {e:#}");
+            ExitCode::from(1)
+        }),
+        Cmd::Profile(a) => ops_cli::profile(&a).unwrap_or_else(|e| {
+            eprintln!("supervisor: error: {e:#}");
+            ExitCode::from(1)
+        }),
         Cmd::Drive(args) => match drive(args) {
             Ok(code) => code,
             Err(e) => {
@@ -112,6 +128,19 @@ fn main() -> ExitCode {
         },
         Cmd::Run(_) | Cmd::Train(_) | Cmd::Test { .. } | Cmd::Suite(_) => unreachable!("handled above"),
     }
+}
+
+/// Sends SaveModel to the learner and waits for the file (written by rename).
+fn save_model(pipeline: &Pipeline, path: &std::path::Path) -> anyhow::Result<()> {
+    let _ = std::fs::remove_file(path);
+    let abs = std::path::absolute(path).with_context(|| format!("{}", path.display()))?;
+    pipeline.command(shm_schemas::CommandKind::SaveModel, Stage::Learner.bit(), 0, &abs.display().to_string())?;
+    let t0 = std::time::Instant::now();
+    while !abs.is_file() {
+        anyhow::ensure!(t0.elapsed() < Duration::from_secs(10), "the learner did not save {} within 10 s", abs.display());
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    Ok(())
 }
 
 fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
@@ -153,6 +182,9 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     };
     if let Err(e) = &outcome {
         eprintln!("supervisor: {e}");
+    }
+    if let (Ok(()), Some(path)) = (&outcome, &a.save_model) {
+        save_model(&pipeline, path)?;
     }
     let report = pipeline.finish();
     println!("{report}");

@@ -3,6 +3,7 @@
 //! restarts. See runtime.md for the protocol.
 
 use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
@@ -57,10 +58,16 @@ pub enum Flow {
     Stop,
 }
 
+/// The current pid of each running child, shared with observers on other
+/// threads (fault injection, resource sampling); updated every housekeeping turn.
+pub type PidBoard = Arc<Mutex<BTreeMap<Stage, u32>>>;
+
 struct Ports {
     commands: Sender<Command>,
     frames: Receiver<CameraFrame>,
     features: Receiver<Features>,
+    /// Re-delivers a frame's features to a restarted learner (durability.md).
+    features_out: Sender<Features>,
     controls: Receiver<Control>,
     status: Receiver<Status>,
     // Last: the ports above must go before their node.
@@ -130,6 +137,22 @@ struct Core {
     last_frame: Option<(u64, FrameInfo)>,
     last_node_scan: Instant,
     started: Option<Instant>,
+    pid_board: PidBoard,
+    redelivery: Redelivery,
+}
+
+/// A learner killed between its features and its control must not lose
+/// that frame: the supervisor keeps a copy of the latest features and, when
+/// a restarted learner reports ready, publishes it again if its control
+/// never came (the learner's log says whether it was already applied).
+#[derive(Default)]
+struct Redelivery {
+    last_features: Option<Box<Features>>,
+    last_control: Option<u64>,
+    /// Monotonic ns at which a restarted learner's ready was seen.
+    ready_seen_ns: Option<u64>,
+    /// Lockstep: the next step waits for the re-delivered frame's control (until then).
+    hold: Option<(u64, Instant)>,
 }
 
 /// A started pipeline. Drive it with [`Pipeline::drive`], end it with
@@ -187,6 +210,7 @@ impl Pipeline {
             features: endpoint.receiver(&Services::FEATURES)?,
             controls: endpoint.receiver(&Services::CONTROL)?,
             status: endpoint.receiver(&Services::STATUS)?,
+            features_out: endpoint.sender(&Services::FEATURES)?,
             endpoint,
         };
         let report = RunReport {
@@ -200,6 +224,7 @@ impl Pipeline {
             misses: 0,
             misses_by_stage: BTreeMap::new(),
             late_controls: 0,
+            redelivered: 0,
             restarts: BTreeMap::new(),
             hang_kills: BTreeMap::new(),
             rejected: BTreeMap::new(),
@@ -223,11 +248,14 @@ impl Pipeline {
             last_frame: None,
             last_node_scan: Instant::now(),
             started: None,
+            pid_board: PidBoard::default(),
+            redelivery: Redelivery::default(),
         };
         let mut p = Self { ports: Some(ports), core };
         for slot in &mut p.core.slots {
             slot.proc = Some(ChildProc::spawn(&slot.spec, &p.core.run)?);
         }
+        p.core.post_pids();
         p.wait_ready()?;
         Ok(p)
     }
@@ -240,6 +268,11 @@ impl Pipeline {
     /// Pids of the children, by stage (for tests and tools).
     pub fn pids(&self) -> BTreeMap<Stage, u32> {
         self.core.slots.iter().filter_map(|s| s.proc.as_ref().map(|p| (s.spec.stage, p.pid()))).collect()
+    }
+
+    /// The children's pids, kept current while the pipeline runs.
+    pub fn pid_board(&self) -> PidBoard {
+        Arc::clone(&self.core.pid_board)
     }
 
     /// Number of segments of the town (reported by sim-proc).
@@ -333,8 +366,9 @@ impl Pipeline {
                 break;
             }
             // Send the next step.
+            let held = core.redelivery.hold.is_some_and(|(_, until)| now < until);
             let send_now = match mode {
-                Mode::Lockstep => pending.is_none() && core.slots.iter().all(|s| s.ready),
+                Mode::Lockstep => pending.is_none() && !held && core.slots.iter().all(|s| s.ready),
                 Mode::Realtime => now >= next_tick,
             };
             if send_now && next < end && !stop {
@@ -522,6 +556,10 @@ impl Core {
                     let id = f.header.frame_id;
                     self.slot(Stage::Vision).progress.output(now, id);
                     self.slot(Stage::Learner).progress.input(now, id);
+                    match &mut self.redelivery.last_features {
+                        Some(copy) => **copy = *f.payload(),
+                        None => self.redelivery.last_features = Some(Box::new(*f.payload())),
+                    }
                 }
                 Err(r) => self.refuse(Stage::Vision, "vision-proc", r)?,
             }
@@ -533,12 +571,48 @@ impl Core {
                     let mut c = *c.payload();
                     c.header.stamps[stamp::CONTROL_RECEIVED] = monotonic_ns();
                     self.slot(Stage::Learner).progress.output(now, c.header.frame_id);
+                    let r = &mut self.redelivery;
+                    r.last_control = r.last_control.max(Some(c.header.frame_id));
+                    if r.hold.is_some_and(|(id, _)| id <= c.header.frame_id) {
+                        r.hold = None;
+                    }
                     out.push(c);
                 }
                 Err(r) => self.refuse(Stage::Learner, "learner-proc", r)?,
             }
         }
+        self.redeliver(ports)?;
         Ok(out)
+    }
+
+    /// After a restarted learner's ready: the latest features again, if they
+    /// were published before it (its subscriber may have missed them) and
+    /// their control never came.
+    fn redeliver(&mut self, ports: &Ports) -> Result<(), RuntimeError> {
+        let Some(ready_ns) = self.redelivery.ready_seen_ns.take() else { return Ok(()) };
+        let r = &mut self.redelivery;
+        let Some(f) = r.last_features.as_deref() else { return Ok(()) };
+        let id = f.header.frame_id;
+        if r.last_control.is_some_and(|c| c >= id) || f.header.stamps[stamp::FEATURES_PUBLISHED] >= ready_ns {
+            return Ok(());
+        }
+        let mut loan = ports.features_out.loan()?;
+        *loan.msg() = *f;
+        loan.send()?;
+        tracing::info!(frame = id, "re-delivered the features of frame {id} to the restarted learner");
+        self.report.redelivered += 1;
+        if self.spec.mode == Mode::Lockstep {
+            r.hold = Some((id, Instant::now() + self.spec.lockstep_deadline));
+        }
+        Ok(())
+    }
+
+    /// Shares the current pids with [`Pipeline::pid_board`].
+    fn post_pids(&self) {
+        let pids = self.slots.iter().filter_map(|s| s.proc.as_ref().map(|p| (s.spec.stage, p.pid()))).collect();
+        if let Ok(mut board) = self.pid_board.lock() {
+            *board = pids;
+        }
     }
 
     fn on_status(&mut self, s: &Status) {
@@ -555,6 +629,9 @@ impl Core {
                 slot.segments = s.segments;
                 slot.progress = Progress::default();
                 tracing::info!(%stage, pid = s.pid, "ready");
+                if stage == Stage::Learner && slot.restarts.total() > 0 {
+                    self.redelivery.ready_seen_ns = Some(monotonic_ns());
+                }
             }
             Some(StageState::Failed) => {
                 tracing::error!(%stage, "failed: {}", shm_schemas::text(&s.text));
@@ -614,6 +691,7 @@ impl Core {
                 slot.proc = Some(ChildProc::spawn(&slot.spec, &self.run)?);
             }
         }
+        self.post_pids();
         Ok(())
     }
 

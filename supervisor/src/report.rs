@@ -51,6 +51,8 @@ pub struct RunReport {
     pub misses_by_stage: BTreeMap<String, u64>,
     /// Controls that arrived after their deadline (discarded).
     pub late_controls: u64,
+    /// Features re-delivered to a restarted learner (durability.md).
+    pub redelivered: u64,
     pub restarts: BTreeMap<String, usize>,
     /// Children killed because they were hung.
     pub hang_kills: BTreeMap<String, u64>,

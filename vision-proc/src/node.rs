@@ -65,6 +65,7 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
             msg.lo = args.feature_lo;
             msg.hi = args.feature_hi;
             gist.compute_rgb(&frame.pixels, &mut msg.gist).map_err(err)?;
+            msg.header.stamps[stamp::GIST_DONE] = monotonic_ns();
             for i in 0..msg.gist.len() {
                 let s = coder.encode(msg.gist[i]);
                 msg.first[i] = s.first;

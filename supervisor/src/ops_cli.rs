@@ -1,0 +1,124 @@
+//! `supervisor soak` and `supervisor profile`: command lines over
+//! `supervisor::soak` and `supervisor::profile` (docs/soak.md, docs/profile.md).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use supervisor::soak::{self, SoakOptions};
+use supervisor::profile;
+use supervisor::RunSpec;
+
+/// What both commands run.
+#[derive(clap::Args)]
+pub struct PipelineArgs {
+    #[arg(long, default_value = "town1")]
+    town: String,
+    #[arg(long, default_value = "autopilot")]
+    strategy: String,
+    /// Learner configuration (TOML) for learner-proc.
+    #[arg(long)]
+    learner_config: Option<PathBuf>,
+    /// Directory of the child binaries (default: next to this executable).
+    #[arg(long)]
+    bin_dir: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+impl PipelineArgs {
+    fn spec(&self) -> RunSpec {
+        RunSpec {
+            town: self.town.clone(),
+            strategy: self.strategy.clone(),
+            learner_config: self.learner_config.clone(),
+            bin_dir: self.bin_dir.clone(),
+            ..RunSpec::default()
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub struct SoakArgs {
+    /// How long to soak (minutes).
+    #[arg(long, conflicts_with = "seconds", required_unless_present = "seconds")]
+    minutes: Option<f64>,
+    /// How long to soak (seconds; for short runs).
+    #[arg(long)]
+    seconds: Option<f64>,
+    /// Inject faults (SIGKILL, SIGSTOP/SIGCONT of random children) with this seed.
+    #[arg(long)]
+    chaos: Option<u64>,
+    /// Seconds from a fault's recovery to the next fault, as MIN,MAX.
+    #[arg(long, default_value = "3,8", value_parser = parse_range)]
+    interval_s: (f64, f64),
+    /// Seconds a stopped child stays stopped, as MIN,MAX (below the 2 s hang timeout).
+    #[arg(long, default_value = "0.3,1.2", value_parser = parse_range)]
+    pause_s: (f64, f64),
+    /// Share of the faults that are SIGKILLs (the rest SIGSTOP/SIGCONT).
+    #[arg(long, default_value_t = 0.5)]
+    kill_share: f64,
+    #[command(flatten)]
+    pipeline: PipelineArgs,
+}
+
+fn parse_range(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s.split_once(',').ok_or("expected MIN,MAX")?;
+    let (a, b): (f64, f64) = (a.trim().parse().map_err(|e| format!("{a}: {e}"))?, b.trim().parse().map_err(|e| format!("{b}: {e}"))?);
+    if !(a >= 0.0 && b >= a && b.is_finite()) {
+        return Err(format!("need 0 <= MIN <= MAX, got {a},{b}"));
+    }
+    Ok((a, b))
+}
+
+pub fn soak(a: &SoakArgs) -> anyhow::Result<ExitCode> {
+    let secs = a.seconds.or(a.minutes.map(|m| m * 60.0)).context("give --minutes or --seconds")?;
+    anyhow::ensure!(secs.is_finite() && secs > 0.0, "the soak needs a positive duration");
+    let duration = Duration::from_secs_f64(secs);
+    let opts = SoakOptions {
+        duration,
+        chaos: a.chaos,
+        interval_s: a.interval_s,
+        pause_s: a.pause_s,
+        kill_share: a.kill_share,
+        restart: supervisor::RestartPolicy::default(),
+        quiet_tail: (duration / 4).min(Duration::from_secs(10)),
+        sample_every: Duration::from_millis(500),
+        out: a.pipeline.out.clone(),
+    };
+    let report = soak::soak(a.pipeline.spec(), &opts).context("soak")?;
+    print!("{}", report.summary());
+    println!("report: {}", a.pipeline.out.join("soak.json").display());
+    Ok(if report.passed() { ExitCode::SUCCESS } else { ExitCode::from(2) })
+}
+
+#[derive(clap::Args)]
+pub struct ProfileArgs {
+    /// How long to run (seconds).
+    #[arg(long, default_value_t = 30.0)]
+    seconds: f64,
+    /// Cycle period (ms); 50 = 20 Hz.
+    #[arg(long, default_value_t = 50)]
+    period_ms: u64,
+    /// Give the learner a write-ahead log (in OUT/learner-state), to measure its cost.
+    #[arg(long)]
+    durable: bool,
+    #[command(flatten)]
+    pipeline: PipelineArgs,
+}
+
+pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
+    anyhow::ensure!(a.seconds.is_finite() && a.seconds > 0.0, "--seconds must be positive");
+    let mut spec = a.pipeline.spec();
+    spec.period = Duration::from_millis(a.period_ms.max(1));
+    if a.durable {
+        let state = a.pipeline.out.join("learner-state");
+        spec.child_args.entry(shm_schemas::Stage::Learner).or_default().push(format!("--state-dir={}", state.display()));
+    }
+    let report = profile::profile(spec, a.seconds, &a.pipeline.out).context("profile")?;
+    print!("{}", report.table());
+    println!("report: {} (trace.json opens in ui.perfetto.dev)", a.pipeline.out.join("profile.json").display());
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,224 @@
+//! `supervisor profile`: a real-time run measured from the stamps every
+//! message carries (docs/profile.md): per stage, sub-stage and IPC hop and
+//! end to end, the percentiles and jitter; the cycle's tick jitter; deadline
+//! misses; CPU time per process (/proc). Writes `profile.json`, PNG plots
+//! (histograms, latency over time) and `trace.json` (Chrome trace event
+//! format: opens in Perfetto or chrome://tracing).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use serde_json::json;
+use shm_schemas::{stamp, Stage};
+
+use crate::latency::{self, LatencyBook, SpanSummary, SPANS};
+use crate::output;
+use crate::pipeline::{Flow, Outcome, Pipeline};
+use crate::plot::{Chart, Style};
+use crate::procfs;
+use crate::report::RunReport;
+use crate::{Mode, RunSpec, RuntimeError};
+
+/// CPU use of one stage's process over the profile.
+#[derive(Debug, Clone, Serialize)]
+pub struct CpuUse {
+    pub pid: u32,
+    pub cpu_s: f64,
+    /// `cpu_s` over the wall time (1.0 = one core busy).
+    pub cores: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ProfileReport {
+    pub seconds: f64,
+    pub period_ms: f64,
+    pub frames: u64,
+    pub controlled: u64,
+    pub misses: u64,
+    pub misses_by_stage: BTreeMap<String, u64>,
+    /// Per span ([`latency::SPANS`]): p50 .. p99.9, max, jitter (stdev).
+    pub spans_us: BTreeMap<String, SpanSummary>,
+    /// |interval between consecutive steps - period|.
+    pub tick_jitter_us: SpanSummary,
+    /// By process: the three stages (the process alive at the end; a
+    /// restarted stage counts from its restart) and `supervisor`.
+    pub cpu: BTreeMap<String, CpuUse>,
+    pub run: RunReport,
+}
+
+/// One controlled frame: its id and stamps.
+type Stamped = (u64, [u64; stamp::COUNT]);
+
+/// Runs the pipeline in real time for `seconds` and writes the profile to `out`.
+pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileReport, RuntimeError> {
+    spec.mode = Mode::Realtime;
+    std::fs::create_dir_all(out).map_err(|source| RuntimeError::Io { path: out.to_path_buf(), source })?;
+    let period = spec.period;
+    let frames = (seconds / period.as_secs_f64()).ceil().max(1.0) as u64;
+    let mut pipeline = Pipeline::start(spec)?;
+    let mut pids: BTreeMap<String, u32> = pipeline.pids().into_iter().map(|(s, p)| (s.name().to_string(), p)).collect();
+    pids.insert("supervisor".into(), std::process::id());
+    let cpu0: BTreeMap<u32, Duration> = pids.values().filter_map(|&p| procfs::cpu_time(p).map(|c| (p, c))).collect();
+    let t0 = Instant::now();
+    let mut stamped: Vec<Stamped> = Vec::with_capacity(frames as usize);
+    let mut missed: Vec<(u64, Stage)> = Vec::new();
+    let outcome = pipeline.drive(frames, &mut |r| {
+        match &r.outcome {
+            Outcome::Controlled(c) => stamped.push((r.frame_id, c.header.stamps)),
+            Outcome::Missed { late_stage } => missed.push((r.frame_id, *late_stage)),
+        }
+        Flow::Continue
+    });
+    let wall = t0.elapsed().as_secs_f64();
+    let mut cpu = BTreeMap::new();
+    let mut now_pids: BTreeMap<String, u32> = pipeline.pids().into_iter().map(|(s, p)| (s.name().to_string(), p)).collect();
+    now_pids.insert("supervisor".into(), std::process::id());
+    for (name, pid) in now_pids {
+        if let Some(c) = procfs::cpu_time(pid) {
+            let cpu_s = c.saturating_sub(cpu0.get(&pid).copied().unwrap_or_default()).as_secs_f64();
+            cpu.insert(name, CpuUse { pid, cpu_s, cores: cpu_s / wall.max(1e-9) });
+        }
+    }
+    let run = pipeline.finish();
+    outcome?;
+    let mut tick = latency::histogram();
+    let period_ns = period.as_nanos() as i64;
+    for w in stamped.windows(2).filter(|w| w[1].0 == w[0].0 + 1) {
+        let dt = w[1].1[stamp::STEP_SENT] as i64 - w[0].1[stamp::STEP_SENT] as i64;
+        let _ = tick.record((dt - period_ns).unsigned_abs().max(1));
+    }
+    let mut book = LatencyBook::new();
+    for (id, stamps) in &stamped {
+        let mut h = shm_schemas::Header::new(0, shm_schemas::MessageKind::Control, 0, *id);
+        h.stamps = *stamps;
+        book.record(&h);
+    }
+    let report = ProfileReport {
+        seconds: wall,
+        period_ms: period.as_secs_f64() * 1e3,
+        frames: run.frames_accounted,
+        controlled: run.controlled,
+        misses: run.misses,
+        misses_by_stage: run.misses_by_stage.clone(),
+        spans_us: book.summary(),
+        tick_jitter_us: latency::summarise(&tick),
+        cpu,
+        run,
+    };
+    let json_path = out.join("profile.json");
+    let text = serde_json::to_string_pretty(&report).map_err(|e| output::err(&json_path, e))?;
+    output::write(&json_path, text)?;
+    plots(&book, &stamped, out)?;
+    let trace_path = out.join("trace.json");
+    let trace = trace(&stamped, &missed, &pids);
+    output::write(&trace_path, serde_json::to_string(&trace).map_err(|e| output::err(&trace_path, e))?)?;
+    Ok(report)
+}
+
+/// Histograms of the sub-stages, hops and end to end, and latency over time.
+fn plots(book: &LatencyBook, stamped: &[Stamped], out: &Path) -> Result<(), RuntimeError> {
+    for (name, _, _) in SPANS {
+        let Some(h) = book.histogram(name).filter(|h| h.len() > 0) else { continue };
+        // 40 bins up to the p99.9 (beyond: the last bin).
+        let top = h.value_at_quantile(0.999).max(h.min() + 40) as f64;
+        let width = top / 40.0;
+        let mut bins = [0u64; 40];
+        for v in h.iter_recorded() {
+            let b = ((v.value_iterated_to() as f64 / width) as usize).min(39);
+            bins[b] += v.count_at_value();
+        }
+        let pts = bins.iter().enumerate().map(|(i, &n)| [(i as f64 + 0.5) * width / 1e3, n as f64]).collect();
+        let chart = Chart::new(&format!("{name}: latency histogram"), "latency (us)", "frames").with(name, pts, Style::Bars);
+        let path = out.join(format!("hist_{name}.png"));
+        chart.save(&path).map_err(|e| output::err(&path, e))?;
+    }
+    let t0 = stamped.first().map_or(0, |(_, s)| s[stamp::STEP_SENT]);
+    let series = |from: usize, to: usize| -> Vec<[f64; 2]> {
+        stamped
+            .iter()
+            .filter(|(_, s)| s[from] != 0 && s[to] >= s[from])
+            .map(|(_, s)| [(s[stamp::STEP_SENT] - t0) as f64 / 1e9, (s[to] - s[from]) as f64 / 1e6])
+            .collect()
+    };
+    let mut chart = Chart::new("latency over time", "time (s)", "latency (ms)");
+    for (name, from, to) in SPANS.iter().filter(|(n, _, _)| ["cycle", "sim", "vision", "learner"].contains(n)) {
+        chart = chart.with(name, series(*from, *to), Style::Line);
+    }
+    let path = out.join("latency_over_time.png");
+    chart.save(&path).map_err(|e| output::err(&path, e))
+}
+
+/// The trace (Chrome trace event format): one process per stage, one
+/// complete event ("X") per span and frame, hops on a thread of the
+/// receiving process, an instant event ("i") per missed frame.
+fn trace(stamped: &[Stamped], missed: &[(u64, Stage)], pids: &BTreeMap<String, u32>) -> serde_json::Value {
+    let t0 = stamped.first().map_or(0, |(_, s)| s[stamp::STEP_SENT]);
+    let us = |ns: u64| ns.saturating_sub(t0) as f64 / 1e3;
+    let pid = |name: &str| pids.get(name).copied().unwrap_or(0);
+    // Where each span is drawn: (process, thread).
+    let place = |span: &str| -> (&'static str, u32) {
+        match span {
+            "cycle" | "frame_to_control" | "hop_control" => ("supervisor", 1),
+            "sim" | "physics" | "autopilot" | "render" => ("sim", 1),
+            "hop_step" => ("sim", 2),
+            "vision" | "gist" | "coding" => ("vision", 1),
+            "hop_frame" => ("vision", 2),
+            "learner" | "predict" | "train" | "log_publish" => ("learner", 1),
+            _ => ("learner", 2), // hop_features
+        }
+    };
+    let mut events = Vec::new();
+    for name in ["supervisor", "sim", "vision", "learner"] {
+        events.push(json!({"name": "process_name", "ph": "M", "pid": pid(name), "args": {"name": name}}));
+        events.push(json!({"name": "thread_name", "ph": "M", "pid": pid(name), "tid": 2, "args": {"name": "ipc"}}));
+    }
+    for (id, s) in stamped {
+        for (name, from, to) in SPANS {
+            if s[from] == 0 || s[to] < s[from] {
+                continue;
+            }
+            let (proc_name, tid) = place(name);
+            events.push(json!({
+                "name": name, "ph": "X", "ts": us(s[from]), "dur": (s[to] - s[from]) as f64 / 1e3,
+                "pid": pid(proc_name), "tid": tid, "args": {"frame": id}
+            }));
+        }
+    }
+    // A miss has no stamps: placed one period after the previous frame's step.
+    let by_id: BTreeMap<u64, u64> = stamped.iter().map(|(id, s)| (*id, s[stamp::STEP_SENT])).collect();
+    for (id, stage) in missed {
+        let ts = by_id.range(..*id).next_back().map_or(0.0, |(_, &t)| us(t));
+        events.push(json!({"name": format!("miss ({stage})"), "ph": "i", "s": "g", "ts": ts, "pid": pid("supervisor"), "tid": 1, "args": {"frame": id}}));
+    }
+    json!({"traceEvents": events, "displayTimeUnit": "ms"})
+}
+
+impl ProfileReport {
+    /// The table printed at the end: one line per span.
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "profile {:.1} s at {:.0} ms: {} frames, {} controlled, {} missed {:?}\n",
+            self.seconds, self.period_ms, self.frames, self.controlled, self.misses, self.misses_by_stage
+        );
+        s += "| span | p50 (ms) | p95 | p99 | p99.9 | max | jitter (stdev) |\n|---|---|---|---|---|---|---|\n";
+        let ms = |v: f64| v / 1e3;
+        let mut row = |name: &str, x: &SpanSummary| {
+            s += &format!(
+                "| {name} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |\n",
+                ms(x.p50_us), ms(x.p95_us), ms(x.p99_us), ms(x.p999_us), ms(x.max_us), ms(x.stdev_us)
+            );
+        };
+        for (name, _, _) in SPANS {
+            if let Some(x) = self.spans_us.get(name).filter(|x| x.count > 0) {
+                row(name, x);
+            }
+        }
+        row("tick jitter", &self.tick_jitter_us);
+        for (name, c) in &self.cpu {
+            s += &format!("cpu {name} (pid {}): {:.2} s, {:.2} cores\n", c.pid, c.cpu_s, c.cores);
+        }
+        s
+    }
+}

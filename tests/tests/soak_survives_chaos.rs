@@ -1,0 +1,42 @@
+//! A short soak under chaos (the CI one; longer ones on demand): 40 s of
+//! lockstep with seeded faults -- SIGKILL and SIGSTOP/SIGCONT of random
+//! children -- at least 5 of them kills. Every fault is followed by a good
+//! frame, every frame is accounted for, neither memory nor shared-memory
+//! files grow, nothing of the run is left in /dev/shm, and `soak` says so
+//! with exit code 0.
+
+use std::process::Command;
+
+use e2e_tests::{assert_no_shm_left, bin_dir};
+
+#[test]
+fn soak_survives_chaos() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = Command::new(bin_dir().join("supervisor"))
+        .args(["soak", "--seconds", "40", "--chaos", "11", "--interval-s", "1,2", "--kill-share", "0.75"])
+        .arg("--out")
+        .arg(dir.path())
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("run supervisor soak");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    eprintln!("{stdout}");
+    assert!(out.status.success(), "soak failed ({}):\n{stdout}\n{stderr}", out.status);
+    let text = std::fs::read_to_string(dir.path().join("soak.json")).expect("soak.json");
+    let r: serde_json::Value = serde_json::from_str(&text).expect("soak.json parses");
+    let faults = r["faults"].as_array().expect("faults");
+    let kills = faults.iter().filter(|f| f["kind"] == "kill").count();
+    assert!(kills >= 5, "{kills} kills of {} faults", faults.len());
+    assert!(faults.iter().all(|f| f["recovery_ms"].is_number()), "a fault without recovery: {faults:?}");
+    assert!(r["failures"].as_array().is_some_and(|f| f.is_empty()), "{}", r["failures"]);
+    assert!(r["growth"].as_array().is_some_and(|g| g.iter().all(|g| g["ok"] == true)));
+    assert!(r["samples"].as_array().is_some_and(|s| s.len() >= 40), "sampled every 0.5 s");
+    let run = &r["run"];
+    let restarts: u64 = ["sim", "vision", "learner"].iter().map(|s| run["restarts"][s].as_u64().unwrap_or(0)).sum();
+    assert!(restarts >= kills as u64, "every kill restarts a child: {restarts} restarts, {kills} kills");
+    assert_eq!(run["frames_accounted"], r["frames"]);
+    assert!(stdout.contains("PASSED"), "{stdout}");
+    assert!(dir.path().join("soak_resources.png").is_file());
+    assert_no_shm_left(run);
+}

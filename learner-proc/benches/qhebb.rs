@@ -50,7 +50,7 @@ fn main() {
         (0.4, 3.0, PredictionRule::Coherence { kappa: 8.0 }),
         (0.1, 2.5, PredictionRule::Coherence { kappa: 8.0 }),
     ] {
-        let params = ModelParams { k_out: 7, k_in: 7, features, gamma, q, tau: 0.0, prediction: rule };
+        let params = ModelParams { k_out: 7, k_in: 7, features, gamma, q, tau: 0.0, prediction: rule, ..Default::default() };
         let mut fast = QHebbModel::new(params).expect("params");
         // Warm up to a filled matrix.
         for (_, x, a) in &frames {

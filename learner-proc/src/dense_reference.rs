@@ -16,7 +16,7 @@ pub struct DenseQHebb {
 
 impl DenseQHebb {
     pub fn new(params: ModelParams) -> Self {
-        let coder = ChannelCoder::new(params.k_out, -1.0, 1.0).expect("K_out >= 3");
+        let coder = params.output_coder().expect("valid parameters");
         Self { params, coder, c: vec![0.0; params.k_out * params.inputs()] }
     }
 

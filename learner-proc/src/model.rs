@@ -90,11 +90,10 @@ impl PartialEq for Scratch {
 }
 
 impl QHebbModel {
-    /// A zero model; the output coder covers steering `[-1, 1]` with `k_out` channels.
+    /// A zero model; the output coder covers `params.steer_range` with `k_out` channels.
     pub fn new(params: ModelParams) -> Result<Self, ParamError> {
         params.validate()?;
-        let out_coder = ChannelCoder::new(params.k_out, -1.0, 1.0)
-            .map_err(|_| ParamError::Channels { what: "output", k: params.k_out })?;
+        let out_coder = params.output_coder()?;
         let entries = params.k_out * params.inputs();
         let (weighted, kappa) = match params.prediction {
             PredictionRule::Coherence { kappa } => (vec![0.0; entries], kappa),
@@ -152,7 +151,7 @@ impl QHebbModel {
         self.counters
     }
 
-    /// The steering coder (K_out channels over `[-1, 1]`).
+    /// The steering coder (K_out channels over the steering range).
     pub fn output_coder(&self) -> &ChannelCoder {
         &self.out_coder
     }

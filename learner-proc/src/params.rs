@@ -18,6 +18,8 @@ pub enum ParamError {
     Tau(f32),
     #[error("coherence exponent kappa = {0} must be finite and >= 0")]
     Kappa(f64),
+    #[error("steering coding range [{0}, {1}] must be finite with lo < hi inside [-1, 1]")]
+    SteerRange(f32, f32),
     #[error("could not parse model parameters: {0}")]
     Toml(String),
 }
@@ -56,6 +58,11 @@ pub struct ModelParams {
     pub tau: f32,
     /// Prediction rule.
     pub prediction: PredictionRule,
+    /// Steering range `[lo, hi]` the `k_out` channels cover (learning.md's
+    /// `[-1, 1]` by default). Labels outside are clamped by the coder; a
+    /// range matched to the auto-pilot's steering gives finer channels
+    /// (docs/learning-impl.md).
+    pub steer_range: [f32; 2],
 }
 
 impl Default for ModelParams {
@@ -68,6 +75,7 @@ impl Default for ModelParams {
             q: 7.0,
             tau: 0.1,
             prediction: PredictionRule::default(),
+            steer_range: [-1.0, 1.0],
         }
     }
 }
@@ -93,12 +101,23 @@ impl ModelParams {
         if !(self.tau.is_finite() && self.tau >= 0.0) {
             return Err(ParamError::Tau(self.tau));
         }
+        let [lo, hi] = self.steer_range;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi && lo >= -1.0 && hi <= 1.0) {
+            return Err(ParamError::SteerRange(lo, hi));
+        }
         if let PredictionRule::Coherence { kappa } = self.prediction {
             if !(kappa.is_finite() && kappa >= 0.0) {
                 return Err(ParamError::Kappa(kappa));
             }
         }
         Ok(())
+    }
+
+    /// The steering coder: `k_out` channels over `steer_range`.
+    pub fn output_coder(&self) -> Result<vision_proc::channel::ChannelCoder, ParamError> {
+        let [lo, hi] = self.steer_range;
+        vision_proc::channel::ChannelCoder::new(self.k_out, lo, hi)
+            .map_err(|_| ParamError::Channels { what: "output", k: self.k_out })
     }
 
     /// Input channels: `features * k_in` (14336 for 2048 x 7).
@@ -143,6 +162,9 @@ mod tests {
             ModelParams { features: 0, ..base },
             ModelParams { tau: -0.1, ..base },
             ModelParams { prediction: PredictionRule::Coherence { kappa: -1.0 }, ..base },
+            ModelParams { steer_range: [0.3, -0.3], ..base },
+            ModelParams { steer_range: [-1.5, 1.0], ..base },
+            ModelParams { steer_range: [f32::NAN, 1.0], ..base },
         ];
         for p in bad {
             assert!(p.validate().is_err(), "{p:?} accepted");

@@ -3,10 +3,12 @@
 //!
 //! Layout (little-endian), docs/learning-impl.md:
 //! `magic "QHEBBLM\0" | version u32 | k_out u32 | k_in u32 | features u32 |
-//! gamma f64 | q f64 | tau f32 | rule u8 (0 plain, 1 coherence) | kappa f64 |
+//! gamma f64 | q f64 | tau f32 | steer_lo f32 | steer_hi f32 |
+//! rule u8 (0 plain, 1 coherence) | kappa f64 |
 //! frames_seen u64 | frames_trained u64 | frames_rejected u64 | scale f64 |
 //! entries u64 | P (entries x f64, column-major) | crc32 u32 of all before`,
-//! with `C^q = scale * P` (version 2; version 1 stored `C = scale * M`).
+//! with `C^q = scale * P` (version 3; version 2 had no steering range,
+//! version 1 stored `C = scale * M`).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -15,8 +17,8 @@ use crate::model::{ModelCounters, QHebbModel};
 use crate::params::{ModelParams, ParamError, PredictionRule};
 
 pub const MAGIC: [u8; 8] = *b"QHEBBLM\0";
-pub const VERSION: u32 = 2;
-const HEADER: usize = 8 + 4 + 4 * 3 + 8 + 8 + 4 + 1 + 8 + 8 * 3 + 8 + 8;
+pub const VERSION: u32 = 3;
+const HEADER: usize = 8 + 4 + 4 * 3 + 8 + 8 + 4 + 4 * 2 + 1 + 8 + 8 * 3 + 8 + 8;
 
 /// Why a model file cannot be written or read.
 #[derive(Debug, thiserror::Error)]
@@ -53,6 +55,9 @@ pub fn to_bytes(model: &QHebbModel) -> Vec<u8> {
     b.extend_from_slice(&p.gamma.to_le_bytes());
     b.extend_from_slice(&p.q.to_le_bytes());
     b.extend_from_slice(&p.tau.to_le_bytes());
+    for v in p.steer_range {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
     let (rule, kappa) = match p.prediction {
         PredictionRule::Plain => (0u8, 0.0f64),
         PredictionRule::Coherence { kappa } => (1u8, kappa),
@@ -121,6 +126,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<QHebbModel, PersistError>
     }
     let (k_out, k_in, features) = (r.u32() as usize, r.u32() as usize, r.u32() as usize);
     let (gamma, q, tau) = (r.f64(), r.f64(), r.f32());
+    let steer_range = [r.f32(), r.f32()];
     let rule = r.take::<1>()[0];
     let kappa = r.f64();
     let counters = ModelCounters { frames_seen: r.u64(), frames_trained: r.u64(), frames_rejected: r.u64() };
@@ -144,7 +150,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<QHebbModel, PersistError>
         1 => PredictionRule::Coherence { kappa },
         other => return Err(PersistError::Content { path: path(), what: format!("unknown prediction rule {other}") }),
     };
-    let params = ModelParams { k_out, k_in, features, gamma, q, tau, prediction };
+    let params = ModelParams { k_out, k_in, features, gamma, q, tau, prediction, steer_range };
     params.validate().map_err(|source| PersistError::Params { path: path(), source })?;
     if entries as usize != k_out * params.inputs() {
         return Err(PersistError::Content {

@@ -28,7 +28,7 @@ fn synthetic(n: usize, seed: u64) -> Vec<Sample> {
 }
 
 fn params(rule: PredictionRule) -> ModelParams {
-    ModelParams { k_out: 7, k_in: 7, features: FEATURES, gamma: 0.05, q: 7.0, tau: 0.01, prediction: rule }
+    ModelParams { k_out: 7, k_in: 7, features: FEATURES, gamma: 0.05, q: 7.0, tau: 0.01, prediction: rule, ..ModelParams::default() }
 }
 
 #[test]
@@ -117,6 +117,30 @@ fn bad_input_is_rejected_counted_and_leaves_the_matrix() {
     assert!(matches!(model.train(&x, 0.2), Err(LearnError::ChannelIndex { index: 3, .. })));
     assert_eq!(model.to_dense(), before.to_dense());
     assert_eq!(model.counters().frames_rejected, before.counters().frames_rejected + 3);
+}
+
+#[test]
+fn a_steering_range_matched_to_small_labels_predicts_them_better() {
+    // Labels within ±0.15, like our auto-pilot's: over [-1, 1] they fall
+    // inside one channel of the centre and predictions shrink to 0.
+    let small: Vec<Sample> = synthetic(1500, 21).into_iter().map(|s| Sample { steering: 0.15 * s.steering, ..s }).collect();
+    let (train, test) = small.split_at(1000);
+    let coder = InputCoder::new(7, FEATURES, &FeatureRange::Shared([0.0, 1.0])).unwrap();
+    let mae = |range: [f32; 2]| {
+        let mut model = QHebbModel::new(ModelParams { steer_range: range, tau: 0.002, ..params(PredictionRule::default()) }).unwrap();
+        offline::train(&mut model, &coder, train, &TrainOptions { epochs: 2, order: Order::Random { seed: 5 } });
+        let eval = offline::evaluate(&model, &coder, test, &Default::default()).unwrap();
+        assert!(eval.predictions.iter().flatten().all(|p| (range[0]..=range[1]).contains(p)));
+        (model, eval.stats.mae.unwrap())
+    };
+    let (_, wide) = mae([-1.0, 1.0]);
+    let (matched, narrow) = mae([-0.2, 0.2]);
+    assert!(narrow < 0.5 * wide, "matched range mae {narrow} vs [-1, 1] {wide}");
+    // The range is part of the model file.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.qhebb");
+    matched.save(&path).unwrap();
+    assert_eq!(QHebbModel::load(&path).unwrap().params().steer_range, [-0.2, 0.2]);
 }
 
 fn trained_model(rule: PredictionRule, n: usize) -> (QHebbModel, Vec<Sample>) {

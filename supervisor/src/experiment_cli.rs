@@ -23,6 +23,9 @@ pub struct ExperimentArgs {
     /// Training threshold tau (siphon: t_low unless given).
     #[arg(long)]
     tau: Option<f32>,
+    /// Steering range the output channels cover, LO,HI (e.g. -0.3,0.3).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
+    steer_range: Option<[f32; 2]>,
     /// Weather of the training drives.
     #[arg(long)]
     train_weather: Option<String>,
@@ -68,6 +71,9 @@ impl ExperimentArgs {
         if let Some(t) = self.tau {
             cfg.learner.model.tau = t;
         }
+        if let Some(r) = self.steer_range {
+            cfg.learner.model.steer_range = r;
+        }
         if let Some(w) = &self.train_weather {
             cfg.train.weather = w.clone();
         }
@@ -90,6 +96,12 @@ impl ExperimentArgs {
     fn launch(&self) -> Launch {
         Launch { bin_dir: self.bin_dir.clone(), progress: !self.quiet }
     }
+}
+
+fn parse_range(s: &str) -> Result<[f32; 2], String> {
+    let (lo, hi) = s.split_once(',').ok_or("expected LO,HI")?;
+    let num = |v: &str| v.trim().parse::<f32>().map_err(|e| format!("{v:?}: {e}"));
+    Ok([num(lo)?, num(hi)?])
 }
 
 fn print_results(report: &Report, dir: &std::path::Path) {

@@ -143,7 +143,13 @@ impl Default for ExperimentConfig {
         // The main job: siphon learning with (t_low, t_high) = (0.05, 0.40); tau = t_low.
         learner.strategy = StrategyConfig::Siphon { t_low: 0.05, t_high: 0.40 };
         learner.model.tau = 0.05;
-        learner.feature_range = crate::experiment::DEFAULT_FEATURE_RANGE.clone();
+        // Tuned offline on auto-pilot drives of town1 (train) against town2
+        // and town7 (docs/experiments.md): our auto-pilot steers within
+        // about ±0.15, so 9 channels over ±0.2 and a sharper coherence weight.
+        learner.model.k_out = 9;
+        learner.model.steer_range = [-0.2, 0.2];
+        learner.model.prediction = learner_proc::params::PredictionRule::Coherence { kappa: 16.0 };
+        learner.feature_range = crate::feature_range::default_range();
         learner.seed = 1;
         Self { name: None, train: TrainConfig::default(), test: TestConfig::default(), learner }
     }

@@ -2,7 +2,8 @@
 //! implementation (f32, precomputed filters and plans, one full-size inverse
 //! 2-D FFT per filter) in the same process, plus channel coding of 2048
 //! features. `cargo bench -p vision-proc --bench gist`. `GIST_SWEEP=1` also
-//! prints accuracy and time for a grid of fast-path options.
+//! prints accuracy and time for a grid of fast-path options; `GIST_PROFILE=N`
+//! runs only the fast path for N frames (for `perf record`).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -44,6 +45,15 @@ fn main() {
     let params = GistParams::default();
     let frame = testimage::road_scene(ROWS, COLS, 0.3, 7);
     let mut out = vec![0f32; params.n_features()];
+    if let Some(n) = std::env::var("GIST_PROFILE").ok().and_then(|v| v.parse::<usize>().ok()) {
+        // Only the fast path, for a profiler.
+        let mut gist = Gist::new(&params, ROWS, COLS).expect("plan");
+        let t = time(5, n, || {
+            gist.compute_rgb(black_box(&frame), &mut out).ok();
+        });
+        println!("fast, 1 thread, {n} frames: {:.3} ms", t * 1e3);
+        return;
+    }
     let want = reference::gist(&params, &frame, ROWS, COLS).expect("reference");
 
     let mut plain = Straightforward::new(&params, ROWS, COLS).expect("plan");

@@ -48,6 +48,9 @@ pub struct Gist {
     pre: Vec<f32>,
     row_real: Vec<f32>,
     row_spec: Vec<Complex32>,
+    /// Padded-grid index -> image index (symmetric padding), per axis.
+    row_src: Vec<usize>,
+    col_src: Vec<usize>,
     /// Row spectra of the prefiltered image rows, `rows x (nc/2+1)`.
     distinct: Vec<Complex32>,
     fwd_scratch: Vec<Complex32>,
@@ -97,6 +100,8 @@ impl Gist {
             logged: vec![0.0; rows * cols],
             pre: vec![0.0; rows * cols],
             row_real: vec![0.0; nc],
+            row_src: (0..nr).map(|r| spec::reflect(r as isize - geo.top as isize, rows)).collect(),
+            col_src: (0..nc).map(|c| spec::reflect(c as isize - geo.left as isize, cols)).collect(),
             row_spec: vec![Complex32::default(); nc / 2 + 1],
             distinct: vec![Complex32::default(); rows * (nc / 2 + 1)],
             fwd_scratch,
@@ -233,8 +238,8 @@ impl Gist {
         // Padded rows repeat image rows: one real FFT per image row.
         for r in 0..rows {
             let src = &self.pre[r * cols..(r + 1) * cols];
-            for (c, v) in self.row_real.iter_mut().enumerate() {
-                *v = src[spec::reflect(c as isize - geo.left as isize, cols)];
+            for (v, &c) in self.row_real.iter_mut().zip(&self.col_src) {
+                *v = src[c];
             }
             self.r2c.process_with_scratch(&mut self.row_real, &mut self.row_spec, &mut self.fwd_scratch).ok();
             self.distinct[r * half..(r + 1) * half].copy_from_slice(&self.row_spec);
@@ -243,9 +248,8 @@ impl Gist {
         for r0 in (0..nr).step_by(TILE) {
             let r1 = (r0 + TILE).min(nr);
             for c in 0..half {
-                for r in r0..r1 {
-                    let sr = spec::reflect(r as isize - geo.top as isize, rows);
-                    spectrum[c * nr + r] = self.distinct[sr * half + c];
+                for (r, &sr) in self.row_src[r0..r1].iter().enumerate() {
+                    spectrum[c * nr + r0 + r] = self.distinct[sr * half + c];
                 }
             }
         }

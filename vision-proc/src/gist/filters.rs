@@ -15,6 +15,7 @@
 //! the sample rows that touch the interior; each filter runs row-first or
 //! column-first, whichever is cheaper (the spectrum is kept in both layouts).
 
+use super::simd::{avx2_dispatch, dot};
 use super::spec::{self, Gabor};
 use rustfft::num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
@@ -138,6 +139,8 @@ pub(super) struct FilterPlan {
     gains: Vec<f32>,
     /// Grid columns that receive bins (sorted, unique).
     live: Vec<usize>,
+    /// The other grid columns, as ranges `a..b`.
+    dead: Vec<(usize, usize)>,
     w1: AxisWeights,
     w2: AxisWeights,
     inv1: Arc<dyn Fft<f32>>,
@@ -168,6 +171,19 @@ fn pick_grid(axis: &Axis, need: f64) -> (usize, AxisWeights) {
         }
         m = grid_size(axis.n, (m + 1) as f64);
     }
+}
+
+/// The ranges of `0..n` not in the sorted, unique `live`.
+fn complement(live: &[usize], n: usize) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut next = 0;
+    for &c in live.iter().chain(std::iter::once(&n)) {
+        if c > next {
+            out.push((next, c));
+        }
+        next = c + 1;
+    }
+    out
 }
 
 fn fft_cost(m: usize) -> f64 {
@@ -242,6 +258,7 @@ impl FilterPlan {
         }
         live.sort_unstable();
         live.dedup();
+        let dead = complement(&live, m2);
         let n_rows = (w1.hi - w1.lo + 1) as f64;
         let n_out = (w2.hi - w2.lo + 1) as f64;
         let cost = 2.0 * gains.len() as f64
@@ -254,6 +271,7 @@ impl FilterPlan {
             runs,
             gains,
             live,
+            dead,
             w1,
             w2,
             inv1: planner.plan_fft_inverse(m1),
@@ -291,6 +309,7 @@ impl Scratch {
     }
 }
 
+avx2_dispatch! {
 /// Block means of `|R|` for filter `k` into `out[k * blocks^2 ..]`.
 /// `spectrum` is the full spectrum in the plan's layout.
 pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], blocks: usize, s: &mut Scratch, out: &mut [f32]) {
@@ -315,7 +334,12 @@ pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], block
         let j1 = (j0 + ROW_BATCH).min(w1.hi + 1);
         let batch = j1 - j0;
         let rows = &mut s.rows[..batch * m2];
-        rows.iter_mut().for_each(|v| *v = Complex32::default());
+        // Only columns that get no bins need clearing: live ones are overwritten.
+        for row in rows.chunks_exact_mut(m2) {
+            for &(a, b) in &f.dead {
+                row[a..b].iter_mut().for_each(|v| *v = Complex32::default());
+            }
+        }
         for &c in &f.live {
             for (j, v) in grid[c * m1 + j0..c * m1 + j1].iter().enumerate() {
                 rows[j * m2 + c] = *v;
@@ -329,9 +353,8 @@ pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], block
             }
             let acc = &mut s.row_acc[(j0 + j - w1.lo) * blocks..(j0 + j - w1.lo + 1) * blocks];
             for (b2, a) in acc.iter_mut().enumerate() {
-                let w = &w2.weights[b2];
                 let start = w2.first[b2] - n_lo;
-                *a = w.iter().zip(&mag[start..start + w.len()]).map(|(w, m)| w * m).sum();
+                *a = dot(&w2.weights[b2], &mag[start..]);
             }
         }
     }
@@ -349,5 +372,18 @@ pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], block
     // Leave the grid zero for the next filter.
     for &c in &f.live {
         grid[c * m1..(c + 1) * m1].iter_mut().for_each(|v| *v = Complex32::default());
+    }
+}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::complement;
+
+    #[test]
+    fn complement_lists_the_gaps() {
+        assert_eq!(complement(&[0, 1, 4, 7], 8), vec![(2, 4), (5, 7)]);
+        assert_eq!(complement(&[], 3), vec![(0, 3)]);
+        assert_eq!(complement(&[0, 1, 2], 3), vec![]);
     }
 }

@@ -9,6 +9,7 @@ mod fast;
 mod filters;
 mod prefilter;
 pub mod reference;
+mod simd;
 pub(crate) mod spec;
 pub mod straightforward;
 mod workers;

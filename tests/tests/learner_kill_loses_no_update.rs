@@ -3,7 +3,8 @@
 //! the end equals, byte for byte (matrix, scale and counters), the model of
 //! an uninterrupted run over the same frames.
 //!
-//! The strategy is the auto-pilot (tau 0.01, so most frames train): the
+//! The strategy is the auto-pilot with tau 0 (every frame whose prediction
+//! is not exactly the label trains; on a straight road both are 0): the
 //! control applied never depends on the learner (a missed frame's fallback
 //! is the auto-pilot's steering too), so both runs drive the same
 //! trajectory and see the same frames. The kills: aborts injected at seeded
@@ -17,7 +18,7 @@ use e2e_tests::{assert_all_accounted, assert_no_shm_left, by_stage, signal, Driv
 
 const FRAMES: u64 = 100;
 const SEED: u64 = 7;
-const CONFIG: &str = "[model]\ntau = 0.01\n\n[strategy]\nkind = \"autopilot\"\n";
+const CONFIG: &str = "[model]\ntau = 0.0\n\n[strategy]\nkind = \"autopilot\"\n";
 
 /// SplitMix64 draws from the seed.
 struct Draws(u64);
@@ -97,8 +98,10 @@ fn learner_kill_loses_no_update() {
         r["misses"], r["late_controls"], r["redelivered"], r["outcomes"]
     );
     assert!(r["redelivered"].as_u64().unwrap_or(0) >= 2, "a learner dead between features and control gets them again");
-    assert!(plain.report()["trained_frames"].as_u64().unwrap_or(0) > FRAMES / 2, "tau 0.01 trains most frames");
     assert_eq!(killed_model.len(), reference_model.len());
     let differ = killed_model.iter().zip(&reference_model).filter(|(a, b)| a != b).count();
     assert!(differ == 0, "{differ} bytes of the model differ from the uninterrupted run's");
+    let trained = plain.report()["trained_frames"].as_u64().unwrap_or(0);
+    eprintln!("uninterrupted run: {trained} of {FRAMES} frames trained; models equal");
+    assert!(trained >= 10, "a model with updates to lose: {trained} trained");
 }

@@ -16,7 +16,9 @@ use std::time::Duration;
 
 use e2e_tests::{assert_all_accounted, assert_no_shm_left, by_stage, signal, Drive, Finished};
 
-const FRAMES: u64 = 100;
+/// town1's first segment is straight up to frame 84: the auto-pilot steers (and the learner trains) from there.
+const FRAMES: u64 = 140;
+const FIRST_UPDATE: u64 = 84;
 const SEED: u64 = 7;
 const CONFIG: &str = "[model]\ntau = 0.0\n\n[strategy]\nkind = \"autopilot\"\n";
 
@@ -67,12 +69,13 @@ fn learner_kill_loses_no_update() {
     let dir = tempfile::tempdir().expect("tempdir");
     std::fs::write(dir.path().join("learner.toml"), CONFIG).expect("config");
     let mut draws = Draws(SEED);
-    // Four frames, one per fifth of the run past the first, at points cycling
-    // through received / logged / published; the outside kill in the last fifth.
+    // Four frames among the updates, one per 12, at points cycling through
+    // received / logged / published; the outside kill at a moment that is
+    // about there too at ~10 frames/s.
     let points = ["received", "logged", "published", "received"];
     let die_at: Vec<String> =
-        points.iter().enumerate().map(|(i, p)| format!("{}@{p}", 10 + 18 * i as u64 + draws.next(14))).collect();
-    let kill_after = Duration::from_millis(9_000 + 100 * draws.next(20));
+        points.iter().enumerate().map(|(i, p)| format!("{}@{p}", FIRST_UPDATE + 2 + 12 * i as u64 + draws.next(10))).collect();
+    let kill_after = Duration::from_millis(11_000 + 100 * draws.next(20));
     let state = dir.path().join("state");
     let durable = [
         format!("--child-arg=learner=--state-dir={}", state.display()),
@@ -103,5 +106,5 @@ fn learner_kill_loses_no_update() {
     assert!(differ == 0, "{differ} bytes of the model differ from the uninterrupted run's");
     let trained = plain.report()["trained_frames"].as_u64().unwrap_or(0);
     eprintln!("uninterrupted run: {trained} of {FRAMES} frames trained; models equal");
-    assert!(trained >= 10, "a model with updates to lose: {trained} trained");
+    assert!(trained >= 40, "a model with updates to lose: {trained} trained");
 }

@@ -24,9 +24,9 @@ pub struct ChildSpec {
 }
 
 impl ChildSpec {
-    /// `<bin_dir>/<stage binary> serve <args>`; fails early when the binary is missing.
-    pub fn locate(stage: Stage, bin_dir: &Path, args: Vec<String>) -> Result<Self, RuntimeError> {
-        let program = bin_dir.join(stage.binary());
+    /// `<bin_dir>/<binary> serve <args>`; fails early when the binary is missing.
+    pub fn locate(stage: Stage, bin_dir: &Path, binary: &str, args: Vec<String>) -> Result<Self, RuntimeError> {
+        let program = bin_dir.join(binary);
         if !program.is_file() {
             return Err(RuntimeError::MissingBinary { stage, path: program });
         }

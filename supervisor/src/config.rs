@@ -52,6 +52,9 @@ pub struct RunSpec {
     pub bin_dir: Option<PathBuf>,
     /// Extra arguments per stage (appended to `serve`).
     pub child_args: BTreeMap<Stage, Vec<String>>,
+    /// Binary (in `bin_dir`) started for a stage in place of its own, e.g.
+    /// `replay-source` for sim when a recording is replayed (datasets.md).
+    pub binaries: BTreeMap<Stage, String>,
 }
 
 impl Default for RunSpec {
@@ -69,6 +72,7 @@ impl Default for RunSpec {
             restart: RestartPolicy::default(),
             bin_dir: None,
             child_args: BTreeMap::new(),
+            binaries: BTreeMap::new(),
         }
     }
 }

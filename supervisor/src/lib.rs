@@ -7,8 +7,10 @@
 pub mod children;
 pub mod cleanup;
 pub mod config;
+pub mod dataset;
 pub mod error;
 pub mod experiment;
+pub mod feature_range;
 pub mod latency;
 pub mod metrics;
 mod output;
@@ -18,6 +20,7 @@ pub mod procfs;
 pub mod profile;
 pub mod report;
 pub mod restart;
+pub mod tune;
 pub mod soak;
 
 pub use config::{Mode, RunSpec};

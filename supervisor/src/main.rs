@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 use shm_schemas::Stage;
 use supervisor::{Flow, Mode, Pipeline, RunSpec, RuntimeError};
 
+mod dataset_cli;
 mod experiment_cli;
 mod ops_cli;
 
@@ -38,6 +39,12 @@ enum Cmd {
     },
     /// The thesis grid: every strategy on town1, 4 x town1 and town4; resumable.
     Suite(experiment_cli::ExperimentArgs),
+    /// Records an auto-pilot drive (frames, GIST, steering, state) in MCAP, one pass per weather.
+    Record(dataset_cli::RecordArgs),
+    /// Feeds a recording back through vision and learner; prints the learner's steering error.
+    Replay(dataset_cli::ReplayArgs),
+    /// Offline tuning on recordings: the thesis' grid ranked by test error, and the feature range.
+    Tune(dataset_cli::TuneArgs),
     /// Lockstep on and on, optionally with faults (--chaos SEED); fails on growth, lost frames, no recovery.
     Soak(ops_cli::SoakArgs),
     /// Real-time run measured per stage, sub-stage and IPC hop; JSON, PNG plots, Perfetto trace.
@@ -99,6 +106,9 @@ fn main() -> ExitCode {
         Cmd::Train(a) => Some(experiment_cli::train(a)),
         Cmd::Test { model, args } => Some(experiment_cli::test(args, model)),
         Cmd::Suite(a) => Some(experiment_cli::suite(a)),
+        Cmd::Record(a) => Some(dataset_cli::record(a)),
+        Cmd::Replay(a) => Some(dataset_cli::replay(a)),
+        Cmd::Tune(a) => Some(dataset_cli::tune(a)),
         _ => None,
     };
     if let Some(result) = experiment {
@@ -126,7 +136,7 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         },
-        Cmd::Run(_) | Cmd::Train(_) | Cmd::Test { .. } | Cmd::Suite(_) => unreachable!("handled above"),
+        Cmd::Run(_) | Cmd::Train(_) | Cmd::Test { .. } | Cmd::Suite(_) | Cmd::Record(_) | Cmd::Replay(_) | Cmd::Tune(_) => unreachable!("handled above"),
     }
 }
 

@@ -192,7 +192,7 @@ impl Pipeline {
             };
             args.extend(spec.child_args.get(&stage).cloned().unwrap_or_default());
             slots.push(Slot {
-                spec: ChildSpec::locate(stage, &bin_dir, args)?,
+                spec: ChildSpec::locate(stage, &bin_dir, spec.binaries.get(&stage).map_or(stage.binary(), String::as_str), args)?,
                 proc: None,
                 ready: false,
                 restarts: RestartTracker::default(),

@@ -11,7 +11,6 @@ pub mod suite;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use learner_proc::input::FeatureRange;
 use serde::Serialize;
 use shm_schemas::{CommandKind, Stage};
 
@@ -21,13 +20,6 @@ use crate::pipeline::Pipeline;
 use crate::RuntimeError;
 use config::ExperimentConfig;
 use drive::{drive_segments, Sample, TownDrive};
-
-/// Coding range of the GIST features used by online runs unless a
-/// configuration says otherwise: chosen from the feature statistics of
-/// rendered frames (thesis 4.2.1): `vision-proc feature-stats` over 48 clear
-/// frames of town1 and town4 suggests [4.9e-4, 0.138] (pooled 1st..99th
-/// percentile); see experiments.md.
-pub static DEFAULT_FEATURE_RANGE: FeatureRange = FeatureRange::Shared([0.0, 0.14]);
 
 /// Frames a segment may take before the experiment gives up on it (the sim's
 /// own time-out normally ends it first).

@@ -1,0 +1,161 @@
+//! The channels of a recording and their messages (JSON, each with a JSON
+//! schema so that Foxglove can show and plot them; datasets.md).
+
+use serde::{Deserialize, Serialize};
+use shm_schemas::FrameInfo;
+
+/// One channel: topic, schema name and the JSON schema text.
+#[derive(Debug, Clone, Copy)]
+pub struct ChannelDef {
+    pub topic: &'static str,
+    pub schema_name: &'static str,
+    pub schema: &'static str,
+}
+
+/// The hood camera, as Foxglove's `foxglove.CompressedImage` (PNG: lossless,
+/// so a replay feeds vision exactly the recorded pixels).
+pub const IMAGE: ChannelDef = ChannelDef {
+    topic: "/camera/image",
+    schema_name: "foxglove.CompressedImage",
+    schema: r#"{"title":"foxglove.CompressedImage","type":"object","properties":{
+"timestamp":{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},
+"frame_id":{"type":"string"},
+"data":{"type":"string","contentEncoding":"base64"},
+"format":{"type":"string"}}}"#,
+};
+
+/// Vehicle state and the frame's place in the drive.
+pub const STATE: ChannelDef = ChannelDef {
+    topic: "/vehicle/state",
+    schema_name: "qhebb.VehicleState",
+    schema: r#"{"title":"qhebb.VehicleState","type":"object","properties":{
+"frame":{"type":"integer","description":"recorded frame index"},
+"pass":{"type":"integer","description":"recording pass (one per weather)"},
+"weather":{"type":"string"},
+"segment":{"type":"integer"},
+"events":{"type":"integer","description":"shm_schemas::event bits"},
+"sim_time_ns":{"type":"integer","description":"since the segment's start"},
+"x":{"type":"number"},"y":{"type":"number"},"heading":{"type":"number"},
+"speed":{"type":"number"},"lateral_offset":{"type":"number"},"progress":{"type":"number"}}}"#,
+};
+
+/// The auto-pilot's steering (the label) and the control applied before the frame.
+pub const STEERING: ChannelDef = ChannelDef {
+    topic: "/autopilot/steering",
+    schema_name: "qhebb.Steering",
+    schema: r#"{"title":"qhebb.Steering","type":"object","properties":{
+"frame":{"type":"integer"},
+"autopilot":{"type":"number","minimum":-1,"maximum":1},
+"applied":{"type":"number","minimum":-1,"maximum":1},
+"applied_source":{"type":"integer","description":"0 learner, 1 fallback auto-pilot"}}}"#,
+};
+
+/// The 2048 GIST features as vision-proc computed them.
+pub const GIST: ChannelDef = ChannelDef {
+    topic: "/vision/gist",
+    schema_name: "qhebb.Gist",
+    schema: r#"{"title":"qhebb.Gist","type":"object","properties":{
+"frame":{"type":"integer"},
+"gist":{"type":"array","items":{"type":"number"}}}}"#,
+};
+
+/// Every channel, in the order a frame's messages are written.
+pub const CHANNELS: [ChannelDef; 4] = [STATE, STEERING, GIST, IMAGE];
+
+/// Name of the metadata record describing the recording.
+pub const METADATA_NAME: &str = "qhebb.recording";
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Timestamp {
+    pub sec: u64,
+    pub nsec: u32,
+}
+
+impl Timestamp {
+    pub fn from_ns(ns: u64) -> Self {
+        Self { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ImageMsg {
+    pub timestamp: Timestamp,
+    pub frame_id: String,
+    /// Base64 of the PNG file.
+    pub data: String,
+    pub format: String,
+}
+
+/// serde_json parses floats best-effort (within an ulp of f64); an f32
+/// written as the f64 it equals therefore still reads back bit-exactly.
+mod exact {
+    use serde::Serializer;
+
+    pub fn f32<S: Serializer>(v: &f32, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_f64(f64::from(*v))
+    }
+
+    pub fn f32s<S: Serializer>(v: &[f32], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter().map(|&x| f64::from(x)))
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StateMsg {
+    pub frame: u64,
+    pub pass: u32,
+    pub weather: String,
+    pub segment: u32,
+    pub events: u32,
+    pub sim_time_ns: u64,
+    #[serde(serialize_with = "exact::f32")]
+    pub x: f32,
+    #[serde(serialize_with = "exact::f32")]
+    pub y: f32,
+    #[serde(serialize_with = "exact::f32")]
+    pub heading: f32,
+    #[serde(serialize_with = "exact::f32")]
+    pub speed: f32,
+    #[serde(serialize_with = "exact::f32")]
+    pub lateral_offset: f32,
+    #[serde(serialize_with = "exact::f32")]
+    pub progress: f32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SteeringMsg {
+    pub frame: u64,
+    #[serde(serialize_with = "exact::f32")]
+    pub autopilot: f32,
+    #[serde(serialize_with = "exact::f32")]
+    pub applied: f32,
+    pub applied_source: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GistMsg {
+    pub frame: u64,
+    #[serde(serialize_with = "exact::f32s")]
+    pub gist: Vec<f32>,
+}
+
+impl StateMsg {
+    /// The state part of a frame's information.
+    pub fn new(frame: u64, pass: u32, weather: &str, sim_time_ns: u64, info: &FrameInfo) -> Self {
+        let s = info.state;
+        Self {
+            frame,
+            pass,
+            weather: weather.to_string(),
+            segment: info.segment,
+            events: info.events,
+            sim_time_ns,
+            x: s.x,
+            y: s.y,
+            heading: s.heading,
+            speed: s.speed,
+            lateral_offset: s.lateral_offset,
+            progress: s.progress,
+        }
+    }
+}

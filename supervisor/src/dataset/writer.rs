@@ -1,0 +1,116 @@
+//! Writes a recording: the four channels of datasets.md, one message each per
+//! recorded frame, in chunks with CRCs (a damaged chunk is detected and the
+//! chunks before it stay readable).
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use image::{ExtendedColorType, ImageEncoder};
+use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
+
+use super::schema::{self, ImageMsg, Timestamp, CHANNELS};
+use super::{DatasetError, RecordedFrame, RecordingMeta};
+
+/// Chunk size: a few frames per chunk, so damage costs a few frames.
+const CHUNK_BYTES: u64 = 1 << 20;
+
+/// An open recording.
+pub struct RecordingWriter {
+    writer: mcap::Writer<BufWriter<File>>,
+    /// Channel ids in the order of [`CHANNELS`].
+    channels: [u16; 4],
+    meta: RecordingMeta,
+    path: PathBuf,
+    frames: u64,
+}
+
+/// Encodes RGB pixels (`FRAME_WIDTH` x `FRAME_HEIGHT`) as PNG.
+pub fn encode_png(rgb: &[u8]) -> Result<Vec<u8>, DatasetError> {
+    if rgb.len() != FRAME_BYTES {
+        return Err(DatasetError::Image(format!("{} bytes, a frame has {FRAME_BYTES}", rgb.len())));
+    }
+    let mut png = Vec::with_capacity(FRAME_BYTES / 3);
+    PngEncoder::new_with_quality(&mut png, CompressionType::Fast, FilterType::Adaptive)
+        .write_image(rgb, FRAME_WIDTH as u32, FRAME_HEIGHT as u32, ExtendedColorType::Rgb8)
+        .map_err(|e| DatasetError::Image(e.to_string()))?;
+    Ok(png)
+}
+
+impl RecordingWriter {
+    /// Creates `path` (replacing it) with the metadata record and the channels.
+    pub fn create(path: &Path, meta: &RecordingMeta) -> Result<Self, DatasetError> {
+        Self::with_chunk_size(path, meta, CHUNK_BYTES)
+    }
+
+    /// As [`RecordingWriter::create`], with chunks of about `chunk_bytes`.
+    pub fn with_chunk_size(path: &Path, meta: &RecordingMeta, chunk_bytes: u64) -> Result<Self, DatasetError> {
+        let io = |source| DatasetError::Io { path: path.to_path_buf(), source };
+        let file = File::create(path).map_err(io)?;
+        let wr = |e: mcap::McapError| DatasetError::Write { path: path.to_path_buf(), detail: e.to_string() };
+        let mut writer = mcap::WriteOptions::new()
+            .compression(None)
+            .chunk_size(Some(chunk_bytes))
+            .create(BufWriter::new(file))
+            .map_err(wr)?;
+        writer
+            .write_metadata(&mcap::records::Metadata { name: schema::METADATA_NAME.into(), metadata: meta.to_map() })
+            .map_err(wr)?;
+        let mut channels = [0u16; 4];
+        for (id, def) in channels.iter_mut().zip(CHANNELS) {
+            let schema = writer.add_schema(def.schema_name, "jsonschema", def.schema.as_bytes()).map_err(wr)?;
+            *id = writer.add_channel(schema, def.topic, "json", &BTreeMap::new()).map_err(wr)?;
+        }
+        Ok(Self { writer, channels, meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
+    }
+
+    fn err(&self, detail: impl std::fmt::Display) -> DatasetError {
+        DatasetError::Write { path: self.path.clone(), detail: detail.to_string() }
+    }
+
+    /// Appends one frame (its `image` must be set); `png` is its PNG when
+    /// already encoded (e.g. by another thread).
+    pub fn write(&mut self, frame: &RecordedFrame, png: Option<Vec<u8>>) -> Result<(), DatasetError> {
+        let png = match (png, &frame.image) {
+            (Some(p), _) => p,
+            (None, Some(rgb)) => encode_png(rgb)?,
+            (None, None) => return Err(self.err(format!("frame {} has no image", frame.index()))),
+        };
+        let index = frame.index();
+        let time = self.meta.log_time_ns(index);
+        let image = ImageMsg {
+            timestamp: Timestamp::from_ns(time),
+            frame_id: "hood_camera".into(),
+            data: base64::engine::general_purpose::STANDARD.encode(&png),
+            format: "png".into(),
+        };
+        let payloads = [
+            serde_json::to_vec(&frame.state),
+            serde_json::to_vec(&frame.steering),
+            serde_json::to_vec(&schema::GistMsg { frame: index, gist: frame.gist.clone() }),
+            serde_json::to_vec(&image),
+        ];
+        let sequence = u32::try_from(index).map_err(|_| self.err("more than 2^32 frames"))?;
+        for (&channel_id, payload) in self.channels.iter().zip(payloads) {
+            let data = payload.map_err(|e| self.err(e))?;
+            let header = mcap::records::MessageHeader { channel_id, sequence, log_time: time, publish_time: time };
+            self.writer.write_to_known_channel(&header, &data).map_err(|e| self.err(e))?;
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Frames written so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    /// Writes the summary and closes the file; returns the frames written.
+    pub fn finish(mut self) -> Result<u64, DatasetError> {
+        self.writer.finish().map_err(|e| self.err(e))?;
+        Ok(self.frames)
+    }
+}

@@ -1,0 +1,235 @@
+//! Command-line front of the recordings and the offline tuning: `record`,
+//! `replay` and `tune` (datasets.md, tuning.md).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use learner_proc::learner::LearnerConfig;
+use learner_proc::strategy::StrategyConfig;
+use supervisor::dataset::record::{record as record_drive, RecordSpec};
+use supervisor::dataset::replay::{self, ReplaySpec};
+use supervisor::tune::grid::{Grid, GridSize, OrderKind};
+use supervisor::tune::{self, TuneJob, TuneSpec};
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct RecordArgs {
+    #[arg(long, default_value = "town1")]
+    town: String,
+    /// Weathers, comma separated: one pass over the town per weather.
+    #[arg(long, default_value = "clear", value_delimiter = ',')]
+    weather: Vec<String>,
+    /// Recorded frames per simulated second (20 / hz must be whole).
+    #[arg(long, default_value_t = 10.0)]
+    hz: f64,
+    /// The recording to write (MCAP).
+    #[arg(long)]
+    out: PathBuf,
+    /// Segments to drive, comma separated (default: all).
+    #[arg(long, value_delimiter = ',')]
+    segments: Option<Vec<usize>>,
+    /// Simulated frames after which a segment is cut short.
+    #[arg(long)]
+    max_frames_per_segment: Option<u64>,
+    /// Directory of the child binaries (default: next to this executable).
+    #[arg(long)]
+    bin_dir: Option<PathBuf>,
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// `supervisor record`.
+pub fn record(a: &RecordArgs) -> anyhow::Result<()> {
+    let mut spec = RecordSpec::new(&a.town, a.weather.clone(), a.hz, &a.out);
+    spec.segments = a.segments.clone();
+    if let Some(m) = a.max_frames_per_segment {
+        spec.max_frames_per_segment = m;
+    }
+    spec.bin_dir = a.bin_dir.clone();
+    spec.progress = !a.quiet;
+    let s = record_drive(&spec).context("recording")?;
+    let simulated: u64 = s.passes.iter().map(|p| p.simulated_frames).sum();
+    for p in &s.passes {
+        println!(
+            "{} in {} weather: {} frames recorded of {} simulated in {:.1} s ({:.1} simulated frames/s)",
+            a.town,
+            p.weather,
+            p.recorded_frames,
+            p.simulated_frames,
+            p.wall_s,
+            p.simulated_frames as f64 / p.wall_s.max(1e-9)
+        );
+    }
+    println!(
+        "recording: {} ({} frames, {:.1} MB, {:.1} s, {:.1} simulated frames/s)",
+        s.path.display(),
+        s.frames,
+        s.bytes as f64 / 1e6,
+        s.wall_s,
+        simulated as f64 / s.wall_s.max(1e-9)
+    );
+    Ok(())
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct ReplayArgs {
+    /// The recording (MCAP).
+    data: PathBuf,
+    /// Learner configuration (TOML); flags below override it.
+    #[arg(long)]
+    learner_config: Option<PathBuf>,
+    /// Strategy of the learner while the recording plays (default: autopilot).
+    #[arg(long)]
+    strategy: Option<String>,
+    /// Training threshold tau.
+    #[arg(long)]
+    tau: Option<f32>,
+    /// Score this saved model, frozen, instead of training online.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Folder for the replay's learner configuration.
+    #[arg(long, default_value = "runs")]
+    out: PathBuf,
+    /// Write the result as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    #[arg(long)]
+    bin_dir: Option<PathBuf>,
+}
+
+/// `supervisor replay DATA.mcap`.
+pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
+    let mut learner = match &a.learner_config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            LearnerConfig::from_toml(&text)?
+        }
+        None => LearnerConfig { feature_range: supervisor::feature_range::default_range(), ..LearnerConfig::default() },
+    };
+    if let Some(s) = &a.strategy {
+        learner.strategy = s.parse::<StrategyConfig>()?;
+    }
+    if let Some(t) = a.tau {
+        learner.model.tau = t;
+    }
+    let spec = ReplaySpec {
+        data: a.data.clone(),
+        learner,
+        model: a.model.clone(),
+        bin_dir: a.bin_dir.clone(),
+        work_dir: replay::work_dir(&a.out, &a.data),
+    };
+    let r = replay::replay(&spec).context("replaying")?;
+    if let Some(d) = &r.damage {
+        println!("recording damaged: {d}; replayed the frames before it");
+    }
+    let f = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.4}"));
+    let e = &r.errors;
+    println!(
+        "replayed {} frames of {} through vision and learner: {} controlled, {} deadline misses, {} trained; {:.1} frames/s",
+        r.frames,
+        a.data.display(),
+        r.controlled,
+        r.misses,
+        r.trained,
+        r.frames_per_s
+    );
+    println!(
+        "learner's prediction vs auto-pilot (before training on each frame): MAE {} over {} frames; left turns {} ({}), right turns {} ({}), straights {} ({}); {} without a prediction",
+        f(e.mae),
+        e.n,
+        f(e.mae_left),
+        e.n_left,
+        f(e.mae_right),
+        e.n_right,
+        f(e.mae_straight),
+        e.n_straight,
+        e.n_no_prediction
+    );
+    println!(
+        "vision's GIST features against the recorded ones: max |difference| {:.3e} over {} frames",
+        r.gist_max_abs_diff, r.gist_compared
+    );
+    if let Some(p) = &a.json {
+        std::fs::write(p, serde_json::to_string_pretty(&r)?).with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct TuneArgs {
+    /// Training recordings, comma separated.
+    #[arg(long, required = true, value_delimiter = ',')]
+    data: Vec<PathBuf>,
+    /// Test recordings, comma separated (default: the last part of --data, chronologically).
+    #[arg(long, value_delimiter = ',')]
+    test: Vec<PathBuf>,
+    /// Without --test: the chronological fraction of --data that trains.
+    #[arg(long, default_value_t = 0.8)]
+    train_fraction: f64,
+    /// full: learning.md's grid; small: 16 configurations (tests, CI).
+    #[arg(long, value_enum, default_value = "full")]
+    grid: GridSize,
+    /// Only this order of the training frames (default: both).
+    #[arg(long, value_enum)]
+    order: Option<OrderKind>,
+    /// Training threshold: a frame trains when |p - a| > tau.
+    #[arg(long, default_value_t = 0.05)]
+    tau: f32,
+    /// Steering range the output channels cover, LO,HI (default: the online experiments').
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, num_args = 2)]
+    steer_range: Option<Vec<f32>>,
+    /// Seed of the random orders.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Configurations per table.
+    #[arg(long, default_value_t = 10)]
+    top: usize,
+    /// Top configurations plotted per order.
+    #[arg(long, default_value_t = 2)]
+    plots: usize,
+    /// Report folder.
+    #[arg(long, default_value = "runs/tune")]
+    out: PathBuf,
+    /// Where the chosen feature range is written.
+    #[arg(long, default_value = supervisor::feature_range::REPO_PATH)]
+    range_file: PathBuf,
+    /// Do not write the feature range.
+    #[arg(long)]
+    no_write_range: bool,
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// `supervisor tune --data DATA.mcap`.
+pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
+    let mut grid = Grid::new(a.grid);
+    if let Some(o) = a.order {
+        grid.orders = vec![o];
+    }
+    let steer_range = match a.steer_range.as_deref() {
+        Some(&[lo, hi]) => [lo, hi],
+        Some(_) => anyhow::bail!("--steer-range takes LO,HI"),
+        None => supervisor::experiment::config::ExperimentConfig::default().learner.model.steer_range,
+    };
+    let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let job = TuneJob {
+        data: a.data.clone(),
+        test: a.test.clone(),
+        train_fraction: a.train_fraction,
+        spec: TuneSpec { grid, tau: a.tau, steer_range, seed: a.seed, threads, range: Default::default(), progress: !a.quiet },
+        top: a.top,
+        plots: a.plots,
+        out: a.out.clone(),
+        range_file: (!a.no_write_range).then(|| a.range_file.clone()),
+    };
+    let report = tune::tune(&job).context("tuning")?;
+    let md = report.markdown(a.top);
+    // The summary and the first table on stdout; the rest is in the report.
+    let end = md.find("## Best configuration").unwrap_or(md.len());
+    print!("{}", &md[..end]);
+    println!("report: {}", a.out.join("tune.md").display());
+    Ok(())
+}

@@ -1,0 +1,72 @@
+//! A progress bar redrawn in place on stderr, with the rate and the time left.
+
+use std::io::Write as _;
+use std::time::Instant;
+
+pub struct Progress {
+    label: String,
+    total: usize,
+    enabled: bool,
+    started: Instant,
+    last: Option<usize>,
+}
+
+impl Progress {
+    pub fn new(label: &str, total: usize, enabled: bool) -> Self {
+        Self { label: label.into(), total, enabled, started: Instant::now(), last: None }
+    }
+
+    /// The bar's text for `done` of `total` after `elapsed_s` seconds.
+    pub fn line(&self, done: usize, elapsed_s: f64) -> String {
+        const WIDTH: usize = 30;
+        let filled = if self.total == 0 { WIDTH } else { (done * WIDTH / self.total).min(WIDTH) };
+        let left = if done == 0 {
+            "?".to_string()
+        } else {
+            let s = elapsed_s / done as f64 * self.total.saturating_sub(done) as f64;
+            if s >= 120.0 { format!("{:.0} min", s / 60.0) } else { format!("{s:.0} s") }
+        };
+        format!(
+            "{} [{}{}] {done}/{} ({:.0} s elapsed, ETA {left})",
+            self.label,
+            "#".repeat(filled),
+            "-".repeat(WIDTH - filled),
+            self.total,
+            elapsed_s
+        )
+    }
+
+    /// Redraws the bar when `done` changed.
+    pub fn show(&mut self, done: usize) {
+        if !self.enabled || self.last == Some(done) {
+            return;
+        }
+        self.last = Some(done);
+        let mut err = std::io::stderr().lock();
+        let _ = write!(err, "\r{}", self.line(done, self.started.elapsed().as_secs_f64()));
+        let _ = err.flush();
+    }
+
+    /// Draws the final state and ends the line.
+    pub fn finish(&mut self, done: usize) {
+        self.last = None;
+        self.show(done);
+        if self.enabled {
+            eprintln!();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bar_fills_and_estimates() {
+        let p = Progress::new("t", 10, false);
+        assert!(p.line(0, 0.0).contains("ETA ?"));
+        let l = p.line(5, 10.0);
+        assert!(l.contains("5/10") && l.contains("ETA 10 s"), "{l}");
+        assert!(p.line(10, 20.0).contains(&"#".repeat(30)));
+    }
+}

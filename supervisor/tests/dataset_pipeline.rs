@@ -1,0 +1,105 @@
+//! A short drive recorded through the real pipeline, replayed through
+//! vision and learner, and tuned on a small grid. Needs the workspace's
+//! binaries: `cargo build --workspace --bins` first.
+
+use std::path::PathBuf;
+
+use learner_proc::learner::LearnerConfig;
+use supervisor::dataset::record::{record, RecordSpec};
+use supervisor::dataset::replay::{replay, ReplaySpec};
+use supervisor::dataset::{read, SIM_HZ};
+use supervisor::tune::grid::{Grid, GridSize, OrderKind};
+use supervisor::tune::{ranked, tune, TuneJob, TuneSpec};
+
+/// Simulated frames of the drive (segment 0, cut short).
+const SIMULATED: u64 = 48;
+
+fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable");
+    let dir = exe.parent().and_then(|d| d.parent()).expect("target dir").to_path_buf();
+    for b in ["sim-proc", "vision-proc", "learner-proc", "replay-source"] {
+        assert!(dir.join(b).is_file(), "{} missing: run `cargo build --workspace --bins` first", dir.join(b).display());
+    }
+    dir
+}
+
+#[test]
+fn record_replay_and_tune_a_short_drive() {
+    let bins = bin_dir();
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("drive.mcap");
+
+    // Record: two weathers, 10 Hz of the simulated 20 Hz.
+    let mut spec = RecordSpec::new("town1", vec!["clear".into(), "wet".into()], 10.0, &data);
+    spec.segments = Some(vec![0]);
+    spec.max_frames_per_segment = SIMULATED;
+    spec.bin_dir = Some(bins.clone());
+    let summary = record(&spec).unwrap();
+    let per_pass = SIMULATED / (u64::from(SIM_HZ) / 10);
+    assert_eq!(summary.passes.len(), 2);
+    for p in &summary.passes {
+        assert_eq!(p.simulated_frames, SIMULATED, "{p:?}");
+        assert_eq!(p.recorded_frames, per_pass, "{p:?}");
+    }
+    let rec = read(&data, true).unwrap();
+    assert!(rec.damage.is_none());
+    assert_eq!(rec.frames.len() as u64, 2 * per_pass);
+    assert_eq!(rec.meta.weathers, vec!["clear", "wet"]);
+    assert!(rec.frames.iter().enumerate().all(|(i, f)| f.index() == i as u64));
+    assert!(rec.frames.iter().all(|f| f.gist.len() == 2048 && f.image.as_ref().is_some_and(|i| i.len() == shm_schemas::FRAME_BYTES)));
+    // The weathers differ in the pixels, hence in the features.
+    assert_ne!(rec.frames[0].gist, rec.frames[per_pass as usize].gist);
+    // Every 2nd simulated frame: 0.1 s of simulated time apart within a pass.
+    let dt = rec.frames[2].state.sim_time_ns - rec.frames[1].state.sim_time_ns;
+    assert!(dt.abs_diff(100_000_000) < 1_000, "{dt}");
+
+    // Replay: every frame through vision and learner; vision reproduces the features.
+    let work = dir.path().join("replay");
+    let r = replay(&ReplaySpec { data: data.clone(), learner: LearnerConfig::default(), model: None, bin_dir: Some(bins), work_dir: work })
+        .unwrap();
+    assert_eq!(r.frames, 2 * per_pass);
+    assert_eq!(r.controlled + r.misses, r.frames);
+    assert_eq!(r.errors.n as u64, r.controlled);
+    assert!(r.errors.mae.is_some());
+    assert_eq!(r.gist_compared, r.frames);
+    assert!(r.gist_max_abs_diff < 1e-6, "replayed GIST differs by {}", r.gist_max_abs_diff);
+
+    // Tune on the small grid, chronological 75/25 split; the range goes to a file.
+    let out = dir.path().join("tune");
+    let range_file = dir.path().join("feature-range.toml");
+    let job = TuneJob {
+        data: vec![data],
+        test: vec![],
+        train_fraction: 0.75,
+        spec: TuneSpec {
+            grid: Grid::new(GridSize::Small),
+            tau: 0.01,
+            steer_range: [-0.2, 0.2],
+            seed: 3,
+            threads: 2,
+            range: Default::default(),
+            progress: false,
+        },
+        top: 5,
+        plots: 1,
+        out: out.clone(),
+        range_file: Some(range_file.clone()),
+    };
+    let report = tune(&job).unwrap();
+    assert_eq!(report.results.len(), Grid::new(GridSize::Small).len());
+    assert_eq!(report.train_frames + report.test_frames, 2 * per_pass as usize);
+    let best = ranked(&report.results, OrderKind::Random);
+    assert!(best.windows(2).all(|w| w[0].key() <= w[1].key()));
+    assert_eq!(report.range_comparison.len(), 3);
+    let written = supervisor::feature_range::FeatureRangeFile::load(&range_file).unwrap();
+    assert_eq!(written.feature_range, learner_proc::input::FeatureRange::Shared(report.range.shared));
+    for f in ["tune.json", "tune.md", "top1-random.png", "top1-chronological.png"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let md = std::fs::read_to_string(out.join("tune.md")).unwrap();
+    assert!(md.contains("thesis table 5.3") && md.contains("thesis table 5.4"), "{md}");
+    // Same seed, same grid: the same results, whatever the thread scheduling.
+    let again = tune(&TuneJob { out: dir.path().join("tune2"), range_file: None, ..job }).unwrap();
+    let maes = |r: &supervisor::tune::report::TuneReport| r.results.iter().map(|x| x.errors.mae).collect::<Vec<_>>();
+    assert_eq!(maes(&report), maes(&again));
+}

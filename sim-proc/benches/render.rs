@@ -58,6 +58,8 @@ fn main() {
     };
     let base = measure(frames, |_| r.clear_only(&mut out).expect("clear"));
     let clear = measure(frames, |i| r.render(&pose(i), Weather::Clear, &mut out).expect("render"));
+    let (drawn, total) = r.last_triangles();
+    println!("triangles submitted (last frame): {drawn} of {total}");
     let wet = measure(frames, |i| r.render(&pose(i), Weather::Rain, &mut out).expect("render"));
     println!("adapter: {} ({:?}, {})", info.name, info.backend, info.driver_info);
     println!("town {town_name}: 500x350 RGB, {frames} frames each");

@@ -43,6 +43,9 @@ pub const GROUND_Z: f64 = -0.03;
 pub const ROAD_Z: f64 = 0.0;
 pub const MARKING_Z: f64 = 0.012;
 
+/// Largest ground cell edge in metres (see [`MeshBuilder::ground`]).
+pub const GROUND_CELL: f64 = 256.0;
+
 /// Colours (linear RGB).
 pub mod colors {
     pub const ASPHALT: [f32; 3] = [0.12, 0.12, 0.125];
@@ -315,9 +318,28 @@ impl MeshBuilder {
         }
     }
 
-    /// A flat ground rectangle (grass, a field) at `z`.
+    /// A flat ground rectangle (grass, a field) at `z`, as a grid of cells
+    /// of at most [`GROUND_CELL`] metres: llvmpipe is slow with huge
+    /// triangles that cross the near plane, and small cells let the
+    /// renderer cull what is out of view.
     pub fn ground(&mut self, min: [f64; 2], max: [f64; 2], z: f64, color: [f32; 3], material: Material) {
-        self.quad([min[0], min[1], z], [max[0], min[1], z], [max[0], max[1], z], [min[0], max[1], z], color, material);
+        let n = |a: f64, b: f64| (((b - a) / GROUND_CELL).ceil() as u32).max(1);
+        let (nx, ny) = (n(min[0], max[0]), n(min[1], max[1]));
+        let base = self.mesh.vertices.len() as u32;
+        for j in 0..=ny {
+            let y = min[1] + (max[1] - min[1]) * f64::from(j) / f64::from(ny);
+            for i in 0..=nx {
+                let x = min[0] + (max[0] - min[0]) * f64::from(i) / f64::from(nx);
+                self.vertex([x, y, z], [0.0, 0.0, 1.0], color, material);
+            }
+        }
+        let at = |i: u32, j: u32| base + j * (nx + 1) + i;
+        for j in 0..ny {
+            for i in 0..nx {
+                let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+                self.mesh.indices.extend_from_slice(&[a, b, c, a, c, d]);
+            }
+        }
     }
 
     /// A flat convex polygon at `z` facing up (junction areas).

@@ -7,6 +7,7 @@ mod camera;
 mod command;
 mod gpu;
 mod renderer;
+pub mod tiles;
 mod weather;
 
 pub use command::{run_render, RenderArgs, RenderCmdError};

@@ -11,6 +11,7 @@ use wgpu::util::DeviceExt;
 
 use super::camera::{Camera, CameraParams, VehiclePose};
 use super::gpu;
+use super::tiles::{visible, TiledIndices, Tile};
 use super::weather::Weather;
 use super::RenderError;
 use crate::scene::{SceneMesh, Vertex};
@@ -48,6 +49,14 @@ fn v4(a: [f32; 3], w: f32) -> [f32; 4] {
     [a[0], a[1], a[2], w]
 }
 
+/// Fraction of a surface's own colour below which fog hides it: tiles
+/// farther than that are not drawn (0.2 %, under half a grey level).
+const FOG_CUT: f32 = 0.002;
+
+/// Columns and rows of the screen grid the sky is evaluated on (cells of
+/// 20 x 19 pixels at 500x350); passed to the shader in the uniforms.
+const SKY_GRID: [u32; 2] = [25, 18];
+
 // Map states shared with the map_async callback.
 const MAP_PENDING: u8 = 0;
 const MAP_OK: u8 = 1;
@@ -64,7 +73,12 @@ pub struct Renderer {
     uniforms: wgpu::Buffer,
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
-    index_count: u32,
+    tiles: Vec<Tile>,
+    large: std::ops::Range<u32>,
+    /// This frame's draws (index ranges, nearest tile first); reused.
+    draws: Vec<std::ops::Range<u32>>,
+    /// Tile order of this frame (distance, tile); reused.
+    order: Vec<(f32, u32)>,
     color_view: wgpu::TextureView,
     color: wgpu::Texture,
     depth_view: wgpu::TextureView,
@@ -190,9 +204,10 @@ impl Renderer {
             contents: bytemuck::cast_slice(&mesh.vertices),
             usage: wgpu::BufferUsages::VERTEX,
         });
+        let tiled = TiledIndices::build(mesh);
         let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("scene-indices"),
-            contents: bytemuck::cast_slice(&mesh.indices),
+            contents: bytemuck::cast_slice(&tiled.indices),
             usage: wgpu::BufferUsages::INDEX,
         });
         let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
@@ -234,7 +249,10 @@ impl Renderer {
             uniforms,
             vertices,
             indices,
-            index_count: mesh.indices.len() as u32,
+            draws: Vec::with_capacity(tiled.tiles.len() + 1),
+            order: Vec::with_capacity(tiled.tiles.len()),
+            tiles: tiled.tiles,
+            large: tiled.large,
             color_view,
             color,
             depth_view,
@@ -297,9 +315,10 @@ impl Renderer {
             sky_zenith: v4(w.sky_zenith, 0.0),
             sky_horizon: v4(w.sky_horizon, 0.0),
             fog: v4(w.fog_color, w.fog_density),
-            params: [w.wetness, w.clouds, 0.0, 0.0],
+            params: [w.wetness, w.clouds, SKY_GRID[0] as f32, SKY_GRID[1] as f32],
         };
         self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        self.cull(&vp.cast::<f32>(), u.eye, w.fog_density);
         self.draw(true);
         self.read_back(out)
     }
@@ -310,6 +329,37 @@ impl Renderer {
         self.check_out(out)?;
         self.draw(false);
         self.read_back(out)
+    }
+
+    /// Triangles submitted by the last [`Renderer::render`] and the scene's
+    /// total (the rest was culled).
+    pub fn last_triangles(&self) -> (u32, u32) {
+        let total = self.tiles.iter().map(|t| t.count).sum::<u32>() + self.large.len() as u32;
+        (self.draws.iter().map(|d| d.len() as u32).sum::<u32>() / 3, total / 3)
+    }
+
+    /// This frame's draws: the tiles in view, nearest first (the depth test
+    /// then rejects what they hide), then the large triangles. Tiles so far
+    /// that fog leaves less than [`FOG_CUT`] of their colour are dropped.
+    fn cull(&mut self, view_proj: &nalgebra::Matrix4<f32>, eye: [f32; 4], fog_density: f32) {
+        let eye = [eye[0], eye[1], eye[2]];
+        let max_dist = if fog_density > 0.0 { -FOG_CUT.ln() / fog_density } else { f32::INFINITY };
+        self.order.clear();
+        for (k, t) in self.tiles.iter().enumerate() {
+            if visible(t, view_proj, eye, max_dist) {
+                let c = [(t.min[0] + t.max[0]) * 0.5 - eye[0], (t.min[1] + t.max[1]) * 0.5 - eye[1]];
+                self.order.push((c[0] * c[0] + c[1] * c[1], k as u32));
+            }
+        }
+        self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        self.draws.clear();
+        for &(_, k) in &self.order {
+            let t = &self.tiles[k as usize];
+            self.draws.push(t.first..t.first + t.count);
+        }
+        if !self.large.is_empty() {
+            self.draws.push(self.large.clone());
+        }
     }
 
     fn check_out(&self, out: &[u8]) -> Result<(), RenderError> {
@@ -347,9 +397,11 @@ impl Renderer {
                 pass.set_pipeline(&self.scene_pipeline);
                 pass.set_vertex_buffer(0, self.vertices.slice(..));
                 pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..self.index_count, 0, 0..1);
+                for d in &self.draws {
+                    pass.draw_indexed(d.clone(), 0, 0..1);
+                }
                 pass.set_pipeline(&self.sky_pipeline);
-                pass.draw(0..3, 0..1);
+                pass.draw(0..SKY_GRID[0] * SKY_GRID[1] * 6, 0..1);
             }
         }
         enc.copy_texture_to_buffer(

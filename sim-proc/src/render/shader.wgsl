@@ -1,6 +1,12 @@
 // Hood-camera shading: sun + sky light, procedural surface detail, wet-road
 // sky reflections, exponential fog. All colours are linear until the final
 // gamma step.
+//
+// llvmpipe runs fragment shaders as SIMD over pixel blocks and executes
+// every branch a block's pixels could take, so the fragment shaders are
+// branch-free: the vertex shader turns the material into flat detail
+// coefficients, each fragment evaluates two noise octaves for any material,
+// and the sky is evaluated per vertex of a coarse screen grid.
 
 struct Frame {
     view_proj: mat4x4<f32>,
@@ -12,7 +18,7 @@ struct Frame {
     sky_zenith: vec4<f32>,
     sky_horizon: vec4<f32>,
     fog: vec4<f32>,     // rgb, density per metre
-    params: vec4<f32>,  // wetness, clouds, -, -
+    params: vec4<f32>,  // wetness, clouds, sky grid columns, sky grid rows
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -43,6 +49,139 @@ fn noise(p: vec2<f32>) -> f32 {
     return mix(mix(a, b, u.x), mix(c, d, u.x), u.y);
 }
 
+struct VsIn {
+    @location(0) pos: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec3<f32>,
+    @location(3) material: u32,
+};
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec3<f32>,
+    // Detail coefficients (see `detail`), constant per material.
+    @location(3) @interpolate(flat) d0: vec4<f32>,
+    @location(4) @interpolate(flat) d1: vec4<f32>,
+    @location(5) @interpolate(flat) d2: vec4<f32>,
+};
+
+struct Detail {
+    // hi-octave scale, lo-octave scale, factor = k0 + k_hi n_hi + ...
+    d0: vec4<f32>,  // hi scale, lo scale, k0, k_hi
+    d1: vec4<f32>,  // k_lo, k_hilo (n_hi * n_lo), wet darkening, furrows
+    d2: vec4<f32>,  // wet reflection, wet reflection in puddles, slabs, windows
+};
+
+// Per-material surface detail: brightness factor
+// `k0 + k_hi n_hi + k_lo n_lo + k_hilo n_hi n_lo` of two noise octaves,
+// darkening and sky reflection when wet, and pattern switches.
+fn detail(m: u32) -> Detail {
+    var d: Detail;
+    d.d0 = vec4<f32>(1.0, 1.0, 1.0, 0.0);
+    d.d1 = vec4<f32>(0.0);
+    d.d2 = vec4<f32>(0.0);
+    switch m {
+        case ASPHALT: {
+            d.d0 = vec4<f32>(6.0, 0.15, 0.8, 0.225);
+            d.d1 = vec4<f32>(0.225, 0.0, 0.5, 0.0);
+            d.d2 = vec4<f32>(0.35, 0.65, 0.0, 0.0);
+        }
+        case MARKING: {
+            d.d0 = vec4<f32>(3.0, 1.0, 0.92, 0.08);
+            d.d2 = vec4<f32>(0.25, 0.0, 0.0, 0.0);
+        }
+        case CONCRETE: {
+            d.d0 = vec4<f32>(4.0, 1.0, 0.9, 0.2);
+            d.d1 = vec4<f32>(0.0, 0.0, 0.3, 0.0);
+            d.d2 = vec4<f32>(0.15, 0.0, 1.0, 0.0);
+        }
+        case GRASS: {
+            d.d0 = vec4<f32>(3.0, 0.2, 0.75, 0.0);
+            d.d1 = vec4<f32>(0.4, 0.1, 0.0, 0.0);
+        }
+        case FIELD: {
+            d.d0 = vec4<f32>(1.0, 0.1, 0.85, 0.0);
+            d.d1 = vec4<f32>(0.15, 0.0, 0.0, 0.25);
+        }
+        case FOLIAGE: {
+            d.d0 = vec4<f32>(1.5, 1.0, 0.7, 0.6);
+        }
+        case BUILDING: {
+            d.d2 = vec4<f32>(0.0, 0.0, 0.0, 1.0);
+        }
+        default: {}
+    }
+    return d;
+}
+
+@vertex
+fn vs_scene(v: VsIn) -> VsOut {
+    var o: VsOut;
+    o.clip = frame.view_proj * vec4<f32>(v.pos, 1.0);
+    o.world = v.pos;
+    o.normal = v.normal;
+    o.color = v.color;
+    let d = detail(v.material);
+    o.d0 = d.d0;
+    o.d1 = d.d1;
+    o.d2 = d.d2;
+    return o;
+}
+
+fn finish(c: vec3<f32>) -> vec4<f32> {
+    return vec4<f32>(pow(clamp(c, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2)), 1.0);
+}
+
+// Sky gradient and haze without clouds or sun: what wet surfaces mirror.
+fn sky_gradient(dir: vec3<f32>) -> vec3<f32> {
+    let t = clamp(dir.z, 0.0, 1.0);
+    let c = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, sqrt(t));
+    let haze = clamp(frame.fog.w * 25.0, 0.0, 1.0);
+    return mix(c, frame.fog.rgb, haze * (1.0 - 0.6 * t));
+}
+
+@fragment
+fn fs_scene(i: VsOut) -> @location(0) vec4<f32> {
+    let to_eye = frame.eye.xyz - i.world;
+    let dist = length(to_eye);
+    let v = to_eye / dist;
+    var n = normalize(i.normal);
+    n = select(n, -n, dot(n, v) < 0.0);
+    let wet = frame.params.x;
+    // Height shifts the noise so walls and crowns vary vertically too.
+    let q = i.world.xy + vec2<f32>(i.world.z, -i.world.z);
+    let n_hi = noise(q * i.d0.x);
+    let n_lo = noise(q * i.d0.y + vec2<f32>(17.0, 3.0));
+    var k = i.d0.z + i.d0.w * n_hi + i.d1.x * n_lo + i.d1.y * n_hi * n_lo;
+    // Field furrows (a triangle wave across the rows).
+    k += i.d1.w * (abs(fract((q.x + q.y) * 0.4) - 0.5) - 0.25);
+    // Concrete slab joints every 2 m.
+    let joint = fract(q * 0.5) < vec2<f32>(0.03);
+    k *= 1.0 - 0.1 * i.d2.z * f32(joint.x || joint.y);
+    var base = i.color * k * (1.0 - i.d1.z * wet);
+    let puddle = smoothstep(0.35, 0.7, n_lo);
+    var reflect_k = wet * (i.d2.x + i.d2.y * puddle);
+    // Windows on building walls: a 3 m x 3.2 m grid above the ground floor.
+    let fu = fract(dot(i.world.xy, vec2<f32>(-n.y, n.x)) / 3.0);
+    let fv = fract(i.world.z / 3.2);
+    let window = i.d2.w > 0.5 && abs(n.z) < 0.5 && i.world.z > 1.0 && fu > 0.2 && fu < 0.75 && fv > 0.3 && fv < 0.8;
+    base = select(base, vec3<f32>(0.07, 0.09, 0.12), window);
+    reflect_k = select(reflect_k, 0.3, window);
+    let sun = max(dot(n, frame.sun_dir.xyz), 0.0);
+    let sky_light = frame.ambient.rgb * (0.75 + 0.25 * n.z);
+    var c = base * (sky_light + frame.sun_color.rgb * sun);
+    let r = reflect(-v, n);
+    let m = 1.0 - max(dot(n, v), 0.0);
+    let m2 = m * m;
+    let fresnel = 0.04 + 0.96 * m2 * m2 * m;
+    c = mix(c, sky_gradient(r), clamp(reflect_k * (0.15 + fresnel), 0.0, 1.0));
+    let fog = 1.0 - exp(-dist * frame.fog.w);
+    c = mix(c, frame.fog.rgb, fog);
+    return finish(c);
+}
+
 fn sky(dir: vec3<f32>) -> vec3<f32> {
     let t = clamp(dir.z, 0.0, 1.0);
     var c = mix(frame.sky_horizon.rgb, frame.sky_zenith.rgb, sqrt(t));
@@ -60,119 +199,32 @@ fn sky(dir: vec3<f32>) -> vec3<f32> {
     return mix(c, frame.fog.rgb, haze * (1.0 - 0.6 * t));
 }
 
-struct VsIn {
-    @location(0) pos: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) color: vec3<f32>,
-    @location(3) material: u32,
-};
-
-struct VsOut {
-    @builtin(position) clip: vec4<f32>,
-    @location(0) world: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) color: vec3<f32>,
-    @location(3) @interpolate(flat) material: u32,
-};
-
-@vertex
-fn vs_scene(v: VsIn) -> VsOut {
-    var o: VsOut;
-    o.clip = frame.view_proj * vec4<f32>(v.pos, 1.0);
-    o.world = v.pos;
-    o.normal = v.normal;
-    o.color = v.color;
-    o.material = v.material;
-    return o;
-}
-
-fn finish(c: vec3<f32>) -> vec4<f32> {
-    return vec4<f32>(pow(clamp(c, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2)), 1.0);
-}
-
-@fragment
-fn fs_scene(i: VsOut) -> @location(0) vec4<f32> {
-    let to_eye = frame.eye.xyz - i.world;
-    let dist = length(to_eye);
-    let v = to_eye / dist;
-    var n = normalize(i.normal);
-    if (dot(n, v) < 0.0) { n = -n; }
-    var base = i.color;
-    var reflect_k = 0.0;
-    let wet = frame.params.x;
-    let p = i.world.xy;
-    switch i.material {
-        case ASPHALT: {
-            let grain = noise(p * 6.0) * 0.5 + noise(p * 0.35) * 0.5;
-            base *= 0.8 + 0.45 * grain;
-            let puddle = smoothstep(0.35, 0.7, noise(p * 0.15 + vec2<f32>(17.0, 3.0)));
-            base *= 1.0 - 0.5 * wet;
-            reflect_k = wet * (0.35 + 0.65 * puddle);
-        }
-        case MARKING: {
-            base *= 0.92 + 0.08 * noise(p * 3.0);
-            reflect_k = wet * 0.25;
-        }
-        case CONCRETE: {
-            let slab = select(1.0, 0.9, fract(p.x * 0.5) < 0.03 || fract(p.y * 0.5) < 0.03);
-            base *= slab * (0.9 + 0.2 * noise(p * 4.0)) * (1.0 - 0.3 * wet);
-            reflect_k = wet * 0.15;
-        }
-        case GRASS: {
-            base *= 0.75 + 0.5 * noise(p * 0.2) * (0.8 + 0.2 * noise(p * 3.0));
-        }
-        case FIELD: {
-            base *= 0.85 + 0.25 * sin((p.x + p.y) * 2.5) * 0.5 + 0.15 * noise(p * 0.1);
-        }
-        case FOLIAGE: {
-            base *= 0.7 + 0.6 * noise(i.world.xz * 1.5 + i.world.yy);
-        }
-        case BUILDING: {
-            if (abs(n.z) < 0.5) {
-                let along = dot(i.world.xy, vec2<f32>(-n.y, n.x));
-                let fu = fract(along / 3.0);
-                let fv = fract(i.world.z / 3.2);
-                if (i.world.z > 1.0 && fu > 0.2 && fu < 0.75 && fv > 0.3 && fv < 0.8) {
-                    base = vec3<f32>(0.07, 0.09, 0.12);
-                    reflect_k = 0.3;
-                }
-            }
-        }
-        default: {}
-    }
-    let sun = max(dot(n, frame.sun_dir.xyz), 0.0);
-    let sky_light = frame.ambient.rgb * (0.75 + 0.25 * n.z);
-    var c = base * (sky_light + frame.sun_color.rgb * sun);
-    if (reflect_k > 0.0) {
-        let r = reflect(-v, n);
-        let cos_v = max(dot(n, v), 0.0);
-        let fresnel = 0.04 + 0.96 * pow(1.0 - cos_v, 5.0);
-        c = mix(c, sky(r), clamp(reflect_k * (0.25 + fresnel), 0.0, 1.0));
-    }
-    let fog = 1.0 - exp(-dist * frame.fog.w);
-    c = mix(c, frame.fog.rgb, fog);
-    return finish(c);
-}
-
 struct SkyOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) ndc: vec2<f32>,
+    @location(0) color: vec4<f32>,
 };
 
-// One full-screen triangle at depth 0 (the cleared far value of the
-// reversed-Z buffer): drawn after the scene, it only fills uncovered pixels.
+// The sky as a grid of `params.z x params.w` screen cells at depth 0 (the
+// cleared far value of the reversed-Z buffer): drawn after the scene, it
+// only fills uncovered pixels. Its colour is computed per grid vertex and
+// interpolated (gradient, glow and clouds are smooth at that scale).
 @vertex
 fn vs_sky(@builtin(vertex_index) k: u32) -> SkyOut {
-    let xy = vec2<f32>(f32((k << 1u) & 2u), f32(k & 2u)) * 2.0 - 1.0;
+    let nx = u32(frame.params.z);
+    let cell = k / 6u;
+    // Two triangles per cell: corners (0,0) (1,0) (1,1), (0,0) (1,1) (0,1).
+    let corner = array<vec2<u32>, 6>(vec2<u32>(0u, 0u), vec2<u32>(1u, 0u), vec2<u32>(1u, 1u), vec2<u32>(0u, 0u), vec2<u32>(1u, 1u), vec2<u32>(0u, 1u));
+    let g = vec2<u32>(cell % nx, cell / nx) + corner[k % 6u];
+    let xy = vec2<f32>(g) / frame.params.zw * 2.0 - 1.0;
+    let h = frame.inv_view_proj * vec4<f32>(xy, 0.5, 1.0);
+    let dir = normalize(h.xyz / h.w - frame.eye.xyz);
     var o: SkyOut;
     o.clip = vec4<f32>(xy, 0.0, 1.0);
-    o.ndc = xy;
+    o.color = finish(sky(dir));
     return o;
 }
 
 @fragment
 fn fs_sky(i: SkyOut) -> @location(0) vec4<f32> {
-    let h = frame.inv_view_proj * vec4<f32>(i.ndc, 0.5, 1.0);
-    let dir = normalize(h.xyz / h.w - frame.eye.xyz);
-    return finish(sky(dir));
+    return i.color;
 }

@@ -193,13 +193,13 @@ fn publish(
 fn command(learner: &mut Learner, durable: &mut Option<Durable>, config: &LearnerConfig, cmd: &Command) -> Result<(), NodeError> {
     let path = PathBuf::from(text(&cmd.text));
     match CommandKind::from_u32(cmd.kind) {
-        Some(CommandKind::SaveModel) => learner.model().save(&path).map_err(err)?,
+        Some(CommandKind::SaveModel) => return learner.model().save(&path).map_err(err),
         Some(CommandKind::LoadModel) => *learner = build(config, Some(&path))?,
         Some(CommandKind::ResetModel) => *learner = build(config, None)?,
         Some(CommandKind::SetLearning) if cmd.value == 0 => learner.freeze(),
         _ => return Ok(()),
     }
-    // A changed learner is checkpointed before the next frame (SaveModel: harmless).
+    // A rebuilt or frozen learner is checkpointed before the next frame.
     if let Some(d) = durable {
         d.rebuilt(learner).map_err(err)?;
     }

@@ -586,6 +586,14 @@ mod tests {
         c
     }
 
+    /// gamma 0.4: the lazy scale renormalises every ~135 updates.
+    fn fast_forgetting() -> LearnerConfig {
+        let mut c = config();
+        c.model.gamma = 0.4;
+        c.model.q = 3.0;
+        c
+    }
+
     fn frames(n: usize, seed: u64) -> Vec<(Vec<f32>, f32)> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         (0..n).map(|_| ((0..16).map(|_| rng.random::<f32>() * 0.3).collect(), rng.random::<f32>() * 2.0 - 1.0)).collect()
@@ -601,8 +609,17 @@ mod tests {
 
     #[test]
     fn recovery_matches_an_uninterrupted_run_bit_for_bit() {
-        let c = config();
-        let data = frames(300, 1);
+        recovery_matches(&config(), 300);
+    }
+
+    #[test]
+    fn recovery_matches_across_renormalisations() {
+        recovery_matches(&fast_forgetting(), 500);
+    }
+
+    fn recovery_matches(c: &LearnerConfig, n: usize) {
+        let c = c.clone();
+        let data = frames(n, 1);
         let mut reference = Learner::from_config(&c).unwrap();
         for (x, a) in &data {
             reference.step(x, *a).unwrap();
@@ -621,6 +638,7 @@ mod tests {
                 assert_eq!(d.seen(id as u64 + 1), Seen::New);
             }
         }
+        assert!(reference.model().counters().frames_trained > n as u64 / 2);
         assert_eq!(persist::to_bytes(l.model()), persist::to_bytes(reference.model()));
         assert_eq!(l.strategy_counters(), reference.strategy_counters());
     }

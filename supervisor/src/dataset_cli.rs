@@ -50,10 +50,11 @@ pub fn record(a: &RecordArgs) -> anyhow::Result<()> {
     let simulated: u64 = s.passes.iter().map(|p| p.simulated_frames).sum();
     for p in &s.passes {
         println!(
-            "{} in {} weather: {} frames recorded of {} simulated in {:.1} s ({:.1} simulated frames/s)",
+            "{} in {} weather: {} frames recorded ({} skipped: deadline missed) of {} simulated in {:.1} s ({:.1} simulated frames/s)",
             a.town,
             p.weather,
             p.recorded_frames,
+            p.skipped_frames,
             p.simulated_frames,
             p.wall_s,
             p.simulated_frames as f64 / p.wall_s.max(1e-9)

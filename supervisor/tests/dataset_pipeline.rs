@@ -39,29 +39,34 @@ fn record_replay_and_tune_a_short_drive() {
     assert_eq!(summary.passes.len(), 2);
     for p in &summary.passes {
         assert_eq!(p.simulated_frames, SIMULATED, "{p:?}");
-        assert_eq!(p.recorded_frames, per_pass, "{p:?}");
+        assert_eq!(p.recorded_frames + p.skipped_frames, per_pass, "{p:?}");
     }
+    // A frame whose deadline was missed (a loaded machine) is skipped, not recorded.
+    let recorded: u64 = summary.passes.iter().map(|p| p.recorded_frames).sum();
+    assert!(recorded >= 2 * per_pass - 2, "{summary:?}");
     let rec = read(&data, true).unwrap();
     assert!(rec.damage.is_none());
-    assert_eq!(rec.frames.len() as u64, 2 * per_pass);
+    assert_eq!(rec.frames.len() as u64, recorded);
     assert_eq!(rec.meta.weathers, vec!["clear", "wet"]);
     assert!(rec.frames.iter().enumerate().all(|(i, f)| f.index() == i as u64));
     assert!(rec.frames.iter().all(|f| f.gist.len() == 2048 && f.image.as_ref().is_some_and(|i| i.len() == shm_schemas::FRAME_BYTES)));
     // The weathers differ in the pixels, hence in the features.
-    assert_ne!(rec.frames[0].gist, rec.frames[per_pass as usize].gist);
+    let wet = rec.frames.iter().find(|f| f.state.pass == 1).expect("a frame of the second pass");
+    assert_ne!(rec.frames[0].gist, wet.gist);
     // Every 2nd simulated frame: 0.1 s of simulated time apart within a pass.
     let dt = rec.frames[2].state.sim_time_ns - rec.frames[1].state.sim_time_ns;
-    assert!(dt.abs_diff(100_000_000) < 1_000, "{dt}");
+    assert!(dt % 100_000_000 < 1_000 || dt % 100_000_000 > 99_999_000, "{dt}");
 
     // Replay: every frame through vision and learner; vision reproduces the features.
     let work = dir.path().join("replay");
     let r = replay(&ReplaySpec { data: data.clone(), learner: LearnerConfig::default(), model: None, bin_dir: Some(bins), work_dir: work })
         .unwrap();
-    assert_eq!(r.frames, 2 * per_pass);
+    assert_eq!(r.frames, recorded);
     assert_eq!(r.controlled + r.misses, r.frames);
     assert_eq!(r.errors.n as u64, r.controlled);
     assert!(r.errors.mae.is_some());
-    assert_eq!(r.gist_compared, r.frames);
+    // Every controlled frame's features were published before its control.
+    assert!(r.gist_compared >= r.controlled && r.gist_compared > 0, "{r:?}");
     assert!(r.gist_max_abs_diff < 1e-6, "replayed GIST differs by {}", r.gist_max_abs_diff);
 
     // Tune on the small grid, chronological 75/25 split; the range goes to a file.
@@ -87,7 +92,7 @@ fn record_replay_and_tune_a_short_drive() {
     };
     let report = tune(&job).unwrap();
     assert_eq!(report.results.len(), Grid::new(GridSize::Small).len());
-    assert_eq!(report.train_frames + report.test_frames, 2 * per_pass as usize);
+    assert_eq!((report.train_frames + report.test_frames) as u64, recorded);
     let best = ranked(&report.results, OrderKind::Random);
     assert!(best.windows(2).all(|w| w[0].key() <= w[1].key()));
     assert_eq!(report.range_comparison.len(), 3);

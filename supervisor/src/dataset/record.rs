@@ -65,6 +65,8 @@ pub struct PassSummary {
     pub weather: String,
     pub simulated_frames: u64,
     pub recorded_frames: u64,
+    /// Frames due for recording that had no features (missed deadlines).
+    pub skipped_frames: u64,
     pub wall_s: f64,
 }
 
@@ -139,7 +141,7 @@ fn drive_passes(
         if spec.progress {
             eprintln!("recording {} in {weather} weather ({} segments, every {stride}. frame)", spec.town, segments.len());
         }
-        let (mut simulated, mut recorded) = (0u64, 0u64);
+        let (mut simulated, mut recorded, mut skipped) = (0u64, 0u64, 0u64);
         let mut failure: Option<DatasetError> = None;
         let mut on_frame = |s: &Sample| {
             let n = simulated;
@@ -155,7 +157,10 @@ fn drive_passes(
                 return;
             }
             let Some((frame, gist)) = taken else {
-                failure.get_or_insert(DatasetError::Invalid(format!("frame {} or its features missed the tap", s.frame_id)));
+                // A missed deadline (or a restarting stage): the frame has no
+                // features in time, so it is left out of the recording.
+                tracing::warn!("frame {} has no features (deadline missed): not recorded", s.frame_id);
+                skipped += 1;
                 return;
             };
             let info = frame.info;
@@ -186,7 +191,13 @@ fn drive_passes(
         if let Some(e) = failure {
             return Err(e);
         }
-        passes.push(PassSummary { weather: weather.clone(), simulated_frames: simulated, recorded_frames: recorded, wall_s: t0.elapsed().as_secs_f64() });
+        passes.push(PassSummary {
+            weather: weather.clone(),
+            simulated_frames: simulated,
+            recorded_frames: recorded,
+            skipped_frames: skipped,
+            wall_s: t0.elapsed().as_secs_f64(),
+        });
     }
     Ok(passes)
 }

@@ -1,6 +1,9 @@
 //! Hood-camera frame time: render + read-back of a 500x350 frame, against a
 //! baseline measured in the same run (clear + read-back, no geometry), so the
-//! figure separates the scene's cost from the fixed cost of a frame.
+//! figure separates the scene's cost from the fixed cost of a frame. The
+//! configurations are interleaved frame by frame, so a machine shared with
+//! other work slows them alike and the ratios stay comparable. Also shown:
+//! the same frames with tile culling off.
 //!
 //! `cargo bench -p sim-proc --bench render` (target: <= 5 ms per frame).
 
@@ -17,24 +20,11 @@ struct Stats {
     mean_ms: f64,
 }
 
-fn measure(frames: usize, mut f: impl FnMut(usize)) -> Stats {
-    for i in 0..10 {
-        f(i);
-    }
-    let mut t: Vec<Duration> = (0..frames)
-        .map(|i| {
-            let s = Instant::now();
-            f(i);
-            s.elapsed()
-        })
-        .collect();
+fn stats(mut t: Vec<Duration>) -> Stats {
     t.sort();
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
-    Stats {
-        median_ms: ms(t[frames / 2]),
-        p95_ms: ms(t[frames * 95 / 100]),
-        mean_ms: t.iter().map(|&d| ms(d)).sum::<f64>() / frames as f64,
-    }
+    let n = t.len();
+    Stats { median_ms: ms(t[n / 2]), p95_ms: ms(t[n * 95 / 100]), mean_ms: t.iter().map(|&d| ms(d)).sum::<f64>() / n as f64 }
 }
 
 fn main() {
@@ -56,17 +46,33 @@ fn main() {
         let yaw = f64::from(b[1] - a[1]).atan2(f64::from(b[0] - a[0]));
         VehiclePose::new(f64::from(a[0]), f64::from(a[1]), yaw)
     };
-    let base = measure(frames, |_| r.clear_only(&mut out).expect("clear"));
-    let clear = measure(frames, |i| r.render(&pose(i), Weather::Clear, &mut out).expect("render"));
-    let (drawn, total) = r.last_triangles();
-    println!("triangles submitted (last frame): {drawn} of {total}");
-    let wet = measure(frames, |i| r.render(&pose(i), Weather::Rain, &mut out).expect("render"));
+    const NAMES: [&str; 4] = ["baseline clear+read-back", "render+read-back clear", "render+read-back rain", "clear, culling off"];
+    let mut times: [Vec<Duration>; 4] = Default::default();
+    let mut submitted = 0u64;
+    for i in 0..frames + 10 {
+        let mut timed = |k: usize, f: &mut dyn FnMut()| {
+            let s = Instant::now();
+            f();
+            if i >= 10 {
+                times[k].push(s.elapsed());
+            }
+        };
+        timed(0, &mut || r.clear_only(&mut out).expect("clear"));
+        timed(1, &mut || r.render(&pose(i), Weather::Clear, &mut out).expect("render"));
+        submitted += u64::from(r.last_triangles().0);
+        timed(2, &mut || r.render(&pose(i), Weather::Rain, &mut out).expect("render"));
+        r.set_culling(false);
+        timed(3, &mut || r.render(&pose(i), Weather::Clear, &mut out).expect("render"));
+        r.set_culling(true);
+    }
+    let [base, clear, wet, all] = times.map(stats);
     println!("adapter: {} ({:?}, {})", info.name, info.backend, info.driver_info);
-    println!("town {town_name}: 500x350 RGB, {frames} frames each");
-    for (name, s) in [("baseline clear+read-back", &base), ("render+read-back clear", &clear), ("render+read-back rain", &wet)] {
+    println!("town {town_name}: 500x350 RGB, {frames} frames each, interleaved");
+    println!("triangles submitted with culling: {:.0} of {} on average", submitted as f64 / (frames + 10) as f64, r.last_triangles().1);
+    for (name, s) in NAMES.iter().zip([&base, &clear, &wet, &all]) {
         println!("{name:<28} median {:6.3} ms  p95 {:6.3} ms  mean {:6.3} ms", s.median_ms, s.p95_ms, s.mean_ms);
     }
-    println!("ratio render/baseline (median): clear {:.2}x, rain {:.2}x", clear.median_ms / base.median_ms, wet.median_ms / base.median_ms);
+    println!("ratio render/baseline (median): clear {:.2}x, rain {:.2}x, culling off {:.2}x", clear.median_ms / base.median_ms, wet.median_ms / base.median_ms, all.median_ms / base.median_ms);
     let worst = clear.median_ms.max(wet.median_ms);
     println!("target <= {TARGET_MS} ms: {}", if worst <= TARGET_MS { "met" } else { "MISSED" });
 }

@@ -16,7 +16,8 @@ use super::weather::Weather;
 use super::RenderError;
 use crate::scene::{SceneMesh, Vertex};
 
-const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// sRGB: the rasteriser encodes on store, cheaper than a per-pixel `pow`.
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Per-frame uniforms; layout mirrors `Frame` in shader.wgsl.
@@ -75,6 +76,8 @@ pub struct Renderer {
     indices: wgpu::Buffer,
     tiles: Vec<Tile>,
     large: std::ops::Range<u32>,
+    /// Whether tiles out of view are skipped (off only for comparisons).
+    culling: bool,
     /// This frame's draws (index ranges, nearest tile first); reused.
     draws: Vec<std::ops::Range<u32>>,
     /// Tile order of this frame (distance, tile); reused.
@@ -249,6 +252,7 @@ impl Renderer {
             uniforms,
             vertices,
             indices,
+            culling: true,
             draws: Vec::with_capacity(tiled.tiles.len() + 1),
             order: Vec::with_capacity(tiled.tiles.len()),
             tiles: tiled.tiles,
@@ -331,6 +335,12 @@ impl Renderer {
         self.read_back(out)
     }
 
+    /// Turns tile culling off (every tile drawn, nearest first) or on; for
+    /// measuring what culling saves.
+    pub fn set_culling(&mut self, on: bool) {
+        self.culling = on;
+    }
+
     /// Triangles submitted by the last [`Renderer::render`] and the scene's
     /// total (the rest was culled).
     pub fn last_triangles(&self) -> (u32, u32) {
@@ -346,7 +356,7 @@ impl Renderer {
         let max_dist = if fog_density > 0.0 { -FOG_CUT.ln() / fog_density } else { f32::INFINITY };
         self.order.clear();
         for (k, t) in self.tiles.iter().enumerate() {
-            if visible(t, view_proj, eye, max_dist) {
+            if !self.culling || visible(t, view_proj, eye, max_dist) {
                 let c = [(t.min[0] + t.max[0]) * 0.5 - eye[0], (t.min[1] + t.max[1]) * 0.5 - eye[1]];
                 self.order.push((c[0] * c[0] + c[1] * c[1], k as u32));
             }

@@ -1,6 +1,6 @@
 // Hood-camera shading: sun + sky light, procedural surface detail, wet-road
-// sky reflections, exponential fog. All colours are linear until the final
-// gamma step.
+// sky reflections, exponential fog. All colours are linear; the sRGB
+// colour target encodes them.
 //
 // llvmpipe runs fragment shaders as SIMD over pixel blocks and executes
 // every branch a block's pixels could take, so the fragment shaders are
@@ -130,8 +130,10 @@ fn vs_scene(v: VsIn) -> VsOut {
     return o;
 }
 
+// The colour target is sRGB: the rasteriser applies the transfer curve
+// (close to gamma 2.2) when it stores the pixel.
 fn finish(c: vec3<f32>) -> vec4<f32> {
-    return vec4<f32>(pow(clamp(c, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.2)), 1.0);
+    return vec4<f32>(clamp(c, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
 }
 
 // Sky gradient and haze without clouds or sun: what wet surfaces mirror.

@@ -115,6 +115,7 @@ pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
     spec.period = Duration::from_millis(a.period_ms.max(1));
     if a.durable {
         let state = a.pipeline.out.join("learner-state");
+        let _ = std::fs::remove_dir_all(&state); // a previous profile's run
         spec.child_args.entry(shm_schemas::Stage::Learner).or_default().push(format!("--state-dir={}", state.display()));
     }
     let report = profile::profile(spec, a.seconds, &a.pipeline.out).context("profile")?;

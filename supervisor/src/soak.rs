@@ -150,8 +150,10 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, Runtime
     spec.mode = Mode::Lockstep;
     let opts = &SoakOptions { restart: spec.restart, ..opts.clone() };
     std::fs::create_dir_all(&opts.out).map_err(|source| RuntimeError::Io { path: opts.out.clone(), source })?;
-    // The learner's write-ahead log and checkpoints, for every incarnation.
+    // The learner's write-ahead log and checkpoints, for every incarnation;
+    // a previous soak's state in the same folder belongs to another run.
     let state = opts.out.join("learner-state");
+    let _ = std::fs::remove_dir_all(&state);
     spec.child_args.entry(Stage::Learner).or_default().push(format!("--state-dir={}", state.display()));
     let mut pipeline = Pipeline::start(spec)?;
     let run = pipeline.run().clone();

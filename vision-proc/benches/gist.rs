@@ -31,6 +31,11 @@ fn time<F: FnMut()>(warm: usize, iters: usize, mut f: F) -> f64 {
     t[t.len() / 2]
 }
 
+fn median(t: &mut [f64]) -> f64 {
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
 fn rel_l2(a: &[f32], b: &[f32]) -> f64 {
     let num: f64 = a.iter().zip(b).map(|(x, y)| (*x as f64 - *y as f64).powi(2)).sum();
     let den: f64 = b.iter().map(|y| (*y as f64).powi(2)).sum();
@@ -56,30 +61,52 @@ fn main() {
     }
     let want = reference::gist(&params, &frame, ROWS, COLS).expect("reference");
 
+    // Interleaved rounds (one straightforward frame, then a batch of fast
+    // frames per thread count), so load from other work on a shared
+    // machine hits all of them alike and the ratios stay comparable.
     let mut plain = Straightforward::new(&params, ROWS, COLS).expect("plan");
-    let t_base = time(2, 15, || {
+    let mut fast: Vec<Gist> = [1, 2].iter().map(|&n| Gist::new(&params, ROWS, COLS).expect("plan").with_threads(n)).collect();
+    let (rounds, per_round) = (20, 10);
+    let mut t_plain = Vec::new();
+    let mut t_fast = vec![Vec::new(); fast.len()];
+    let mut phases = vec![Vec::new(); fast.len()];
+    let mut errs = vec![0.0; fast.len()];
+    for round in 0..rounds + 2 {
+        let s = Instant::now();
         plain.compute_rgb(black_box(&frame), &mut out).ok();
-    });
+        if round >= 2 {
+            t_plain.push(s.elapsed().as_secs_f64());
+        }
+        for (k, gist) in fast.iter_mut().enumerate() {
+            for _ in 0..per_round {
+                let s = Instant::now();
+                gist.compute_rgb(black_box(&frame), &mut out).ok();
+                if round >= 2 {
+                    t_fast[k].push(s.elapsed().as_secs_f64());
+                    phases[k].push(gist.last_phase_times());
+                }
+            }
+            errs[k] = rel_l2(&out, &want);
+        }
+    }
+    plain.compute_rgb(&frame, &mut out).ok();
+    let t_base = median(&mut t_plain);
     println!(
         "straightforward (f32, 1 fwd + 32 full inverse 2-D FFTs):  {:8.3} ms   rel L2 {:.2e}",
         t_base * 1e3,
         rel_l2(&out, &want)
     );
-
-    for threads in [1, 2] {
-        let mut gist = Gist::new(&params, ROWS, COLS).expect("plan").with_threads(threads);
-        let mut phases = Vec::new();
-        let t = time(20, 200, || {
-            gist.compute_rgb(black_box(&frame), &mut out).ok();
-            phases.push(gist.last_phase_times());
-        });
-        phases.sort_by(|a: &PhaseTimes, b| (a.grey + a.prefilter + a.forward + a.filters).cmp(&(b.grey + b.prefilter + b.forward + b.filters)));
-        let p = phases[phases.len() / 2];
-        let err = rel_l2(&out, &want);
+    for (k, gist) in fast.iter().enumerate() {
+        let threads = gist.threads();
+        let t = median(&mut t_fast[k]);
+        let ph = &mut phases[k];
+        ph.sort_by(|a: &PhaseTimes, b| (a.grey + a.prefilter + a.forward + a.filters).cmp(&(b.grey + b.prefilter + b.forward + b.filters)));
+        let p = ph[ph.len() / 2];
         println!(
-            "fast, {threads} thread(s):                                     {:8.3} ms   x{:.1} vs straightforward   rel L2 {err:.2e}",
+            "fast, {threads} thread(s):                                     {:8.3} ms   x{:.1} vs straightforward   rel L2 {:.2e}",
             t * 1e3,
-            t_base / t
+            t_base / t,
+            errs[k]
         );
         println!(
             "  phases (median frame): grey {:.3}  prefilter {:.3}  forward {:.3}  filters {:.3} ms",

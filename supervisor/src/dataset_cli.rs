@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use learner_proc::learner::LearnerConfig;
+use learner_proc::params::PredictionRule;
 use learner_proc::strategy::StrategyConfig;
 use supervisor::dataset::record::{record as record_drive, RecordSpec};
 use supervisor::dataset::replay::{self, ReplaySpec};
@@ -173,6 +174,21 @@ pub struct TuneArgs {
     /// Only this order of the training frames (default: both).
     #[arg(long, value_enum)]
     order: Option<OrderKind>,
+    /// Replace the grid's learning rates, comma separated.
+    #[arg(long, value_delimiter = ',')]
+    gammas: Option<Vec<f64>>,
+    /// Replace the grid's q values.
+    #[arg(long, value_delimiter = ',')]
+    qs: Option<Vec<f64>>,
+    /// Replace the grid's output channel counts K.
+    #[arg(long, value_delimiter = ',')]
+    ks: Option<Vec<usize>>,
+    /// Replace the grid's epoch counts.
+    #[arg(long, value_delimiter = ',')]
+    epochs: Option<Vec<usize>>,
+    /// Replace the grid's prediction rules: `plain` and coherence kappas, e.g. plain,4,8.
+    #[arg(long, value_delimiter = ',')]
+    rules: Option<Vec<String>>,
     /// Training threshold: a frame trains when |p - a| > tau.
     #[arg(long, default_value_t = 0.05)]
     tau: f32,
@@ -210,6 +226,32 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
     if let Some(o) = a.order {
         grid.orders = vec![o];
     }
+    if let Some(v) = &a.gammas {
+        grid.gammas = v.clone();
+    }
+    if let Some(v) = &a.qs {
+        grid.qs = v.clone();
+    }
+    if let Some(v) = &a.ks {
+        grid.ks = v.clone();
+    }
+    if let Some(v) = &a.epochs {
+        let mut v = v.clone();
+        v.sort_unstable();
+        v.dedup();
+        grid.epochs = v;
+    }
+    if let Some(v) = &a.rules {
+        grid.rules = v
+            .iter()
+            .map(|r| match r.trim() {
+                "plain" => Ok(PredictionRule::Plain),
+                k => k.parse::<f64>().map(|kappa| PredictionRule::Coherence { kappa }),
+            })
+            .collect::<Result<_, _>>()
+            .context("--rules: plain or coherence kappas (numbers)")?;
+    }
+    anyhow::ensure!(!grid.is_empty(), "the grid is empty");
     let steer_range = match a.steer_range.as_deref() {
         Some(&[lo, hi]) => [lo, hi],
         Some(_) => anyhow::bail!("--steer-range takes LO,HI"),

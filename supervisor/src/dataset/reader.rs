@@ -132,8 +132,6 @@ pub struct FrameStream<'a> {
     partial: Partial,
     messages: u64,
     frames: usize,
-    /// Damage met while reading ahead, reported after the messages before it.
-    deferred: Option<Damage>,
     /// The recording's metadata, once its record has been read.
     pub meta: Option<RecordingMeta>,
 }
@@ -182,19 +180,8 @@ impl<'a> FrameStream<'a> {
             partial: Partial::default(),
             messages: 0,
             frames: 0,
-            deferred: None,
             meta: None,
         })
-    }
-
-    /// Reads the metadata record ahead of the first frame (it is written first).
-    pub fn meta_ahead(&mut self) -> Option<RecordingMeta> {
-        while self.meta.is_none() && self.pending.is_empty() && !self.done {
-            if let Err(d) = self.next_record() {
-                self.deferred = Some(d);
-            }
-        }
-        self.meta.clone()
     }
 
     fn damage(&mut self, offset: usize, kind: DamageKind) -> Damage {
@@ -344,7 +331,7 @@ impl Iterator for FrameStream<'_> {
                 }
             }
             if self.done {
-                return self.deferred.take().map(Err);
+                return None;
             }
             if let Err(d) = self.next_record() {
                 return Some(Err(d));

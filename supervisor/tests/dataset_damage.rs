@@ -109,3 +109,23 @@ fn unusable_files_are_clear_errors() {
     }
     assert!(matches!(read(&dir.path().join("missing.mcap"), false), Err(DatasetError::Io { .. })));
 }
+
+#[test]
+fn standard_mcap_readers_accept_the_file() {
+    // What Foxglove relies on: the summary (schemas, channels, indexes) and
+    // every message readable by the reference reader.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("r.mcap");
+    write(&p);
+    let bytes = std::fs::read(&p).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+    assert_eq!(summary.channels.len(), 4);
+    let topics: Vec<&str> = summary.channels.values().map(|c| c.topic.as_str()).collect();
+    for t in ["/camera/image", "/vehicle/state", "/autopilot/steering", "/vision/gist"] {
+        assert!(topics.contains(&t), "{topics:?}");
+    }
+    assert!(summary.channels.values().all(|c| c.message_encoding == "json" && c.schema.as_ref().is_some_and(|s| s.encoding == "jsonschema")));
+    let messages = mcap::MessageStream::new(&bytes).unwrap().collect::<Result<Vec<_>, _>>().unwrap();
+    assert_eq!(messages.len() as u64, 4 * FRAMES);
+    assert_eq!(summary.stats.map(|s| s.message_count), Some(4 * FRAMES));
+}

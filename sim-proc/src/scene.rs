@@ -43,7 +43,8 @@ pub const GROUND_Z: f64 = -0.03;
 pub const ROAD_Z: f64 = 0.0;
 pub const MARKING_Z: f64 = 0.012;
 
-/// Largest ground cell edge in metres (see [`MeshBuilder::ground`]).
+/// Largest ground cell edge in metres (see [`MeshBuilder::ground`]): a
+/// few hundred triangles for the 4 km ground of a town.
 pub const GROUND_CELL: f64 = 256.0;
 
 /// Colours (linear RGB).
@@ -319,9 +320,8 @@ impl MeshBuilder {
     }
 
     /// A flat ground rectangle (grass, a field) at `z`, as a grid of cells
-    /// of at most [`GROUND_CELL`] metres: llvmpipe is slow with huge
-    /// triangles that cross the near plane, and small cells let the
-    /// renderer cull what is out of view.
+    /// of at most [`GROUND_CELL`] metres, so the renderer can cull the
+    /// ground out of view or lost in fog like any other tile.
     pub fn ground(&mut self, min: [f64; 2], max: [f64; 2], z: f64, color: [f32; 3], material: Material) {
         let n = |a: f64, b: f64| (((b - a) / GROUND_CELL).ceil() as u32).max(1);
         let (nx, ny) = (n(min[0], max[0]), n(min[1], max[1]));

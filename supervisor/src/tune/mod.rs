@@ -281,7 +281,8 @@ pub fn tune(job: &TuneJob) -> Result<report::TuneReport, TuneError> {
     let labels: Vec<f32> = split.test.iter().map(|s| s.steering).collect();
     let zero_baseline = offline::score(&vec![None; labels.len()], &labels, EvalOptions::default().straight_band);
     let order = spec.grid.orders.first().copied().unwrap_or(OrderKind::Random);
-    let best = ranked(&results, OrderKind::Random).first().or(ranked(&results, order).first()).map(|r| r.config);
+    // The first order's best (random when both ran, as in the thesis).
+    let best = ranked(&results, order).first().map(|r| r.config);
     let mut range_comparison = Vec::new();
     let mut range_written = None;
     if let Some(best) = best {

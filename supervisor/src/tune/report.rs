@@ -118,23 +118,24 @@ impl TuneReport {
             }
             md.push('\n');
         }
-        md.push_str("## Best configuration per prediction rule (random order)\n\n");
+        let first = self.grid.orders.first().copied().unwrap_or(OrderKind::Random);
+        let _ = writeln!(md, "## Best configuration per prediction rule ({} order)\n", first.name());
         md.push_str(HEAD);
-        let random = ranked(&self.results, OrderKind::Random);
+        let best = ranked(&self.results, first);
         for rule in &self.grid.rules {
-            if let Some(r) = random.iter().find(|r| r.config.group.rule == *rule) {
-                row(&mut md, 1 + random.iter().position(|x| std::ptr::eq(*x, *r)).unwrap_or(0), r);
+            if let Some(r) = best.iter().find(|r| r.config.group.rule == *rule) {
+                row(&mut md, 1 + best.iter().position(|x| std::ptr::eq(*x, *r)).unwrap_or(0), r);
             }
         }
         md.push_str("\n## Feature coding range (thesis 4.2.1)\n\n");
-        md.push_str("The best random-order configuration, trained with each range:\n\n");
+        let _ = writeln!(md, "The best {}-order configuration, trained with each range:\n", first.name());
         md.push_str("| range | value | MAE | MAE left | MAE right | MAE straight |\n|---|---|---|---|---|---|\n");
         for c in &self.range_comparison {
             let e = &c.errors;
             let _ = writeln!(md, "| {} | {} | {} | {} | {} | {} |", c.label, c.range, f(e.mae), f(e.mae_left), f(e.mae_right), f(e.mae_straight));
         }
         if let Some(p) = &self.range_written {
-            let _ = writeln!(md, "\nThe shared range was written to `{p}` (the default of online runs).");
+            let _ = writeln!(md, "\nThe shared range was written to `{p}` (online runs default to `{}`).", crate::feature_range::REPO_PATH);
         }
         if !self.plots.is_empty() {
             md.push_str("\n## Predicted against auto-pilot steering (thesis fig. 5.1)\n\n");

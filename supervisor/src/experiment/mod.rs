@@ -140,11 +140,17 @@ pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<Trai
     let model = dir.join("model.qhebb");
     let _ = std::fs::remove_file(&model);
     let mut towns = Vec::new();
-    for pass in &cfg.train.set.0 {
+    for (i, pass) in cfg.train.set.0.iter().enumerate() {
         let mut args = Vec::new();
         if model.exists() {
             args.push(format!("--model={}", model.display()));
         }
+        // A learner restarted mid-training recovers every acknowledged
+        // update from its write-ahead log (docs/durability.md); one state
+        // folder per pipeline, as a folder belongs to one run.
+        let state = dir.join("learner-state").join(format!("{i}-{}", pass.town.replace(':', "-")));
+        let _ = std::fs::remove_dir_all(&state);
+        args.push(format!("--state-dir={}", state.display()));
         let spec = run_spec(cfg, &pass.town, &cfg.train.weather, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
         let segments: Vec<usize> = (0..pipeline.segments() as usize).collect();

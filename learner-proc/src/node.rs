@@ -97,8 +97,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     let features = link.endpoint.receiver::<Features>(&Services::FEATURES)?;
     let controls = link.endpoint.sender::<Control>(&Services::CONTROL)?;
     let ws = link.endpoint.waitset()?;
-    let attach = |l| ws.attach_notification(l).map_err(|e| err(std::io::Error::other(format!("waitset attach: {e:?}"))));
-    let _g = [attach(link.commands.listener())?, attach(features.listener())?];
+    let _g = [link.attach(&ws, link.commands.listener())?, link.attach(&ws, features.listener())?];
     link.report(StageState::Ready, "")?;
     while link.next_turn(&ws, |cmd| command(&mut learner, &mut durable, &config, cmd))? {
         features.drain_events();

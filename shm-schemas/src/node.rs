@@ -7,7 +7,8 @@ use core::cell::Cell;
 use core::time::Duration;
 
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
 
 use crate::error::{SchemaError, TransportError};
 use crate::messages::{set_text, Command, CommandKind, Message, Rejections, Stage, StageState, Status};
@@ -79,6 +80,16 @@ impl NodeLink {
             segments: 0,
             endpoint,
         })
+    }
+
+    /// Attaches `listener` to the node's WaitSet; a failure is this stage's error.
+    pub fn attach<'w, 'a>(
+        &self,
+        ws: &'w WaitSet<ipc::Service>,
+        listener: &'a Listener<ipc::Service>,
+    ) -> Result<WaitSetGuard<'w, 'a, ipc::Service>, NodeError> {
+        ws.attach_notification(listener)
+            .map_err(|e| NodeError::stage(self.stage, std::io::Error::other(format!("waitset attach: {e:?}"))))
     }
 
     /// Publishes a status.

@@ -54,9 +54,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     let config = WorldConfig::default();
     link.segments = town.segments.len() as u32;
     let ws = link.endpoint.waitset()?;
-    let _guard = ws
-        .attach_notification(link.commands.listener())
-        .map_err(|e| err(std::io::Error::other(format!("waitset attach: {e:?}"))))?;
+    let _guard = link.attach(&ws, link.commands.listener())?;
     link.report(StageState::Ready, "")?;
     let mut world: Option<World> = None;
     let mut last_events = 0u32;

@@ -38,8 +38,7 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
     let mut gist = Gist::new(params, FRAME_HEIGHT, FRAME_WIDTH).map_err(err)?;
     let coder = ChannelCoder::new(args.channels, args.feature_lo, args.feature_hi).map_err(err)?;
     let ws = link.endpoint.waitset()?;
-    let attach = |l| ws.attach_notification(l).map_err(|e| err(std::io::Error::other(format!("waitset attach: {e:?}"))));
-    let _g = [attach(link.commands.listener())?, attach(frames.listener())?];
+    let _g = [link.attach(&ws, link.commands.listener())?, link.attach(&ws, frames.listener())?];
     link.report(StageState::Ready, "")?;
     // Vision takes no commands but Stop.
     while link.next_turn(&ws, |_| Ok(()))? {

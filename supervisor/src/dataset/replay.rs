@@ -53,9 +53,7 @@ pub fn serve_source(args: &SourceArgs) -> Result<(), NodeError> {
     // A replay is one sequence: segment requests are not followed.
     link.segments = 1;
     let ws = link.endpoint.waitset()?;
-    let _guard = ws
-        .attach_notification(link.commands.listener())
-        .map_err(|e| node_err(std::io::Error::other(format!("waitset attach: {e:?}"))))?;
+    let _guard = link.attach(&ws, link.commands.listener())?;
     link.report(StageState::Ready, "")?;
     let mut last: Option<RecordedFrame> = None;
     let mut step = |cmd: &Command| -> Result<(), NodeError> {

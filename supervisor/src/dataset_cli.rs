@@ -193,8 +193,8 @@ pub struct TuneArgs {
     #[arg(long, default_value_t = 0.05)]
     tau: f32,
     /// Steering range the output channels cover, LO,HI (default: the online experiments').
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, num_args = 2)]
-    steer_range: Option<Vec<f32>>,
+    #[arg(long, value_parser = crate::experiment_cli::parse_range, allow_hyphen_values = true)]
+    steer_range: Option<[f32; 2]>,
     /// Seed of the random orders.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -252,11 +252,8 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
             .context("--rules: plain or coherence kappas (numbers)")?;
     }
     anyhow::ensure!(!grid.is_empty(), "the grid is empty");
-    let steer_range = match a.steer_range.as_deref() {
-        Some(&[lo, hi]) => [lo, hi],
-        Some(_) => anyhow::bail!("--steer-range takes LO,HI"),
-        None => supervisor::experiment::config::ExperimentConfig::default().learner.model.steer_range,
-    };
+    let steer_range =
+        a.steer_range.unwrap_or_else(|| supervisor::experiment::config::ExperimentConfig::default().learner.model.steer_range);
     let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let job = TuneJob {
         data: a.data.clone(),

@@ -98,7 +98,8 @@ impl ExperimentArgs {
     }
 }
 
-fn parse_range(s: &str) -> Result<[f32; 2], String> {
+/// `LO,HI` (e.g. `-0.2,0.2`): the steering range of `--steer-range`.
+pub fn parse_range(s: &str) -> Result<[f32; 2], String> {
     let (lo, hi) = s.split_once(',').ok_or("expected LO,HI")?;
     let num = |v: &str| v.trim().parse::<f32>().map_err(|e| format!("{v:?}: {e}"));
     Ok([num(lo)?, num(hi)?])

@@ -1,6 +1,6 @@
 //! Each strategy's control and training decision on scripted inputs.
 
-use learner_proc::strategy::{build, AutopilotStrategy, GuidedEqual, GuidedLogistic, NoiseKind, NoisyStrategy, SiphonStrategy, StrategyConfig};
+use learner_proc::strategy::{build, AutopilotStrategy, GuidedEqual, GuidedLogistic, NoiseKind, NoisyStrategy, SiphonLearning, SiphonStrategy, StrategyConfig};
 use learner_proc::{Decoded, DriverMode, Strategy};
 
 fn p(v: f32) -> Option<Decoded> {
@@ -71,7 +71,7 @@ fn guided_blends() {
 
 #[test]
 fn siphon_hysteresis() {
-    let mut s = SiphonStrategy::new(0.05, 0.40);
+    let mut s = SiphonStrategy::new(0.05, 0.40, SiphonLearning::Always);
     // (a, p) -> expected driver, applied, train
     let script: [(f32, f32, DriverMode, bool); 8] = [
         (0.0, 0.1, DriverMode::Model, true),      // 0.1 < t_high: model keeps driving, trains (> t_low)
@@ -95,8 +95,28 @@ fn siphon_hysteresis() {
 }
 
 #[test]
+fn siphon_corrections_trains_only_while_the_autopilot_corrects() {
+    let mut s = build(&"siphon-corrections:0.05,0.40".parse().unwrap(), 0.1, 0).unwrap();
+    // (a, p) -> expected driver, train
+    let script: [(f32, f32, DriverMode, bool); 6] = [
+        (0.0, 0.3, DriverMode::Model, false),    // off by more than t_low, but the model drives
+        (0.0, 0.5, DriverMode::Autopilot, true), // take-over: the correction is learned
+        (0.0, 0.2, DriverMode::Autopilot, true),
+        (0.0, 0.04, DriverMode::Model, false), // agreement: control back, nothing to learn
+        (0.0, 0.2, DriverMode::Model, false),
+        (0.6, 0.1, DriverMode::Autopilot, true),
+    ];
+    for (i, &(a, pv, mode, train)) in script.iter().enumerate() {
+        let d = s.decide(a, p(pv));
+        assert_eq!((d.mode, d.train), (mode, train), "frame {i}");
+    }
+    assert_eq!(s.describe(), "siphon-corrections:0.05,0.4");
+    assert_eq!(s.counters().frames_train, 3);
+}
+
+#[test]
 fn build_refuses_bad_parameters() {
-    assert!(build(&StrategyConfig::Siphon { t_low: 0.3, t_high: 0.1 }, 0.1, 0).is_err());
+    assert!(build(&StrategyConfig::siphon(0.3, 0.1), 0.1, 0).is_err());
     assert!(build(&StrategyConfig::Noisy { noise: NoiseKind::Uniform { r: -0.1 }, hold: 1 }, 0.1, 0).is_err());
     assert!(build(&StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma: -0.1 }, hold: 1 }, 0.1, 0).is_err());
     assert!(build(&StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma: 0.1 }, hold: 0 }, 0.1, 0).is_err());

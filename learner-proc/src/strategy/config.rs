@@ -47,12 +47,36 @@ pub enum StrategyConfig {
         #[serde(default = "default_e0")]
         e0: f32,
     },
-    Siphon { t_low: f32, t_high: f32 },
+    Siphon {
+        t_low: f32,
+        t_high: f32,
+        #[serde(default, skip_serializing_if = "SiphonLearning::is_always")]
+        learning: SiphonLearning,
+    },
+}
+
+/// What siphon learning trains on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SiphonLearning {
+    /// learning.md: every frame with `|p - a| > t_low`, whoever drives.
+    #[default]
+    Always,
+    /// Only the frames the auto-pilot drives after a take-over (and with
+    /// `|p - a| > t_low`): the model learns from the corrections alone, like
+    /// a driving instructor's interventions (docs/experiments.md).
+    Corrections,
+}
+
+impl SiphonLearning {
+    fn is_always(&self) -> bool {
+        *self == SiphonLearning::Always
+    }
 }
 
 /// The command-line forms, listed in parse errors.
 pub const SPEC_FORMS: &str = "autopilot | noisy-uniform:R[,HOLD] | noisy-gauss:SIGMA[,HOLD] | \
-guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH";
+guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH | siphon-corrections:T_LOW,T_HIGH";
 
 /// Why a strategy configuration is refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -82,6 +106,11 @@ impl Default for StrategyConfig {
 }
 
 impl StrategyConfig {
+    /// Siphon learning as learning.md defines it (trains whoever drives).
+    pub fn siphon(t_low: f32, t_high: f32) -> Self {
+        StrategyConfig::Siphon { t_low, t_high, learning: SiphonLearning::Always }
+    }
+
     pub fn validate(&self) -> Result<(), StrategyError> {
         match *self {
             StrategyConfig::Autopilot | StrategyConfig::GuidedEqual => Ok(()),
@@ -105,7 +134,7 @@ impl StrategyConfig {
                     Err(StrategyError::Logistic { k, e0 })
                 }
             }
-            StrategyConfig::Siphon { t_low, t_high } => {
+            StrategyConfig::Siphon { t_low, t_high, .. } => {
                 if t_low >= 0.0 && t_low <= t_high && t_high.is_finite() {
                     Ok(())
                 } else {
@@ -178,9 +207,10 @@ impl FromStr for StrategyConfig {
                     StrategyConfig::GuidedLogistic { k: nums[0], e0: nums[1] }
                 }
             }
-            "siphon" => {
+            "siphon" | "siphon-corrections" => {
                 arity(2, 2)?;
-                StrategyConfig::Siphon { t_low: nums[0], t_high: nums[1] }
+                let learning = if name == "siphon" { SiphonLearning::Always } else { SiphonLearning::Corrections };
+                StrategyConfig::Siphon { t_low: nums[0], t_high: nums[1], learning }
             }
             _ => return Err(StrategyError::UnknownSpec { spec: spec.to_string() }),
         };
@@ -201,7 +231,7 @@ pub fn build(config: &StrategyConfig, tau: f32, seed: u64) -> Result<Box<dyn Str
         StrategyConfig::Noisy { noise, hold } => Box::new(NoisyStrategy::new(tau, noise, hold, seed)),
         StrategyConfig::GuidedEqual => Box::new(GuidedEqual::new(tau)),
         StrategyConfig::GuidedLogistic { k, e0 } => Box::new(GuidedLogistic::new(tau, k, e0)),
-        StrategyConfig::Siphon { t_low, t_high } => Box::new(SiphonStrategy::new(t_low, t_high)),
+        StrategyConfig::Siphon { t_low, t_high, learning } => Box::new(SiphonStrategy::new(t_low, t_high, learning)),
     })
 }
 
@@ -213,7 +243,11 @@ mod tests {
     fn specs_parse() {
         let cases = [
             ("autopilot", StrategyConfig::Autopilot),
-            ("siphon:0.05,0.40", StrategyConfig::Siphon { t_low: 0.05, t_high: 0.4 }),
+            ("siphon:0.05,0.40", StrategyConfig::siphon(0.05, 0.4)),
+            (
+                "siphon-corrections:0.05,0.15",
+                StrategyConfig::Siphon { t_low: 0.05, t_high: 0.15, learning: SiphonLearning::Corrections },
+            ),
             ("noisy-uniform:0.25", StrategyConfig::Noisy { noise: NoiseKind::Uniform { r: 0.25 }, hold: 1 }),
             ("noisy-gauss:0.251,5", StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma: 0.251 }, hold: 5 }),
             ("guided-equal", StrategyConfig::GuidedEqual),
@@ -240,7 +274,8 @@ mod tests {
             StrategyConfig::Autopilot,
             StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma: 0.251 }, hold: 3 },
             StrategyConfig::GuidedLogistic { k: 20.0, e0: 0.2 },
-            StrategyConfig::Siphon { t_low: 0.01, t_high: 0.15 },
+            StrategyConfig::siphon(0.01, 0.15),
+            StrategyConfig::Siphon { t_low: 0.05, t_high: 0.15, learning: SiphonLearning::Corrections },
         ];
         for c in configs {
             let text = toml::to_string(&c).unwrap();

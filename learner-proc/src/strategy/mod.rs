@@ -9,7 +9,7 @@ mod noisy;
 mod siphon;
 
 pub use autopilot::AutopilotStrategy;
-pub use config::{build, NoiseKind, StrategyConfig, StrategyError};
+pub use config::{build, NoiseKind, SiphonLearning, StrategyConfig, StrategyError};
 pub use guided::{GuidedEqual, GuidedLogistic};
 pub use noisy::NoisyStrategy;
 pub use siphon::SiphonStrategy;

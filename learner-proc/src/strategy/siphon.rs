@@ -1,24 +1,27 @@
 //! Siphon learning: the model drives until it strays more than `t_high`
 //! from the auto-pilot; then the auto-pilot takes over, like a human
 //! correcting the car, until the model agrees again within `t_low`.
+//! [`SiphonLearning::Corrections`] trains only on those corrections.
 
 use vision_proc::channel::Decoded;
 
-use super::{exceeds, predicted_value, Decision, DriverMode, Strategy, StrategyCounters};
+use super::{exceeds, predicted_value, Decision, DriverMode, SiphonLearning, Strategy, StrategyCounters};
 
-/// Two thresholds with hysteresis; trains when `|p - a| > t_low` (tau = t_low).
+/// Two thresholds with hysteresis; trains when `|p - a| > t_low` (tau = t_low),
+/// with [`SiphonLearning::Corrections`] only while the auto-pilot drives.
 #[derive(Debug, Clone)]
 pub struct SiphonStrategy {
     t_low: f32,
     t_high: f32,
+    learning: SiphonLearning,
     autopilot_in_control: bool,
     counters: StrategyCounters,
 }
 
 impl SiphonStrategy {
     /// `0 <= t_low <= t_high` is checked by [`super::build`]. The model starts in control.
-    pub fn new(t_low: f32, t_high: f32) -> Self {
-        Self { t_low, t_high, autopilot_in_control: false, counters: StrategyCounters::default() }
+    pub fn new(t_low: f32, t_high: f32, learning: SiphonLearning) -> Self {
+        Self { t_low, t_high, learning, autopilot_in_control: false, counters: StrategyCounters::default() }
     }
 
     /// Whether the auto-pilot holds control after the last frame.
@@ -46,7 +49,8 @@ impl Strategy for SiphonStrategy {
         };
         let d = Decision {
             applied: applied.clamp(-1.0, 1.0),
-            train: exceeds(p, autopilot, self.t_low),
+            train: exceeds(p, autopilot, self.t_low)
+                && (self.learning == SiphonLearning::Always || self.autopilot_in_control),
             mode,
         };
         self.counters.record(&d);
@@ -58,6 +62,10 @@ impl Strategy for SiphonStrategy {
     }
 
     fn describe(&self) -> String {
-        format!("siphon:{},{}", self.t_low, self.t_high)
+        let name = match self.learning {
+            SiphonLearning::Always => "siphon",
+            SiphonLearning::Corrections => "siphon-corrections",
+        };
+        format!("{name}:{},{}", self.t_low, self.t_high)
     }
 }

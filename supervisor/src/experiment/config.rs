@@ -5,7 +5,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use learner_proc::learner::LearnerConfig;
-use learner_proc::strategy::StrategyConfig;
+use learner_proc::strategy::{SiphonLearning, StrategyConfig};
 use serde::{Deserialize, Serialize};
 
 /// Why an experiment configuration is refused.
@@ -141,7 +141,7 @@ impl Default for ExperimentConfig {
     fn default() -> Self {
         let mut learner = LearnerConfig::default();
         // The main job: siphon learning with (t_low, t_high) = (0.05, 0.40); tau = t_low.
-        learner.strategy = StrategyConfig::Siphon { t_low: 0.05, t_high: 0.40 };
+        learner.strategy = StrategyConfig::siphon(0.05, 0.40);
         learner.model.tau = 0.05;
         // Tuned offline on auto-pilot drives of town1 (train) against town2
         // and town7 (docs/experiments.md): our auto-pilot steers within
@@ -197,7 +197,10 @@ impl ExperimentConfig {
             },
             StrategyConfig::GuidedEqual => "guided-equal".into(),
             StrategyConfig::GuidedLogistic { .. } => "guided-logistic".into(),
-            StrategyConfig::Siphon { t_low, t_high } => format!("siphon-{t_low:.2}-{t_high:.2}"),
+            StrategyConfig::Siphon { t_low, t_high, learning } => match learning {
+                SiphonLearning::Always => format!("siphon-{t_low:.2}-{t_high:.2}"),
+                SiphonLearning::Corrections => format!("siphon-corrections-{t_low:.2}-{t_high:.2}"),
+            },
         };
         format!("{s}_{}", self.train.set.to_string().replace(',', "+").replace(':', "-"))
     }

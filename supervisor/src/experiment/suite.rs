@@ -25,7 +25,7 @@ pub struct Method {
 pub fn methods() -> Vec<Method> {
     use StrategyConfig::*;
     let noisy = |noise| Noisy { noise, hold: 1 };
-    let siphon = |t_low, t_high| Siphon { t_low, t_high };
+    let siphon = StrategyConfig::siphon;
     vec![
         Method { label: "autopilot tau 0.1", strategy: Autopilot, tau: 0.1 },
         Method { label: "autopilot tau 0.01", strategy: Autopilot, tau: 0.01 },

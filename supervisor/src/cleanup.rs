@@ -53,18 +53,31 @@ pub fn dead_nodes(run: &RunIdentity) -> u64 {
 /// /dev/shm and its root directory.
 pub fn remove_run(run: &RunIdentity) -> CleanupReport {
     let mut report = CleanupReport { dead_nodes_cleaned: dead_nodes(run), ..Default::default() };
+    let mut unexpected = Vec::new();
     for f in run.files_in(Path::new(SHM_DIR)) {
         if std::fs::remove_file(&f).is_ok() {
             report.shm_files_swept += 1;
+            if !is_registry(&f) {
+                unexpected.push(f);
+            }
         }
     }
-    if report.shm_files_swept > 0 {
-        tracing::warn!(files = report.shm_files_swept, "swept leftover shared-memory files of the run");
+    // iceoryx2 keeps its per-prefix node registry after the last node is
+    // gone: removing it is routine; anything else is a leak worth a warning.
+    if unexpected.is_empty() {
+        tracing::debug!(files = report.shm_files_swept, "removed the run's iceoryx2 node registry");
+    } else {
+        tracing::warn!(files = ?unexpected, "swept leftover shared-memory files of the run");
     }
     let _ = std::fs::remove_dir_all(&run.root);
     report.root_removed = !run.root.exists();
     report.shm_files_left = run.files_in(Path::new(SHM_DIR)).len();
     report
+}
+
+/// iceoryx2's node registry segment (`..._node.<version>.global_mgmt`).
+fn is_registry(f: &Path) -> bool {
+    f.extension().is_some_and(|e| e == "global_mgmt")
 }
 
 /// Roots of runs under the temp dir.

@@ -10,7 +10,12 @@ use vision_proc::image_io::load_rgb;
 fn reference_dir() -> PathBuf {
     match std::env::var_os("GIST_REFERENCE_DIR") {
         Some(dir) => PathBuf::from(dir),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/gist-reference"),
+        // Cargo sets CARGO_MANIFEST_DIR when it runs the test too: prefer it,
+        // since a binary reused from a shared target dir of another checkout
+        // carries that checkout's compile-time path.
+        None => std::env::var_os("CARGO_MANIFEST_DIR")
+            .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
+            .join("../../shared/data/gist-reference"),
     }
 }
 

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-use learner_proc::strategy::{NoiseKind, StrategyConfig};
+use learner_proc::strategy::{NoiseKind, SiphonLearning, StrategyConfig};
 
 use super::config::{ExperimentConfig, TrainingSet};
 use super::report::Summary;
@@ -26,6 +26,7 @@ pub fn methods() -> Vec<Method> {
     use StrategyConfig::*;
     let noisy = |noise| Noisy { noise, hold: 1 };
     let siphon = StrategyConfig::siphon;
+    let corrections = |t_low, t_high| Siphon { t_low, t_high, learning: SiphonLearning::Corrections };
     vec![
         Method { label: "autopilot tau 0.1", strategy: Autopilot, tau: 0.1 },
         Method { label: "autopilot tau 0.01", strategy: Autopilot, tau: 0.01 },
@@ -38,6 +39,9 @@ pub fn methods() -> Vec<Method> {
         Method { label: "siphon 0.01/0.40", strategy: siphon(0.01, 0.40), tau: 0.01 },
         Method { label: "siphon 0.05/0.15", strategy: siphon(0.05, 0.15), tau: 0.05 },
         Method { label: "siphon 0.05/0.40", strategy: siphon(0.05, 0.40), tau: 0.05 },
+        // Beyond the thesis: siphon that learns only from the take-overs.
+        Method { label: "siphon-corrections 0.01/0.15", strategy: corrections(0.01, 0.15), tau: 0.01 },
+        Method { label: "siphon-corrections 0.05/0.15", strategy: corrections(0.05, 0.15), tau: 0.05 },
     ]
 }
 

@@ -72,6 +72,14 @@ impl SiphonLearning {
     fn is_always(&self) -> bool {
         *self == SiphonLearning::Always
     }
+
+    /// The strategy's name in specs (`NAME:T_LOW,T_HIGH`) and run names.
+    pub fn spec_name(self) -> &'static str {
+        match self {
+            SiphonLearning::Always => "siphon",
+            SiphonLearning::Corrections => "siphon-corrections",
+        }
+    }
 }
 
 /// The command-line forms, listed in parse errors.

@@ -62,10 +62,6 @@ impl Strategy for SiphonStrategy {
     }
 
     fn describe(&self) -> String {
-        let name = match self.learning {
-            SiphonLearning::Always => "siphon",
-            SiphonLearning::Corrections => "siphon-corrections",
-        };
-        format!("{name}:{},{}", self.t_low, self.t_high)
+        format!("{}:{},{}", self.learning.spec_name(), self.t_low, self.t_high)
     }
 }

@@ -5,7 +5,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use learner_proc::learner::LearnerConfig;
-use learner_proc::strategy::{SiphonLearning, StrategyConfig};
+use learner_proc::strategy::StrategyConfig;
 use serde::{Deserialize, Serialize};
 
 /// Why an experiment configuration is refused.
@@ -197,10 +197,7 @@ impl ExperimentConfig {
             },
             StrategyConfig::GuidedEqual => "guided-equal".into(),
             StrategyConfig::GuidedLogistic { .. } => "guided-logistic".into(),
-            StrategyConfig::Siphon { t_low, t_high, learning } => match learning {
-                SiphonLearning::Always => format!("siphon-{t_low:.2}-{t_high:.2}"),
-                SiphonLearning::Corrections => format!("siphon-corrections-{t_low:.2}-{t_high:.2}"),
-            },
+            StrategyConfig::Siphon { t_low, t_high, learning } => format!("{}-{t_low:.2}-{t_high:.2}", learning.spec_name()),
         };
         format!("{s}_{}", self.train.set.to_string().replace(',', "+").replace(':', "-"))
     }

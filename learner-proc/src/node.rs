@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
-use shm_schemas::{stamp, text, Command, CommandKind, Control, Features, Header, MessageKind, Services, Stage, StageState};
+use shm_schemas::{stamp, text, Command, CommandKind, Control, Features, MessageKind, Services, Stage, StageState};
 
 use crate::durability::{DieAt, Durable, Kind, Point, Record, Seen};
 use crate::learner::{FrameOutput, Learner, LearnerConfig};
@@ -168,8 +168,7 @@ fn publish(
     stamps: [u64; stamp::COUNT],
     out: &FrameOutput,
 ) -> Result<(), NodeError> {
-    let mut header = Header::new(link.endpoint.version(), MessageKind::Control, link.endpoint.run().run_id, f.header.frame_id);
-    header.sim_time_ns = f.header.sim_time_ns;
+    let mut header = link.header_after(MessageKind::Control, &f.header);
     header.stamps = stamps;
     let mut loan = controls.loan()?;
     let msg = loan.msg();

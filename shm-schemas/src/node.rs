@@ -11,7 +11,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
 
 use crate::error::{SchemaError, TransportError};
-use crate::messages::{set_text, Command, CommandKind, Message, Rejections, Stage, StageState, Status};
+use crate::messages::{set_text, Command, CommandKind, Header, Message, MessageKind, Rejections, Stage, StageState, Status};
 use crate::run::{RunIdentity, Services};
 use crate::transport::{Endpoint, Receiver, Refused, Sender};
 
@@ -132,6 +132,15 @@ impl NodeLink {
             }
         }
         Ok(None)
+    }
+
+    /// The header of this node's `kind` message answering `upstream`: its
+    /// frame id, simulated time and stage stamps, this node's version and run.
+    pub fn header_after(&self, kind: MessageKind, upstream: &Header) -> Header {
+        let mut h = Header::new(self.endpoint.version(), kind, self.endpoint.run().run_id, upstream.frame_id);
+        h.sim_time_ns = upstream.sim_time_ns;
+        h.stamps = upstream.stamps;
+        h
     }
 
     /// Counts one processed message.

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{
-    event, source, stamp, CameraFrame, Command, CommandKind, FrameInfo, Header, MessageKind, Services, Stage,
+    event, source, stamp, CameraFrame, Command, CommandKind, FrameInfo, MessageKind, Services, Stage,
     StageState, VehicleState, FRAME_HEIGHT, FRAME_WIDTH,
 };
 
@@ -120,9 +120,8 @@ fn publish(
     info.weather = weather as u32;
     let mut loan = frames.loan()?;
     let msg = loan.msg();
-    let mut header = Header::new(link.endpoint.version(), MessageKind::Frame, link.endpoint.run().run_id, cmd.header.frame_id);
+    let mut header = link.header_after(MessageKind::Frame, &cmd.header);
     header.sim_time_ns = (s.time * 1e9) as u64;
-    header.stamps = cmd.header.stamps;
     header.stamps[stamp::SIM_RECEIVED] = received;
     header.stamps[stamp::PHYSICS_DONE] = physics_done;
     header.stamps[stamp::AUTOPILOT_DONE] = autopilot_done;

@@ -5,7 +5,7 @@
 
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
-use shm_schemas::{stamp, CameraFrame, Features, Header, MessageKind, Services, Stage, StageState, FRAME_HEIGHT, FRAME_WIDTH};
+use shm_schemas::{stamp, CameraFrame, Features, MessageKind, Services, Stage, StageState, FRAME_HEIGHT, FRAME_WIDTH};
 
 use crate::channel::ChannelCoder;
 use crate::gist::{Gist, GistParams};
@@ -54,9 +54,7 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
             let received = monotonic_ns();
             let mut loan = features.loan()?;
             let msg = loan.msg();
-            let mut header = Header::new(link.endpoint.version(), MessageKind::Features, link.endpoint.run().run_id, frame.header.frame_id);
-            header.sim_time_ns = frame.header.sim_time_ns;
-            header.stamps = frame.header.stamps;
+            let mut header = link.header_after(MessageKind::Features, &frame.header);
             header.stamps[stamp::VISION_RECEIVED] = received;
             msg.header = header;
             msg.info = frame.info;

@@ -14,7 +14,7 @@ use learner_proc::offline::{score, ErrorStats, EvalOptions};
 use serde::Serialize;
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
-use shm_schemas::{stamp, CameraFrame, Command, CommandKind, Header, MessageKind, Services, Stage, StageState};
+use shm_schemas::{stamp, CameraFrame, Command, CommandKind, MessageKind, Services, Stage, StageState};
 
 use super::reader::FrameStream;
 use super::tap::Tap;
@@ -71,9 +71,8 @@ pub fn serve_source(args: &SourceArgs) -> Result<(), NodeError> {
         };
         let mut loan = frames.loan()?;
         let msg = loan.msg();
-        let mut header = Header::new(link.endpoint.version(), MessageKind::Frame, link.endpoint.run().run_id, cmd.header.frame_id);
+        let mut header = link.header_after(MessageKind::Frame, &cmd.header);
         header.sim_time_ns = f.state.sim_time_ns;
-        header.stamps = cmd.header.stamps;
         header.stamps[stamp::SIM_RECEIVED] = received;
         msg.header = header;
         msg.info = f.info();

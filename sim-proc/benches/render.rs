@@ -3,7 +3,8 @@
 //! figure separates the scene's cost from the fixed cost of a frame. The
 //! configurations are interleaved frame by frame, so a machine shared with
 //! other work slows them alike and the ratios stay comparable. Also shown:
-//! the same frames with tile culling off.
+//! the same frames with tile culling off, and with the pixel-exact shortcuts
+//! (sky cells below the horizon, specialised shaders) off.
 //!
 //! `cargo bench -p sim-proc --bench render` (target: <= 5 ms per frame).
 
@@ -46,8 +47,8 @@ fn main() {
         let yaw = f64::from(b[1] - a[1]).atan2(f64::from(b[0] - a[0]));
         VehiclePose::new(f64::from(a[0]), f64::from(a[1]), yaw)
     };
-    const NAMES: [&str; 4] = ["baseline clear+read-back", "render+read-back clear", "render+read-back rain", "clear, culling off"];
-    let mut times: [Vec<Duration>; 4] = Default::default();
+    const NAMES: [&str; 5] = ["baseline clear+read-back", "render+read-back clear", "render+read-back rain", "clear, culling off", "clear, shortcuts off"];
+    let mut times: [Vec<Duration>; 5] = Default::default();
     let mut submitted = 0u64;
     for i in 0..frames + 10 {
         let mut timed = |k: usize, f: &mut dyn FnMut()| {
@@ -64,15 +65,24 @@ fn main() {
         r.set_culling(false);
         timed(3, &mut || r.render(&pose(i), Weather::Clear, &mut out).expect("render"));
         r.set_culling(true);
+        r.set_shortcuts(false);
+        timed(4, &mut || r.render(&pose(i), Weather::Clear, &mut out).expect("render"));
+        r.set_shortcuts(true);
     }
-    let [base, clear, wet, all] = times.map(stats);
+    let [base, clear, wet, all, general] = times.map(stats);
     println!("adapter: {} ({:?}, {})", info.name, info.backend, info.driver_info);
     println!("town {town_name}: 500x350 RGB, {frames} frames each, interleaved");
     println!("triangles submitted with culling: {:.0} of {} on average", submitted as f64 / (frames + 10) as f64, r.last_triangles().1);
-    for (name, s) in NAMES.iter().zip([&base, &clear, &wet, &all]) {
+    for (name, s) in NAMES.iter().zip([&base, &clear, &wet, &all, &general]) {
         println!("{name:<28} median {:6.3} ms  p95 {:6.3} ms  mean {:6.3} ms", s.median_ms, s.p95_ms, s.mean_ms);
     }
-    println!("ratio render/baseline (median): clear {:.2}x, rain {:.2}x, culling off {:.2}x", clear.median_ms / base.median_ms, wet.median_ms / base.median_ms, all.median_ms / base.median_ms);
+    println!(
+        "ratio render/baseline (median): clear {:.2}x, rain {:.2}x, culling off {:.2}x, shortcuts off {:.2}x",
+        clear.median_ms / base.median_ms,
+        wet.median_ms / base.median_ms,
+        all.median_ms / base.median_ms,
+        general.median_ms / base.median_ms
+    );
     let worst = clear.median_ms.max(wet.median_ms);
     println!("target <= {TARGET_MS} ms: {}", if worst <= TARGET_MS { "met" } else { "MISSED" });
 }

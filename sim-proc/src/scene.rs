@@ -35,6 +35,18 @@ pub struct Vertex {
 pub struct SceneMesh {
     pub vertices: Vec<Vertex>,
     pub indices: Vec<u32>,
+    /// Flat rectangles the mesh covers completely (from [`MeshBuilder::ground`]):
+    /// the renderer skips sky cells whose pixels all see one of them.
+    pub grounds: Vec<GroundRect>,
+}
+
+/// An axis-aligned rectangle of the ground plane at height `z` that the
+/// mesh's triangles cover without gaps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundRect {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+    pub z: f64,
 }
 
 /// Surface heights: markings float above asphalt; the reversed-Z depth buffer
@@ -325,6 +337,7 @@ impl MeshBuilder {
     pub fn ground(&mut self, min: [f64; 2], max: [f64; 2], z: f64, color: [f32; 3], material: Material) {
         let n = |a: f64, b: f64| (((b - a) / GROUND_CELL).ceil() as u32).max(1);
         let (nx, ny) = (n(min[0], max[0]), n(min[1], max[1]));
+        self.mesh.grounds.push(GroundRect { min, max, z });
         let base = self.mesh.vertices.len() as u32;
         for j in 0..=ny {
             let y = min[1] + (max[1] - min[1]) * f64::from(j) / f64::from(ny);

@@ -82,3 +82,28 @@ fn urban_town_markings_at_every_segment_start() {
 fn rural_town_markings_at_every_segment_start() {
     check_town("town7");
 }
+
+/// The renderer's shortcuts (sky cells below the horizon skipped, scene
+/// shaders specialised for windowless triangles and dry weather) change no
+/// pixel: at every third segment start of an urban and a rural town, in
+/// every weather (fog draws least far, so shows most sky below the horizon),
+/// the frame is the same byte for byte as without them.
+#[test]
+fn renderer_shortcuts_change_no_pixel() {
+    for spec in ["town1", "town7"] {
+        let town = Town::from_spec(spec).unwrap_or_else(|e| panic!("{e}"));
+        let mut r = Renderer::new(FRAME_WIDTH, FRAME_HEIGHT, &town).unwrap_or_else(|e| panic!("renderer: {e}"));
+        let (mut skipped, mut full) = (vec![0u8; r.frame_len()], vec![0u8; r.frame_len()]);
+        for seg in town.segments.iter().step_by(3) {
+            let pose = VehiclePose::new(f64::from(seg.start.x), f64::from(seg.start.y), f64::from(seg.start.yaw));
+            for weather in Weather::ALL {
+                r.set_shortcuts(true);
+                r.render(&pose, weather, &mut skipped).unwrap_or_else(|e| panic!("render: {e}"));
+                r.set_shortcuts(false);
+                r.render(&pose, weather, &mut full).unwrap_or_else(|e| panic!("render: {e}"));
+                let differ = skipped.chunks_exact(3).zip(full.chunks_exact(3)).filter(|(a, b)| a != b).count();
+                assert_eq!(differ, 0, "{spec} {weather:?} at {:?}: {differ} pixels differ", seg.start);
+            }
+        }
+    }
+}

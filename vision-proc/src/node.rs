@@ -21,6 +21,10 @@ pub struct ServeArgs {
     pub feature_lo: f32,
     #[arg(long, default_value_t = 1.0)]
     pub feature_hi: f32,
+    /// GIST threads (the caller plus workers); 0: one per core. The result
+    /// does not depend on it: each filter is computed whole by one thread.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
     /// Speak this schema version instead of the built one (tests of the schema check).
     #[arg(long, hide = true)]
     pub schema_version: Option<u32>,
@@ -35,7 +39,12 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
     let link = NodeLink::join(Stage::Vision, args.schema_version)?;
     let frames = link.endpoint.receiver::<CameraFrame>(&Services::FRAME)?;
     let features = link.endpoint.sender::<Features>(&Services::FEATURES)?;
-    let mut gist = Gist::new(params, FRAME_HEIGHT, FRAME_WIDTH).map_err(err)?;
+    let threads = match args.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
+    let mut gist = Gist::new(params, FRAME_HEIGHT, FRAME_WIDTH).map_err(err)?.with_threads(threads);
+    tracing::debug!("GIST on {} threads", gist.threads());
     let coder = ChannelCoder::new(args.channels, args.feature_lo, args.feature_hi).map_err(err)?;
     let ws = link.endpoint.waitset()?;
     let _g = [link.attach(&ws, link.commands.listener())?, link.attach(&ws, frames.listener())?];

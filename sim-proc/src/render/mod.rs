@@ -7,6 +7,7 @@ mod camera;
 mod command;
 mod gpu;
 mod renderer;
+mod sky_cells;
 pub mod tiles;
 mod weather;
 

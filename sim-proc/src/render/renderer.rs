@@ -14,7 +14,8 @@ use super::gpu;
 use super::tiles::{visible, TiledIndices, Tile};
 use super::weather::Weather;
 use super::RenderError;
-use crate::scene::{SceneMesh, Vertex};
+use super::sky_cells;
+use crate::scene::{GroundRect, SceneMesh, Vertex};
 
 /// sRGB: the rasteriser encodes on store, cheaper than a per-pixel `pow`.
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -54,6 +55,15 @@ fn v4(a: [f32; 3], w: f32) -> [f32; 4] {
 /// farther than that are not drawn (0.2 %, under half a grey level).
 const FOG_CUT: f32 = 0.002;
 
+/// Distance beyond which fog leaves less than [`FOG_CUT`]: nothing farther is drawn.
+fn draw_distance(fog_density: f32) -> f32 {
+    if fog_density > 0.0 {
+        -FOG_CUT.ln() / fog_density
+    } else {
+        f32::INFINITY
+    }
+}
+
 /// Columns and rows of the screen grid the sky is evaluated on (cells of
 /// 20 x 19 pixels at 500x350); passed to the shader in the uniforms.
 const SKY_GRID: [u32; 2] = [25, 18];
@@ -63,23 +73,46 @@ const MAP_PENDING: u8 = 0;
 const MAP_OK: u8 = 1;
 const MAP_FAILED: u8 = 2;
 
+/// The scene shader compiled three ways (override constants in
+/// shader.wgsl): `general` evaluates every surface effect; `no_windows`
+/// leaves out window shading, `dry` also the wet-surface terms. Where they
+/// apply their pixels are the general shader's, byte for byte (tested);
+/// on llvmpipe, which runs every instruction of a shader for every pixel
+/// block, leaving dead terms out is what saves time.
+struct ScenePipelines {
+    general: wgpu::RenderPipeline,
+    no_windows: wgpu::RenderPipeline,
+    dry: wgpu::RenderPipeline,
+}
+
 /// Renders the hood camera of one town into RGB frames.
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
-    scene_pipeline: wgpu::RenderPipeline,
+    scene_pipelines: ScenePipelines,
     sky_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     uniforms: wgpu::Buffer,
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     tiles: Vec<Tile>,
-    large: std::ops::Range<u32>,
+    large: Tile,
     /// Whether tiles out of view are skipped (off only for comparisons).
     culling: bool,
-    /// This frame's draws (index ranges, nearest tile first); reused.
-    draws: Vec<std::ops::Range<u32>>,
+    /// Ground the mesh covers (for skipping sky cells, see `sky_cells`).
+    grounds: Vec<GroundRect>,
+    /// Whether sky cells that only ground can show are skipped and the
+    /// specialised scene shaders used (off only to prove they change no pixel).
+    shortcuts: bool,
+    /// Vertex range of this frame's sky cells.
+    sky: std::ops::Range<u32>,
+    /// This frame's draws (index ranges, nearest tile first): window-shaded
+    /// triangles, then the rest; reused.
+    windowed: Vec<std::ops::Range<u32>>,
+    plain: Vec<std::ops::Range<u32>>,
+    /// Whether this frame's weather wets surfaces.
+    wet: bool,
     /// Tile order of this frame (distance, tile); reused.
     order: Vec<(f32, u32)>,
     color_view: wgpu::TextureView,
@@ -168,7 +201,7 @@ impl Renderer {
             blend: None,
             write_mask: wgpu::ColorWrites::ALL,
         })];
-        let pipeline = |label, vs, fs, buffers: &[Option<wgpu::VertexBufferLayout>], depth_write, compare| {
+        let pipeline = |label, vs, fs, buffers: &[Option<wgpu::VertexBufferLayout>], depth_write, compare, constants: &[(&str, f64)]| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
@@ -190,7 +223,7 @@ impl Renderer {
                 fragment: Some(wgpu::FragmentState {
                     module: &shader,
                     entry_point: Some(fs),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
                     targets: &target,
                 }),
                 multiview_mask: None,
@@ -199,8 +232,15 @@ impl Renderer {
         };
         // Reversed-Z: nearer is greater; the sky (depth 0) fills only what the
         // scene left at the cleared value 0.
-        let scene_pipeline = pipeline("scene", "vs_scene", "fs_scene", &[Some(vertex_layout)], true, wgpu::CompareFunction::Greater);
-        let sky_pipeline = pipeline("sky", "vs_sky", "fs_sky", &[], false, wgpu::CompareFunction::GreaterEqual);
+        let scene = |label, constants| {
+            pipeline(label, "vs_scene", "fs_scene", &[Some(vertex_layout.clone())], true, wgpu::CompareFunction::Greater, constants)
+        };
+        let scene_pipelines = ScenePipelines {
+            general: scene("scene", &[]),
+            no_windows: scene("scene-no-windows", &[("WINDOWS", 0.0)]),
+            dry: scene("scene-dry", &[("WINDOWS", 0.0), ("WET", 0.0)]),
+        };
+        let sky_pipeline = pipeline("sky", "vs_sky", "fs_sky", &[], false, wgpu::CompareFunction::GreaterEqual, &[]);
 
         let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("scene-vertices"),
@@ -246,14 +286,19 @@ impl Renderer {
             device,
             queue,
             info,
-            scene_pipeline,
+            scene_pipelines,
             sky_pipeline,
             bind_group,
             uniforms,
             vertices,
             indices,
             culling: true,
-            draws: Vec::with_capacity(tiled.tiles.len() + 1),
+            grounds: mesh.grounds.clone(),
+            shortcuts: true,
+            sky: 0..SKY_GRID[0] * SKY_GRID[1] * 6,
+            windowed: Vec::with_capacity(tiled.tiles.len() + 1),
+            plain: Vec::with_capacity(tiled.tiles.len() + 1),
+            wet: false,
             order: Vec::with_capacity(tiled.tiles.len()),
             tiles: tiled.tiles,
             large: tiled.large,
@@ -322,7 +367,15 @@ impl Renderer {
             params: [w.wetness, w.clouds, SKY_GRID[0] as f32, SKY_GRID[1] as f32],
         };
         self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
-        self.cull(&vp.cast::<f32>(), u.eye, w.fog_density);
+        let max_dist = draw_distance(w.fog_density);
+        self.cull(&vp.cast::<f32>(), u.eye, max_dist);
+        self.wet = w.wetness > 0.0;
+        let skipped = if self.shortcuts {
+            sky_cells::covered_rows(&inv, &cam.eye, &self.grounds, f64::from(max_dist), SKY_GRID[1])
+        } else {
+            0
+        };
+        self.sky = skipped * SKY_GRID[0] * 6..SKY_GRID[0] * SKY_GRID[1] * 6;
         self.draw(true);
         self.read_back(out)
     }
@@ -341,19 +394,28 @@ impl Renderer {
         self.culling = on;
     }
 
+    /// Turns off (`false`) or on (the default) the shortcuts that must not
+    /// change a pixel: skipping sky cells below the horizon, and scene shaders
+    /// specialised for triangles without windows and for dry weather. Off,
+    /// every triangle uses the general shader and the whole sky grid is drawn;
+    /// for the tests and the benchmark.
+    pub fn set_shortcuts(&mut self, on: bool) {
+        self.shortcuts = on;
+    }
+
     /// Triangles submitted by the last [`Renderer::render`] and the scene's
     /// total (the rest was culled).
     pub fn last_triangles(&self) -> (u32, u32) {
-        let total = self.tiles.iter().map(|t| t.count).sum::<u32>() + self.large.len() as u32;
-        (self.draws.iter().map(|d| d.len() as u32).sum::<u32>() / 3, total / 3)
+        let total = self.tiles.iter().map(|t| t.count).sum::<u32>() + self.large.count;
+        let drawn = self.windowed.iter().chain(&self.plain).map(|d| d.len() as u32).sum::<u32>();
+        (drawn / 3, total / 3)
     }
 
     /// This frame's draws: the tiles in view, nearest first (the depth test
     /// then rejects what they hide), then the large triangles. Tiles so far
     /// that fog leaves less than [`FOG_CUT`] of their colour are dropped.
-    fn cull(&mut self, view_proj: &nalgebra::Matrix4<f32>, eye: [f32; 4], fog_density: f32) {
+    fn cull(&mut self, view_proj: &nalgebra::Matrix4<f32>, eye: [f32; 4], max_dist: f32) {
         let eye = [eye[0], eye[1], eye[2]];
-        let max_dist = if fog_density > 0.0 { -FOG_CUT.ln() / fog_density } else { f32::INFINITY };
         self.order.clear();
         for (k, t) in self.tiles.iter().enumerate() {
             if !self.culling || visible(t, view_proj, eye, max_dist) {
@@ -362,13 +424,14 @@ impl Renderer {
             }
         }
         self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        self.draws.clear();
-        for &(_, k) in &self.order {
-            let t = &self.tiles[k as usize];
-            self.draws.push(t.first..t.first + t.count);
-        }
-        if !self.large.is_empty() {
-            self.draws.push(self.large.clone());
+        self.windowed.clear();
+        self.plain.clear();
+        for t in self.order.iter().map(|&(_, k)| &self.tiles[k as usize]).chain(std::iter::once(&self.large)) {
+            for (list, range) in [(&mut self.windowed, t.windowed()), (&mut self.plain, t.plain())] {
+                if !range.is_empty() {
+                    list.push(range);
+                }
+            }
         }
     }
 
@@ -404,14 +467,23 @@ impl Renderer {
             });
             if scene {
                 pass.set_bind_group(0, &self.bind_group, &[]);
-                pass.set_pipeline(&self.scene_pipeline);
                 pass.set_vertex_buffer(0, self.vertices.slice(..));
                 pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-                for d in &self.draws {
-                    pass.draw_indexed(d.clone(), 0, 0..1);
+                // Buildings first: they hide much of what is behind them.
+                let p = &self.scene_pipelines;
+                let plain = match (self.shortcuts, self.wet) {
+                    (false, _) => &p.general,
+                    (true, true) => &p.no_windows,
+                    (true, false) => &p.dry,
+                };
+                for (pipeline, draws) in [(&p.general, &self.windowed), (plain, &self.plain)] {
+                    pass.set_pipeline(pipeline);
+                    for d in draws {
+                        pass.draw_indexed(d.clone(), 0, 0..1);
+                    }
                 }
                 pass.set_pipeline(&self.sky_pipeline);
-                pass.draw(0..SKY_GRID[0] * SKY_GRID[1] * 6, 0..1);
+                pass.draw(self.sky.clone(), 0..1);
             }
         }
         enc.copy_texture_to_buffer(

@@ -23,6 +23,14 @@ struct Frame {
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
+// Pipeline constants: which optional surface effects this pipeline
+// evaluates. The renderer compiles fs_scene with both (buildings), without
+// windows (everything else) and without either (everything else in dry
+// weather); a term left out is one that would add exactly 0 there, so the
+// pixels are the same (tested) and llvmpipe skips the work.
+override WINDOWS: bool = true;
+override WET: bool = true;
+
 const GRASS: u32 = 0u;
 const ASPHALT: u32 = 1u;
 const MARKING: u32 = 2u;
@@ -162,23 +170,31 @@ fn fs_scene(i: VsOut) -> @location(0) vec4<f32> {
     // Concrete slab joints every 2 m.
     let joint = fract(q * 0.5) < vec2<f32>(0.03);
     k *= 1.0 - 0.1 * i.d2.z * f32(joint.x || joint.y);
-    var base = i.color * k * (1.0 - i.d1.z * wet);
-    let puddle = smoothstep(0.35, 0.7, n_lo);
-    var reflect_k = wet * (i.d2.x + i.d2.y * puddle);
-    // Windows on building walls: a 3 m x 3.2 m grid above the ground floor.
-    let fu = fract(dot(i.world.xy, vec2<f32>(-n.y, n.x)) / 3.0);
-    let fv = fract(i.world.z / 3.2);
-    let window = i.d2.w > 0.5 && abs(n.z) < 0.5 && i.world.z > 1.0 && fu > 0.2 && fu < 0.75 && fv > 0.3 && fv < 0.8;
-    base = select(base, vec3<f32>(0.07, 0.09, 0.12), window);
-    reflect_k = select(reflect_k, 0.3, window);
+    var base = i.color * k;
+    var reflect_k = 0.0;
+    if (WET) {
+        base = base * (1.0 - i.d1.z * wet);
+        let puddle = smoothstep(0.35, 0.7, n_lo);
+        reflect_k = wet * (i.d2.x + i.d2.y * puddle);
+    }
+    if (WINDOWS) {
+        // Windows on building walls: a 3 m x 3.2 m grid above the ground floor.
+        let fu = fract(dot(i.world.xy, vec2<f32>(-n.y, n.x)) / 3.0);
+        let fv = fract(i.world.z / 3.2);
+        let window = i.d2.w > 0.5 && abs(n.z) < 0.5 && i.world.z > 1.0 && fu > 0.2 && fu < 0.75 && fv > 0.3 && fv < 0.8;
+        base = select(base, vec3<f32>(0.07, 0.09, 0.12), window);
+        reflect_k = select(reflect_k, 0.3, window);
+    }
     let sun = max(dot(n, frame.sun_dir.xyz), 0.0);
     let sky_light = frame.ambient.rgb * (0.75 + 0.25 * n.z);
     var c = base * (sky_light + frame.sun_color.rgb * sun);
-    let r = reflect(-v, n);
-    let m = 1.0 - max(dot(n, v), 0.0);
-    let m2 = m * m;
-    let fresnel = 0.04 + 0.96 * m2 * m2 * m;
-    c = mix(c, sky_gradient(r), clamp(reflect_k * (0.15 + fresnel), 0.0, 1.0));
+    if (WET || WINDOWS) {
+        let r = reflect(-v, n);
+        let m = 1.0 - max(dot(n, v), 0.0);
+        let m2 = m * m;
+        let fresnel = 0.04 + 0.96 * m2 * m2 * m;
+        c = mix(c, sky_gradient(r), clamp(reflect_k * (0.15 + fresnel), 0.0, 1.0));
+    }
     let fog = 1.0 - exp(-dist * frame.fog.w);
     c = mix(c, frame.fog.rgb, fog);
     return finish(c);

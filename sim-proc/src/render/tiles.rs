@@ -7,10 +7,14 @@
 //! box of its triangles. Triangles much larger than a tile (the ground
 //! around the town, big fields) go to a separate range that is always
 //! drawn, last, so the depth test rejects most of their fragments.
+//!
+//! Within a range, triangles with window shading (buildings) come first, so
+//! the renderer can draw them and the rest with pipelines compiled for just
+//! what each needs.
 
 use nalgebra::{Matrix4, Vector4};
 
-use crate::scene::{SceneMesh, Vertex};
+use crate::scene::{Material, SceneMesh, Vertex};
 
 /// Tile edge in metres: a few hundred tiles per town, tens in view.
 pub const TILE_SIZE: f32 = 32.0;
@@ -20,12 +24,32 @@ pub const TILE_SIZE: f32 = 32.0;
 const LARGE_TILES: f32 = 10.0;
 
 /// One tile: its index range and bounding box.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Tile {
     pub first: u32,
     pub count: u32,
+    /// The first `windows` indices of the range are window-shaded triangles.
+    pub windows: u32,
     pub min: [f32; 3],
     pub max: [f32; 3],
+}
+
+impl Tile {
+    /// Indices of the window-shaded triangles.
+    pub fn windowed(&self) -> std::ops::Range<u32> {
+        self.first..self.first + self.windows
+    }
+
+    /// Indices of the other triangles.
+    pub fn plain(&self) -> std::ops::Range<u32> {
+        self.first + self.windows..self.first + self.count
+    }
+}
+
+/// Whether a triangle gets window shading (its material is per prop, so
+/// the first vertex tells).
+fn windowed(v: &[Vertex], tri: &[u32]) -> bool {
+    v[tri[0] as usize].material == Material::Building as u32
 }
 
 /// The scene's indices regrouped by tile.
@@ -34,8 +58,8 @@ pub struct TiledIndices {
     /// Tile ranges first (in tile order), then the large triangles.
     pub indices: Vec<u32>,
     pub tiles: Vec<Tile>,
-    /// Index range of the large triangles (always drawn).
-    pub large: std::ops::Range<u32>,
+    /// The large triangles (always drawn; the bounds are unused).
+    pub large: Tile,
 }
 
 fn tri_bounds(v: &[Vertex], tri: &[u32]) -> ([f32; 3], [f32; 3]) {
@@ -53,50 +77,58 @@ fn tri_bounds(v: &[Vertex], tri: &[u32]) -> ([f32; 3], [f32; 3]) {
 
 impl TiledIndices {
     /// Groups `mesh`'s triangles by tile; the vertex buffer is unchanged.
-    /// Within a tile, triangles keep their original order.
+    /// Within a tile, window-shaded triangles first, each group in the
+    /// original order.
     pub fn build(mesh: &SceneMesh) -> Self {
         let v = &mesh.vertices;
         let large_extent = LARGE_TILES * TILE_SIZE;
-        // (tile key, triangle index); large triangles keyed last.
-        let mut keyed: Vec<((i32, i32), usize)> = Vec::with_capacity(mesh.indices.len() / 3);
+        // (tile key, plain?, triangle index); large triangles apart.
+        let mut keyed: Vec<((i32, i32), bool, usize)> = Vec::with_capacity(mesh.indices.len() / 3);
         let mut large = Vec::new();
         for (t, tri) in mesh.indices.chunks_exact(3).enumerate() {
             let (lo, hi) = tri_bounds(v, tri);
             if hi[0] - lo[0] > large_extent || hi[1] - lo[1] > large_extent {
-                large.push(t);
+                large.push((!windowed(v, tri), t));
                 continue;
             }
             let cx = (lo[0] + hi[0]) * 0.5;
             let cy = (lo[1] + hi[1]) * 0.5;
-            keyed.push((((cy / TILE_SIZE).floor() as i32, (cx / TILE_SIZE).floor() as i32), t));
+            keyed.push((((cy / TILE_SIZE).floor() as i32, (cx / TILE_SIZE).floor() as i32), !windowed(v, tri), t));
         }
-        // Stable: original order within a tile.
-        keyed.sort_by_key(|&(key, _)| key);
+        // Stable: original order within a tile's group.
+        keyed.sort_by_key(|&(key, plain, _)| (key, plain));
+        large.sort_by_key(|&(plain, _)| plain);
         let mut out = Self { indices: Vec::with_capacity(mesh.indices.len()), ..Self::default() };
         let mut k = 0;
         while k < keyed.len() {
             let key = keyed[k].0;
-            let first = out.indices.len() as u32;
-            let mut lo = [f32::INFINITY; 3];
-            let mut hi = [f32::NEG_INFINITY; 3];
-            while k < keyed.len() && keyed[k].0 == key {
-                let tri = &mesh.indices[keyed[k].1 * 3..keyed[k].1 * 3 + 3];
-                let (a, b) = tri_bounds(v, tri);
-                for ax in 0..3 {
-                    lo[ax] = lo[ax].min(a[ax]);
-                    hi[ax] = hi[ax].max(b[ax]);
-                }
-                out.indices.extend_from_slice(tri);
-                k += 1;
-            }
-            out.tiles.push(Tile { first, count: out.indices.len() as u32 - first, min: lo, max: hi });
+            let end = k + keyed[k..].iter().take_while(|e| e.0 == key).count();
+            let tris: Vec<(bool, usize)> = keyed[k..end].iter().map(|&(_, plain, t)| (plain, t)).collect();
+            let tile = out.push_range(mesh, &tris);
+            out.tiles.push(tile);
+            k = end;
         }
-        let start = out.indices.len() as u32;
-        for t in large {
-            out.indices.extend_from_slice(&mesh.indices[t * 3..t * 3 + 3]);
-        }
-        out.large = start..out.indices.len() as u32;
+        out.large = out.push_range(mesh, &large);
         out
+    }
+
+    /// Appends triangles (plain flag, triangle index; window-shaded first)
+    /// as one range.
+    fn push_range(&mut self, mesh: &SceneMesh, tris: &[(bool, usize)]) -> Tile {
+        let first = self.indices.len() as u32;
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for &(_, t) in tris {
+            let tri = &mesh.indices[t * 3..t * 3 + 3];
+            let (a, b) = tri_bounds(&mesh.vertices, tri);
+            for ax in 0..3 {
+                lo[ax] = lo[ax].min(a[ax]);
+                hi[ax] = hi[ax].max(b[ax]);
+            }
+            self.indices.extend_from_slice(tri);
+        }
+        let windows = 3 * tris.iter().filter(|e| !e.0).count() as u32;
+        Tile { first, count: self.indices.len() as u32 - first, windows, min: lo, max: hi }
     }
 }
 
@@ -156,7 +188,10 @@ mod tests {
         let t = TiledIndices::build(&mesh);
         assert_eq!(t.indices.len(), mesh.indices.len());
         assert_eq!(t.tiles.len(), 2);
-        assert_eq!(t.large.end - t.large.start, 6, "the ground quad is large");
+        assert_eq!(t.large.count, 6, "the ground quad is large");
+        assert_eq!(t.large.windows, 0);
+        // Each tile holds one building block, all of it window-shaded.
+        assert!(t.tiles.iter().all(|tile| tile.windows == tile.count && tile.plain().is_empty()));
         let mut a: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         let mut b: Vec<[u32; 3]> = t.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         a.sort_unstable();

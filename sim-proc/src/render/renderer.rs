@@ -11,7 +11,7 @@ use wgpu::util::DeviceExt;
 
 use super::camera::{Camera, CameraParams, VehiclePose};
 use super::gpu;
-use super::tiles::{visible, TiledIndices, Tile};
+use super::tiles::{visible, ShadingGroup, TiledIndices, Tile};
 use super::weather::Weather;
 use super::RenderError;
 use super::sky_cells;
@@ -73,16 +73,28 @@ const MAP_PENDING: u8 = 0;
 const MAP_OK: u8 = 1;
 const MAP_FAILED: u8 = 2;
 
-/// The scene shader compiled three ways (override constants in
-/// shader.wgsl): `general` evaluates every surface effect; `no_windows`
-/// leaves out window shading, `dry` also the wet-surface terms. Where they
-/// apply their pixels are the general shader's, byte for byte (tested);
-/// on llvmpipe, which runs every instruction of a shader for every pixel
-/// block, leaving dead terms out is what saves time.
+/// The scene shader compiled per [`ShadingGroup`] and weather (override
+/// constants in shader.wgsl), besides the `general` one that evaluates
+/// every surface effect: each variant leaves out what its group's
+/// materials do not use (windows, a noise octave) and, dry, the wet-surface
+/// terms. Where they apply their pixels are the general shader's, byte for
+/// byte (tested); on llvmpipe, which runs every instruction of a shader for
+/// every pixel block, leaving dead terms out is what saves time.
 struct ScenePipelines {
     general: wgpu::RenderPipeline,
-    no_windows: wgpu::RenderPipeline,
-    dry: wgpu::RenderPipeline,
+    /// `[group][wet]`.
+    variants: [[wgpu::RenderPipeline; 2]; 3],
+}
+
+/// Override constants of one specialised scene pipeline.
+fn shading_constants(group: ShadingGroup, wet: bool) -> Vec<(&'static str, f64)> {
+    let flag = |on: bool| if on { 1.0 } else { 0.0 };
+    let (windows, hi, lo) = match group {
+        ShadingGroup::Building => (true, false, false),
+        ShadingGroup::FineNoise => (false, true, false),
+        ShadingGroup::Full => (false, true, true),
+    };
+    vec![("WINDOWS", flag(windows)), ("WET", flag(wet)), ("NOISE_HI", flag(hi)), ("NOISE_LO", flag(lo))]
 }
 
 /// Renders the hood camera of one town into RGB frames.
@@ -107,10 +119,9 @@ pub struct Renderer {
     shortcuts: bool,
     /// Vertex range of this frame's sky cells.
     sky: std::ops::Range<u32>,
-    /// This frame's draws (index ranges, nearest tile first): window-shaded
-    /// triangles, then the rest; reused.
-    windowed: Vec<std::ops::Range<u32>>,
-    plain: Vec<std::ops::Range<u32>>,
+    /// This frame's draws per shading group (index ranges, nearest tile
+    /// first); reused.
+    draws: [Vec<std::ops::Range<u32>>; 3],
     /// Whether this frame's weather wets surfaces.
     wet: bool,
     /// Tile order of this frame (distance, tile); reused.
@@ -235,10 +246,10 @@ impl Renderer {
         let scene = |label, constants| {
             pipeline(label, "vs_scene", "fs_scene", &[Some(vertex_layout.clone())], true, wgpu::CompareFunction::Greater, constants)
         };
+        let constants = ShadingGroup::ALL.map(|g| [false, true].map(|wet| shading_constants(g, wet)));
         let scene_pipelines = ScenePipelines {
             general: scene("scene", &[]),
-            no_windows: scene("scene-no-windows", &[("WINDOWS", 0.0)]),
-            dry: scene("scene-dry", &[("WINDOWS", 0.0), ("WET", 0.0)]),
+            variants: std::array::from_fn(|g| std::array::from_fn(|w| scene("scene-variant", &constants[g][w]))),
         };
         let sky_pipeline = pipeline("sky", "vs_sky", "fs_sky", &[], false, wgpu::CompareFunction::GreaterEqual, &[]);
 
@@ -296,8 +307,7 @@ impl Renderer {
             grounds: mesh.grounds.clone(),
             shortcuts: true,
             sky: 0..SKY_GRID[0] * SKY_GRID[1] * 6,
-            windowed: Vec::with_capacity(tiled.tiles.len() + 1),
-            plain: Vec::with_capacity(tiled.tiles.len() + 1),
+            draws: std::array::from_fn(|_| Vec::with_capacity(tiled.tiles.len() + 1)),
             wet: false,
             order: Vec::with_capacity(tiled.tiles.len()),
             tiles: tiled.tiles,
@@ -407,7 +417,7 @@ impl Renderer {
     /// total (the rest was culled).
     pub fn last_triangles(&self) -> (u32, u32) {
         let total = self.tiles.iter().map(|t| t.count).sum::<u32>() + self.large.count;
-        let drawn = self.windowed.iter().chain(&self.plain).map(|d| d.len() as u32).sum::<u32>();
+        let drawn = self.draws.iter().flatten().map(|d| d.len() as u32).sum::<u32>();
         (drawn / 3, total / 3)
     }
 
@@ -424,10 +434,10 @@ impl Renderer {
             }
         }
         self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        self.windowed.clear();
-        self.plain.clear();
+        self.draws.iter_mut().for_each(Vec::clear);
         for t in self.order.iter().map(|&(_, k)| &self.tiles[k as usize]).chain(std::iter::once(&self.large)) {
-            for (list, range) in [(&mut self.windowed, t.windowed()), (&mut self.plain, t.plain())] {
+            for (list, g) in self.draws.iter_mut().zip(ShadingGroup::ALL) {
+                let range = t.group(g);
                 if !range.is_empty() {
                     list.push(range);
                 }
@@ -471,13 +481,8 @@ impl Renderer {
                 pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
                 // Buildings first: they hide much of what is behind them.
                 let p = &self.scene_pipelines;
-                let plain = match (self.shortcuts, self.wet) {
-                    (false, _) => &p.general,
-                    (true, true) => &p.no_windows,
-                    (true, false) => &p.dry,
-                };
-                for (pipeline, draws) in [(&p.general, &self.windowed), (plain, &self.plain)] {
-                    pass.set_pipeline(pipeline);
+                for (g, draws) in self.draws.iter().enumerate() {
+                    pass.set_pipeline(if self.shortcuts { &p.variants[g][usize::from(self.wet)] } else { &p.general });
                     for d in draws {
                         pass.draw_indexed(d.clone(), 0, 0..1);
                     }

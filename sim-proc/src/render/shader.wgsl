@@ -24,12 +24,16 @@ struct Frame {
 @group(0) @binding(0) var<uniform> frame: Frame;
 
 // Pipeline constants: which optional surface effects this pipeline
-// evaluates. The renderer compiles fs_scene with both (buildings), without
-// windows (everything else) and without either (everything else in dry
-// weather); a term left out is one that would add exactly 0 there, so the
-// pixels are the same (tested) and llvmpipe skips the work.
+// evaluates. Besides the general form (all on), the renderer compiles
+// fs_scene per shading group of materials (`tiles::ShadingGroup`: windows
+// and no noise for buildings, the fine noise octave only for markings,
+// concrete and foliage, both octaves for the rest) and weather (no wet terms
+// when dry). A term left out is one whose coefficient is 0 for those
+// triangles, so the pixels are the same (tested) and llvmpipe skips the work.
 override WINDOWS: bool = true;
 override WET: bool = true;
+override NOISE_HI: bool = true;
+override NOISE_LO: bool = true;
 
 const GRASS: u32 = 0u;
 const ASPHALT: u32 = 1u;
@@ -162,8 +166,14 @@ fn fs_scene(i: VsOut) -> @location(0) vec4<f32> {
     let wet = frame.params.x;
     // Height shifts the noise so walls and crowns vary vertically too.
     let q = i.world.xy + vec2<f32>(i.world.z, -i.world.z);
-    let n_hi = noise(q * i.d0.x);
-    let n_lo = noise(q * i.d0.y + vec2<f32>(17.0, 3.0));
+    var n_hi = 0.0;
+    if (NOISE_HI) {
+        n_hi = noise(q * i.d0.x);
+    }
+    var n_lo = 0.0;
+    if (NOISE_LO) {
+        n_lo = noise(q * i.d0.y + vec2<f32>(17.0, 3.0));
+    }
     var k = i.d0.z + i.d0.w * n_hi + i.d1.x * n_lo + i.d1.y * n_hi * n_lo;
     // Field furrows (a triangle wave across the rows).
     k += i.d1.w * (abs(fract((q.x + q.y) * 0.4) - 0.5) - 0.25);

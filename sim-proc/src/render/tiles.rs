@@ -8,9 +8,9 @@
 //! around the town, big fields) go to a separate range that is always
 //! drawn, last, so the depth test rejects most of their fragments.
 //!
-//! Within a range, triangles with window shading (buildings) come first, so
-//! the renderer can draw them and the rest with pipelines compiled for just
-//! what each needs.
+//! Within a range, triangles are ordered by [`ShadingGroup`], so the
+//! renderer can draw each group with a pipeline compiled for just what its
+//! materials need.
 
 use nalgebra::{Matrix4, Vector4};
 
@@ -23,33 +23,54 @@ pub const TILE_SIZE: f32 = 32.0;
 /// (more than the scene's ground cells, which are culled like the rest).
 const LARGE_TILES: f32 = 10.0;
 
+/// Which optional parts of the scene shader a material's coefficients use
+/// (`detail` in shader.wgsl); the draw order within a tile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum ShadingGroup {
+    /// Buildings: windows and their reflection, no surface noise.
+    Building = 0,
+    /// Markings, concrete, foliage: the fine noise octave only.
+    FineNoise = 1,
+    /// Asphalt, grass, fields and the rest: both noise octaves.
+    Full = 2,
+}
+
+impl ShadingGroup {
+    pub const ALL: [ShadingGroup; 3] = [Self::Building, Self::FineNoise, Self::Full];
+
+    pub fn of(material: u32) -> Self {
+        const BUILDING: u32 = Material::Building as u32;
+        const FINE: [u32; 3] = [Material::Marking as u32, Material::Concrete as u32, Material::Foliage as u32];
+        match material {
+            BUILDING => Self::Building,
+            m if FINE.contains(&m) => Self::FineNoise,
+            _ => Self::Full,
+        }
+    }
+
+    /// A triangle's group (materials are per prop: the first vertex tells).
+    fn of_triangle(v: &[Vertex], tri: &[u32]) -> Self {
+        Self::of(v[tri[0] as usize].material)
+    }
+}
+
 /// One tile: its index range and bounding box.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Tile {
     pub first: u32,
     pub count: u32,
-    /// The first `windows` indices of the range are window-shaded triangles.
-    pub windows: u32,
+    /// Indices per [`ShadingGroup`], which follow each other in that order.
+    pub groups: [u32; 3],
     pub min: [f32; 3],
     pub max: [f32; 3],
 }
 
 impl Tile {
-    /// Indices of the window-shaded triangles.
-    pub fn windowed(&self) -> std::ops::Range<u32> {
-        self.first..self.first + self.windows
+    /// Indices of one shading group's triangles.
+    pub fn group(&self, g: ShadingGroup) -> std::ops::Range<u32> {
+        let start = self.first + self.groups[..g as usize].iter().sum::<u32>();
+        start..start + self.groups[g as usize]
     }
-
-    /// Indices of the other triangles.
-    pub fn plain(&self) -> std::ops::Range<u32> {
-        self.first + self.windows..self.first + self.count
-    }
-}
-
-/// Whether a triangle gets window shading (its material is per prop, so
-/// the first vertex tells).
-fn windowed(v: &[Vertex], tri: &[u32]) -> bool {
-    v[tri[0] as usize].material == Material::Building as u32
 }
 
 /// The scene's indices regrouped by tile.
@@ -82,28 +103,28 @@ impl TiledIndices {
     pub fn build(mesh: &SceneMesh) -> Self {
         let v = &mesh.vertices;
         let large_extent = LARGE_TILES * TILE_SIZE;
-        // (tile key, plain?, triangle index); large triangles apart.
-        let mut keyed: Vec<((i32, i32), bool, usize)> = Vec::with_capacity(mesh.indices.len() / 3);
+        // (tile key, group, triangle index); large triangles apart.
+        let mut keyed: Vec<((i32, i32), ShadingGroup, usize)> = Vec::with_capacity(mesh.indices.len() / 3);
         let mut large = Vec::new();
         for (t, tri) in mesh.indices.chunks_exact(3).enumerate() {
             let (lo, hi) = tri_bounds(v, tri);
             if hi[0] - lo[0] > large_extent || hi[1] - lo[1] > large_extent {
-                large.push((!windowed(v, tri), t));
+                large.push((ShadingGroup::of_triangle(v, tri), t));
                 continue;
             }
             let cx = (lo[0] + hi[0]) * 0.5;
             let cy = (lo[1] + hi[1]) * 0.5;
-            keyed.push((((cy / TILE_SIZE).floor() as i32, (cx / TILE_SIZE).floor() as i32), !windowed(v, tri), t));
+            keyed.push((((cy / TILE_SIZE).floor() as i32, (cx / TILE_SIZE).floor() as i32), ShadingGroup::of_triangle(v, tri), t));
         }
         // Stable: original order within a tile's group.
-        keyed.sort_by_key(|&(key, plain, _)| (key, plain));
-        large.sort_by_key(|&(plain, _)| plain);
+        keyed.sort_by_key(|&(key, group, _)| (key, group));
+        large.sort_by_key(|&(group, _)| group);
         let mut out = Self { indices: Vec::with_capacity(mesh.indices.len()), ..Self::default() };
         let mut k = 0;
         while k < keyed.len() {
             let key = keyed[k].0;
             let end = k + keyed[k..].iter().take_while(|e| e.0 == key).count();
-            let tris: Vec<(bool, usize)> = keyed[k..end].iter().map(|&(_, plain, t)| (plain, t)).collect();
+            let tris: Vec<(ShadingGroup, usize)> = keyed[k..end].iter().map(|&(_, group, t)| (group, t)).collect();
             let tile = out.push_range(mesh, &tris);
             out.tiles.push(tile);
             k = end;
@@ -112,9 +133,8 @@ impl TiledIndices {
         out
     }
 
-    /// Appends triangles (plain flag, triangle index; window-shaded first)
-    /// as one range.
-    fn push_range(&mut self, mesh: &SceneMesh, tris: &[(bool, usize)]) -> Tile {
+    /// Appends triangles (group, triangle index; sorted by group) as one range.
+    fn push_range(&mut self, mesh: &SceneMesh, tris: &[(ShadingGroup, usize)]) -> Tile {
         let first = self.indices.len() as u32;
         let mut lo = [f32::INFINITY; 3];
         let mut hi = [f32::NEG_INFINITY; 3];
@@ -127,8 +147,11 @@ impl TiledIndices {
             }
             self.indices.extend_from_slice(tri);
         }
-        let windows = 3 * tris.iter().filter(|e| !e.0).count() as u32;
-        Tile { first, count: self.indices.len() as u32 - first, windows, min: lo, max: hi }
+        let mut groups = [0; 3];
+        for &(g, _) in tris {
+            groups[g as usize] += 3;
+        }
+        Tile { first, count: self.indices.len() as u32 - first, groups, min: lo, max: hi }
     }
 }
 
@@ -189,9 +212,9 @@ mod tests {
         assert_eq!(t.indices.len(), mesh.indices.len());
         assert_eq!(t.tiles.len(), 2);
         assert_eq!(t.large.count, 6, "the ground quad is large");
-        assert_eq!(t.large.windows, 0);
-        // Each tile holds one building block, all of it window-shaded.
-        assert!(t.tiles.iter().all(|tile| tile.windows == tile.count && tile.plain().is_empty()));
+        assert_eq!(t.large.groups, [0, 0, 6], "grass is fully shaded");
+        // Each tile holds one building block, all of it in the building group.
+        assert!(t.tiles.iter().all(|tile| tile.group(ShadingGroup::Building) == (tile.first..tile.first + tile.count)));
         let mut a: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         let mut b: Vec<[u32; 3]> = t.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         a.sort_unstable();

@@ -101,3 +101,17 @@ fn bad_specs_list_the_valid_ones() {
         other => panic!("expected out of range, got {other:?}"),
     }
 }
+
+/// A segment's one-line summary names its kind, turn, length and lane:
+/// town7 drives both lanes of its two-lane road and town1 only one lane.
+#[test]
+fn segment_summaries_name_kind_turn_length_and_lane() {
+    let t7 = Town::from_spec("town7").unwrap();
+    let summaries: Vec<String> = t7.segments.iter().map(|s| s.summary(&t7.roads)).collect();
+    let s0 = &summaries[0];
+    assert!(s0.starts_with(t7.segments[0].kind.name()), "{s0}");
+    assert!(s0.contains(&format!("{:.0} m", t7.segments[0].length())), "{s0}");
+    assert!(summaries.iter().any(|s| s.ends_with("lane 1 of 2")) && summaries.iter().any(|s| s.ends_with("lane 2 of 2")), "{summaries:?}");
+    let t1 = Town::from_spec("town1").unwrap();
+    assert!(t1.segments.iter().all(|s| s.summary(&t1.roads).ends_with("lane 1 of 1")));
+}

@@ -216,6 +216,20 @@ impl Segment {
     pub fn length(&self) -> f32 {
         polyline_length(&self.route)
     }
+
+    /// One line for reports: kind, net turn, length and the lane driven
+    /// (lane 1 is next to the centre line), e.g. `left 122°, 170 m, lane 1 of 2`.
+    pub fn summary(&self, roads: &[Road]) -> String {
+        let lanes = roads.get(self.road).map_or(1, |r| r.lanes_per_direction);
+        format!(
+            "{} {:.0}°, {:.0} m, lane {} of {}",
+            self.kind.name(),
+            self.heading_change.to_degrees().abs(),
+            self.length(),
+            self.lane + 1,
+            lanes
+        )
+    }
 }
 
 /// A complete town.

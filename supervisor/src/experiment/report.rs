@@ -149,10 +149,16 @@ impl Report {
         let _ = writeln!(md, "{}\n", self.training_line());
         let _ = writeln!(md, "## Test results\n\n{}", self.table());
         let _ = writeln!(md, "## Segments\n");
-        let _ = writeln!(md, "| test town | segment | outcome | frames |\n|---|---|---|---|");
+        let _ = writeln!(md, "| test town | segment | road | outcome | frames |\n|---|---|---|---|---|");
         for t in &self.test.towns {
+            // The town's own description of each segment (lane 1: next to the centre line).
+            let town = sim_proc::town::Town::from_spec(&t.drive.town).ok();
             for seg in &t.drive.segments {
-                let _ = writeln!(md, "| {} | {} | {} | {} |", t.drive.town, seg.segment, outcome_name(seg.outcome), seg.samples.len());
+                let road = town
+                    .as_ref()
+                    .and_then(|town| town.segments.get(seg.segment).map(|s| s.summary(&town.roads)))
+                    .unwrap_or_default();
+                let _ = writeln!(md, "| {} | {} | {} | {} | {} |", t.drive.town, seg.segment, road, outcome_name(seg.outcome), seg.samples.len());
             }
         }
         let l = &self.limits;

@@ -84,7 +84,7 @@ fn rural_town_markings_at_every_segment_start() {
 }
 
 /// The renderer's shortcuts (sky cells below the horizon skipped, scene
-/// shaders specialised for windowless triangles and dry weather) change no
+/// shaders specialised per shading group and for dry weather) change no
 /// pixel: at every third segment start of an urban and a rural town, in
 /// every weather (fog draws least far, so shows most sky below the horizon),
 /// the frame is the same byte for byte as without them.

@@ -406,7 +406,7 @@ impl Renderer {
 
     /// Turns off (`false`) or on (the default) the shortcuts that must not
     /// change a pixel: skipping sky cells below the horizon, and scene shaders
-    /// specialised for triangles without windows and for dry weather. Off,
+    /// specialised per shading group and for dry weather. Off,
     /// every triangle uses the general shader and the whole sky grid is drawn;
     /// for the tests and the benchmark.
     pub fn set_shortcuts(&mut self, on: bool) {
@@ -416,7 +416,7 @@ impl Renderer {
     /// Triangles submitted by the last [`Renderer::render`] and the scene's
     /// total (the rest was culled).
     pub fn last_triangles(&self) -> (u32, u32) {
-        let total = self.tiles.iter().map(|t| t.count).sum::<u32>() + self.large.count;
+        let total = self.tiles.iter().map(Tile::count).sum::<u32>() + self.large.count();
         let drawn = self.draws.iter().flatten().map(|d| d.len() as u32).sum::<u32>();
         (drawn / 3, total / 3)
     }

@@ -58,14 +58,19 @@ impl ShadingGroup {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Tile {
     pub first: u32,
-    pub count: u32,
-    /// Indices per [`ShadingGroup`], which follow each other in that order.
+    /// Indices per [`ShadingGroup`], which follow each other in that order
+    /// from `first`.
     pub groups: [u32; 3],
     pub min: [f32; 3],
     pub max: [f32; 3],
 }
 
 impl Tile {
+    /// Indices in the whole range.
+    pub fn count(&self) -> u32 {
+        self.groups.iter().sum()
+    }
+
     /// Indices of one shading group's triangles.
     pub fn group(&self, g: ShadingGroup) -> std::ops::Range<u32> {
         let start = self.first + self.groups[..g as usize].iter().sum::<u32>();
@@ -98,7 +103,7 @@ fn tri_bounds(v: &[Vertex], tri: &[u32]) -> ([f32; 3], [f32; 3]) {
 
 impl TiledIndices {
     /// Groups `mesh`'s triangles by tile; the vertex buffer is unchanged.
-    /// Within a tile, window-shaded triangles first, each group in the
+    /// Within a tile, triangles in [`ShadingGroup`] order, each group in the
     /// original order.
     pub fn build(mesh: &SceneMesh) -> Self {
         let v = &mesh.vertices;
@@ -151,7 +156,7 @@ impl TiledIndices {
         for &(g, _) in tris {
             groups[g as usize] += 3;
         }
-        Tile { first, count: self.indices.len() as u32 - first, groups, min: lo, max: hi }
+        Tile { first, groups, min: lo, max: hi }
     }
 }
 
@@ -211,10 +216,10 @@ mod tests {
         let t = TiledIndices::build(&mesh);
         assert_eq!(t.indices.len(), mesh.indices.len());
         assert_eq!(t.tiles.len(), 2);
-        assert_eq!(t.large.count, 6, "the ground quad is large");
+        assert_eq!(t.large.count(), 6, "the ground quad is large");
         assert_eq!(t.large.groups, [0, 0, 6], "grass is fully shaded");
         // Each tile holds one building block, all of it in the building group.
-        assert!(t.tiles.iter().all(|tile| tile.group(ShadingGroup::Building) == (tile.first..tile.first + tile.count)));
+        assert!(t.tiles.iter().all(|tile| tile.group(ShadingGroup::Building) == (tile.first..tile.first + tile.count())));
         let mut a: Vec<[u32; 3]> = mesh.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         let mut b: Vec<[u32; 3]> = t.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         a.sort_unstable();

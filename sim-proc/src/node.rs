@@ -55,7 +55,10 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     link.segments = town.segments.len() as u32;
     let ws = link.endpoint.waitset()?;
     let _guard = link.attach(&ws, link.commands.listener())?;
-    link.report(StageState::Ready, "")?;
+    // Frames (and so every learning result) depend on the adapter: the
+    // supervisor records this text in its run report.
+    let info = renderer.adapter_info();
+    link.report(StageState::Ready, &format!("render adapter: {} ({:?})", info.name, info.backend))?;
     let mut world: Option<World> = None;
     let mut last_events = 0u32;
     let mut step = |cmd: &Command| -> Result<(), NodeError> {

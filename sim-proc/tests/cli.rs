@@ -16,6 +16,11 @@ fn map_is_written() {
     assert!(img.width() > 200 && img.height() > 200);
     // Route colour 0 (red) appears: segments are drawn.
     assert!(img.pixels().any(|p| p.0 == [230, 40, 40]));
+    // One line per segment, numbered as on the map.
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    let listed: Vec<&str> = stdout.lines().filter(|l| l.trim_start().starts_with("segment ")).collect();
+    assert_eq!(listed.len(), 10, "{stdout}");
+    assert!(listed[0].contains("segment 0: right 90°") && listed[0].contains("lane 1 of 1"), "{stdout}");
 }
 
 #[test]

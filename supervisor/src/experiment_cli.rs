@@ -14,7 +14,7 @@ pub struct ExperimentArgs {
     /// Experiment configuration (TOML); flags below override it.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Training set: TOWN or NxTOWN, comma separated (town1, 4xtown1, town4, rural:7).
+    /// Training set: TOWN, NxTOWN or TOWN@SEGMENTS, comma separated (town1, 4xtown1, rural:7, town4@7+1-2; `sim-proc map` lists the segments).
     #[arg(long)]
     train_set: Option<String>,
     /// Strategy: autopilot | noisy-uniform:R[,HOLD] | noisy-gauss:SIGMA[,HOLD] | guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH.

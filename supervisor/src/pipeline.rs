@@ -109,6 +109,8 @@ struct Slot {
     rejected: Rejections,
     hang_kills: u64,
     segments: u32,
+    /// Text of the stage's last Ready status (sim-proc: its render adapter).
+    ready_text: String,
 }
 
 struct Pending {
@@ -201,6 +203,7 @@ impl Pipeline {
                 rejected: Rejections::default(),
                 hang_kills: 0,
                 segments: 0,
+                ready_text: String::new(),
             });
         }
         let endpoint = Endpoint::new(&run, "supervisor", version)?;
@@ -230,6 +233,7 @@ impl Pipeline {
             rejected: BTreeMap::new(),
             trained_frames: 0,
             segments_started: 0,
+            render_adapter: String::new(),
             wall_s: 0.0,
             frames_per_s: 0.0,
             latency_us: BTreeMap::new(),
@@ -418,6 +422,8 @@ impl Pipeline {
     pub fn report(&self) -> RunReport {
         let mut r = self.core.report.clone();
         r.latency_us = self.core.latency.summary();
+        let sim = &self.core.slots[Stage::Sim as usize].ready_text;
+        r.render_adapter = sim.strip_prefix("render adapter: ").unwrap_or(sim).to_string();
         for s in &self.core.slots {
             let name = s.spec.stage.name().to_string();
             r.restarts.insert(name.clone(), s.restarts.total());
@@ -627,6 +633,7 @@ impl Core {
             Some(StageState::Ready) => {
                 slot.ready = true;
                 slot.segments = s.segments;
+                slot.ready_text = shm_schemas::text(&s.text);
                 slot.progress = Progress::default();
                 tracing::info!(%stage, pid = s.pid, "ready");
                 if stage == Stage::Learner && slot.restarts.total() > 0 {

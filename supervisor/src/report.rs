@@ -60,6 +60,9 @@ pub struct RunReport {
     pub rejected: BTreeMap<String, Rejections>,
     pub trained_frames: u64,
     pub segments_started: u64,
+    /// The adapter sim-proc rendered with, as it reported it (frames, and
+    /// so learning results, depend on it).
+    pub render_adapter: String,
     pub wall_s: f64,
     pub frames_per_s: f64,
     pub latency_us: BTreeMap<String, SpanSummary>,
@@ -86,6 +89,7 @@ impl fmt::Display for RunReport {
         )?;
         writeln!(f, "misses by stage {:?}; restarts {:?}; hang kills {:?}", self.misses_by_stage, self.restarts, self.hang_kills)?;
         writeln!(f, "rejected {:?}; trained {} frames; segments started {}", self.rejected, self.trained_frames, self.segments_started)?;
+        writeln!(f, "render adapter: {}", self.render_adapter)?;
         writeln!(f, "{:<18}{:>8}{:>10}{:>10}{:>10}{:>10}{:>10}", "latency (us)", "count", "mean", "p50", "p90", "p99", "max")?;
         for (name, s) in &self.latency_us {
             writeln!(

@@ -1,4 +1,5 @@
-//! 200 frames in lockstep: every frame id has an outcome, all controlled, 0 misses, nothing left in /dev/shm.
+//! 200 frames in lockstep: every frame id has an outcome, all controlled, 0 misses, nothing left in /dev/shm;
+//! the report names the adapter the frames were rendered with.
 
 use e2e_tests::{assert_all_accounted, assert_no_shm_left, drive, outcomes};
 
@@ -12,5 +13,7 @@ fn lockstep_accounts_for_every_frame() {
     assert_eq!(r["misses"], 0);
     assert!(outcomes(r).chars().all(|c| c == 'c'), "{}", outcomes(r));
     assert_eq!(r["latency_us"]["cycle"]["count"], 200);
+    let adapter = r["render_adapter"].as_str().unwrap_or_default();
+    assert!(adapter.contains('(') && adapter.len() > 4, "render adapter {adapter:?}");
     assert_no_shm_left(r);
 }

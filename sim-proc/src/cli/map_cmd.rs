@@ -19,5 +19,10 @@ pub fn run_map(args: &MapArgs) -> Result<(), CliError> {
     let town = Town::from_spec(&args.town)?;
     crate::map::write_map(&town, &args.out)?;
     println!("wrote {} ({} segments) to {}", town.name, town.segments.len(), args.out.display());
+    // The numbers drawn on the map, spelled out: what a training set's
+    // `TOWN@SEGMENTS` selection picks.
+    for (i, seg) in town.segments.iter().enumerate() {
+        println!("  segment {i}: {}", seg.summary(&town.roads));
+    }
     Ok(())
 }

@@ -15,7 +15,7 @@ pub enum ConfigError {
     Parse { path: String, message: String },
     #[error("could not read {path}: {source}")]
     Read { path: String, source: std::io::Error },
-    #[error("training set {spec:?}: {reason}; valid forms: TOWN or NxTOWN (e.g. town1, 4xtown1, town4, rural:7), comma separated")]
+    #[error("training set {spec:?}: {reason}; valid forms: TOWN, NxTOWN or TOWN@SEGMENTS (e.g. town1, 4xtown1, rural:7, town4@7+1-2), comma separated")]
     TrainingSet { spec: String, reason: String },
     #[error("learner: {0}")]
     Learner(#[from] learner_proc::learner::ConfigError),
@@ -30,9 +30,39 @@ pub enum ConfigError {
 pub struct TownPass {
     pub town: String,
     pub repeats: u32,
+    /// The segments driven, in this order; `None`: all of them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub segments: Option<Vec<usize>>,
 }
 
-/// A training set such as `4xtown1` or `town1,town4`.
+impl TownPass {
+    /// The segments to drive in a town of `count` segments.
+    pub fn segment_list(&self, count: usize) -> Vec<usize> {
+        self.segments.clone().unwrap_or_else(|| (0..count).collect())
+    }
+}
+
+/// `0-2+5` -> [0, 1, 2, 5]: indices and inclusive ranges joined by `+`.
+fn parse_segments(list: &str) -> Result<Vec<usize>, String> {
+    let index = |v: &str| v.trim().parse::<usize>().map_err(|_| format!("segment {v:?} is not an index"));
+    let mut out = Vec::new();
+    for item in list.split('+') {
+        match item.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (index(a)?, index(b)?);
+                if a > b {
+                    return Err(format!("segment range {a}-{b} runs backwards"));
+                }
+                out.extend(a..=b);
+            }
+            None => out.push(index(item)?),
+        }
+    }
+    Ok(out)
+}
+
+/// A training set such as `4xtown1`, `town1,town4` or `town4@7,town1`
+/// (`TOWN@0-2+5` drives only those segments, in that order).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
 pub struct TrainingSet(pub Vec<TownPass>);
@@ -56,8 +86,15 @@ impl FromStr for TrainingSet {
             if repeats == 0 {
                 return Err(bad("a town repeated 0 times"));
             }
-            sim_proc::town::Town::from_spec(town).map_err(|e| bad(&e.to_string()))?;
-            passes.push(TownPass { town: town.to_string(), repeats });
+            let (town, segments) = match town.split_once('@') {
+                Some((town, list)) => (town, Some(parse_segments(list).map_err(|e| bad(&e))?)),
+                None => (town, None),
+            };
+            let built = sim_proc::town::Town::from_spec(town).map_err(|e| bad(&e.to_string()))?;
+            if let Some(&i) = segments.iter().flatten().find(|&&i| i >= built.segments.len()) {
+                return Err(bad(&format!("{town} has segments 0..={}, not {i}", built.segments.len() - 1)));
+            }
+            passes.push(TownPass { town: town.to_string(), repeats, segments });
         }
         Ok(TrainingSet(passes))
     }
@@ -81,7 +118,16 @@ impl fmt::Display for TrainingSet {
         let parts: Vec<String> = self
             .0
             .iter()
-            .map(|p| if p.repeats == 1 { p.town.clone() } else { format!("{}x{}", p.repeats, p.town) })
+            .map(|p| {
+                let town = match &p.segments {
+                    Some(list) => {
+                        let list: Vec<String> = list.iter().map(usize::to_string).collect();
+                        format!("{}@{}", p.town, list.join("+"))
+                    }
+                    None => p.town.clone(),
+                };
+                if p.repeats == 1 { town } else { format!("{}x{town}", p.repeats) }
+            })
             .collect();
         f.write_str(&parts.join(","))
     }
@@ -104,7 +150,7 @@ pub struct TrainConfig {
 
 impl Default for TrainConfig {
     fn default() -> Self {
-        Self { set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1 }]), weather: "clear".into() }
+        Self { set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1, segments: None }]), weather: "clear".into() }
     }
 }
 
@@ -217,6 +263,20 @@ mod tests {
         assert!("0xtown1".parse::<TrainingSet>().is_err());
         assert!("town99".parse::<TrainingSet>().is_err());
         assert!("".parse::<TrainingSet>().is_err());
+    }
+
+    #[test]
+    fn training_sets_select_segments() {
+        let t: TrainingSet = "town4@7+1-2, 2xtown1".parse().unwrap();
+        assert_eq!(t.0[0].segment_list(10), vec![7, 1, 2]);
+        assert_eq!(t.0[1].segment_list(3), vec![0, 1, 2]);
+        assert_eq!(t.to_string(), "town4@7+1+2,2xtown1");
+        assert_eq!(t.to_string().parse::<TrainingSet>().unwrap(), t);
+        for bad in ["town4@10", "town4@", "town4@2-1", "town4@x", "town4@1+"] {
+            let e = bad.parse::<TrainingSet>().unwrap_err().to_string();
+            assert!(e.contains(bad), "{bad}: {e}");
+        }
+        assert!("town4@10".parse::<TrainingSet>().unwrap_err().to_string().contains("0..=9"));
     }
 
     #[test]

@@ -153,7 +153,7 @@ pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<Trai
         args.push(format!("--state-dir={}", state.display()));
         let spec = run_spec(cfg, &pass.town, &cfg.train.weather, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
-        let segments: Vec<usize> = (0..pipeline.segments() as usize).collect();
+        let segments = pass.segment_list(pipeline.segments() as usize);
         if launch.progress {
             eprintln!("training on {} ({} segments x {})", pass.town, segments.len(), pass.repeats);
         }

@@ -36,6 +36,10 @@ pub struct Summary {
     pub train_misses: u64,
     pub towns: Vec<TownRow>,
     pub wall_s: f64,
+    /// The adapters sim-proc rendered with (one unless a run was moved
+    /// between machines); results depend on it.
+    #[serde(default)]
+    pub render_adapters: Vec<String>,
 }
 
 /// Everything the experiment produced.
@@ -93,6 +97,13 @@ impl Report {
                 outcomes: t.drive.segments.iter().map(|s| outcome_name(s.outcome)).collect(),
             })
             .collect();
+        let mut render_adapters: Vec<String> = Vec::new();
+        let runs = train.iter().flat_map(|t| t.towns.iter()).chain(test.towns.iter().map(|t| &t.drive)).map(|d| &d.run);
+        for a in runs.map(|r| &r.render_adapter) {
+            if !a.is_empty() && !render_adapters.contains(a) {
+                render_adapters.push(a.clone());
+            }
+        }
         let summary = Summary {
             name: cfg.name.clone().unwrap_or_else(|| cfg.default_name()),
             strategy: format!("{:?}", cfg.learner.strategy),
@@ -103,6 +114,7 @@ impl Report {
             train_misses: train.as_ref().map_or(0, |t| t.misses),
             towns,
             wall_s: train.as_ref().map_or(0.0, |t| t.wall_s) + test.wall_s,
+            render_adapters,
         };
         Self { summary, config: cfg.clone(), train, test, limits: Limits::current() }
     }
@@ -147,6 +159,9 @@ impl Report {
         let _ = writeln!(md, "# {}\n", s.name);
         let _ = writeln!(md, "Strategy `{}`, training set `{}`.\n", s.strategy, s.training_set);
         let _ = writeln!(md, "{}\n", self.training_line());
+        if !s.render_adapters.is_empty() {
+            let _ = writeln!(md, "Frames rendered by `{}`.\n", s.render_adapters.join("`, `"));
+        }
         let _ = writeln!(md, "## Test results\n\n{}", self.table());
         let _ = writeln!(md, "## Segments\n");
         let _ = writeln!(md, "| test town | segment | road | outcome | frames |\n|---|---|---|---|---|");

@@ -197,6 +197,9 @@ pub struct Receiver<T: Message> {
     run_id: u64,
 }
 
+/// A received message, or the reason it must be refused.
+pub type Checked<T> = Result<Received<T>, Refused<T>>;
+
 impl<T: Message> Receiver<T> {
     /// The listener to attach to a WaitSet.
     pub fn listener(&self) -> &Listener<ipc::Service> {
@@ -218,7 +221,7 @@ impl<T: Message> Receiver<T> {
 
     /// The next message, checked: `Some(Err(..))` for a message that must be
     /// refused (another schema version or run, NaN); `None` when empty.
-    pub fn receive(&self) -> Result<Option<Result<Received<T>, Refused<T>>>, TransportError> {
+    pub fn receive(&self) -> Result<Option<Checked<T>>, TransportError> {
         let sample =
             self.subscriber.receive().map_err(|e| TransportError::iox(format!("receive on {}", self.topic), e))?;
         Ok(sample.map(|s| match s.payload().validate(self.version, self.run_id) {

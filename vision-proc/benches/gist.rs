@@ -3,8 +3,12 @@
 //! 2-D FFT per filter) in the same process, plus channel coding of 2048
 //! features. `cargo bench -p vision-proc --bench gist`. `GIST_SWEEP=1` also
 //! prints accuracy and time for a grid of fast-path options; `GIST_PROFILE=N`
-//! runs only the fast path for N frames (for `perf record`).
+//! runs only the fast path for N frames (for `perf record`). It also times
+//! the fast path's floor: the filter stage's 1-D inverse FFTs alone, on one
+//! thread and split over two (how far the cores scale on FFT work).
 
+use rustfft::num_complex::Complex32;
+use rustfft::FftPlanner;
 use std::hint::black_box;
 use std::time::Instant;
 use vision_proc::channel::{ChannelCoder, SparseChannels};
@@ -44,6 +48,38 @@ fn rel_l2(a: &[f32], b: &[f32]) -> f64 {
 
 fn ms(d: std::time::Duration) -> f64 {
     d.as_secs_f64() * 1e3
+}
+
+/// Seconds per frame for the 1-D inverse FFTs `work` (`(length, count)`)
+/// split over `threads` threads running at once. Batches of at most 64
+/// transforms are reused so the data stays in cache, as in the real kernel.
+fn fft_floor(work: &[(usize, usize)], threads: usize, frames: usize) -> f64 {
+    const BATCH: usize = 64;
+    let plans: Vec<_> = work.iter().map(|&(len, _)| FftPlanner::<f32>::new().plan_fft_inverse(len)).collect();
+    let run = |share: usize| {
+        let mut bufs: Vec<Vec<Complex32>> =
+            work.iter().map(|&(len, n)| vec![Complex32::new(0.5, -0.25); len * BATCH.min(n.div_ceil(threads)).max(1)]).collect();
+        let scratch_len = plans.iter().map(|p| p.get_inplace_scratch_len()).max().unwrap_or(0);
+        let mut scratch = vec![Complex32::default(); scratch_len];
+        let s = Instant::now();
+        for _ in 0..frames {
+            for ((plan, buf), &(len, n)) in plans.iter().zip(&mut bufs).zip(work) {
+                // This thread's share of the count, in batches.
+                let mut left = n / threads + usize::from(share < n % threads);
+                while left > 0 {
+                    let k = left.min(BATCH);
+                    plan.process_with_scratch(&mut buf[..k * len], &mut scratch);
+                    left -= k;
+                }
+            }
+        }
+        s.elapsed().as_secs_f64() / frames as f64
+    };
+    run(0); // warm-up
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads).map(|t| scope.spawn(move || run(t))).collect();
+        handles.into_iter().map(|h| h.join().unwrap_or(f64::NAN)).fold(0.0, f64::max)
+    })
 }
 
 fn main() {
@@ -116,6 +152,17 @@ fn main() {
             ms(p.filters)
         );
     }
+
+    let work = fast[0].inverse_transforms();
+    let desc: Vec<String> = work.iter().map(|(len, n)| format!("{n} x {len}")).collect();
+    let (floor1, floor2) = (fft_floor(&work, 1, 30), fft_floor(&work, 2, 30));
+    println!(
+        "filter-stage inverse FFTs alone ({}): 1 thread {:.3} ms, 2 threads {:.3} ms (x{:.2})",
+        desc.join(", "),
+        floor1 * 1e3,
+        floor2 * 1e3,
+        floor1 / floor2
+    );
 
     let coder = ChannelCoder::new(7, 0.0, 0.2).expect("coder");
     let mut coded = vec![SparseChannels::default(); out.len()];

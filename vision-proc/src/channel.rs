@@ -108,7 +108,8 @@ impl ChannelCoder {
         for i in 0..=self.k - 3 {
             let (a, b, d) = (c[i], c[i + 1], c[i + 2]);
             let confidence = a + b + d;
-            if !(confidence > 0.0) {
+            // Also skips a NaN confidence.
+            if confidence.is_nan() || confidence <= 0.0 {
                 continue;
             }
             let re = a + b * cos1 + d * cos2;

@@ -32,7 +32,7 @@ pub fn road_scene(rows: usize, cols: usize, curve: f32, seed: u64) -> Vec<u8> {
                 } else if off < half * 1.08 {
                     [200.0, 60.0, 60.0]
                 } else {
-                    let stripes = ((x * 0.15 + y * 0.05).sin() * 12.0) as f32;
+                    let stripes = (x * 0.15 + y * 0.05).sin() * 12.0;
                     [70.0 + stripes, 130.0 + stripes, 60.0]
                 }
             };

@@ -164,6 +164,21 @@ impl Gist {
         &self.params
     }
 
+    /// The 1-D inverse FFTs of one frame's filter stage as `(length,
+    /// count)`, summed over the filters: the FFT work that no faster kernel
+    /// around them can remove (the benchmark times them alone).
+    pub fn inverse_transforms(&self) -> Vec<(usize, usize)> {
+        let mut work: Vec<(usize, usize)> = Vec::new();
+        for (len, count) in self.bank.filters.iter().flat_map(|f| f.inverse_transforms()) {
+            match work.iter_mut().find(|w| w.0 == len) {
+                Some(w) => w.1 += count,
+                None => work.push((len, count)),
+            }
+        }
+        work.sort_unstable();
+        work
+    }
+
     /// Stage times of the last [`Gist::compute_rgb`].
     pub fn last_phase_times(&self) -> PhaseTimes {
         self.phases

@@ -283,6 +283,12 @@ impl FilterPlan {
     fn grid_len(&self) -> usize {
         self.m1 * self.m2
     }
+
+    /// The 1-D inverse FFTs one frame runs for this filter, as
+    /// `(length, count)` per pass.
+    pub fn inverse_transforms(&self) -> [(usize, usize); 2] {
+        [(self.m1, self.live.len()), (self.m2, self.w1.hi - self.w1.lo + 1)]
+    }
 }
 
 /// Per-thread scratch, sized for the largest filter grid.

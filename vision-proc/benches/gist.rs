@@ -102,6 +102,11 @@ fn main() {
     // machine hits all of them alike and the ratios stay comparable.
     let mut plain = Straightforward::new(&params, ROWS, COLS).expect("plan");
     let mut fast: Vec<Gist> = [1, 2].iter().map(|&n| Gist::new(&params, ROWS, COLS).expect("plan").with_threads(n)).collect();
+    if std::env::var_os("GIST_PIN").is_some() {
+        // Pins this thread too, so the 1-thread figures move with it.
+        fast[1].set_pinned(true);
+        println!("2-thread instance pinned (GIST_PIN)");
+    }
     let (rounds, per_round) = (20, 10);
     let mut t_plain = Vec::new();
     let mut t_fast = vec![Vec::new(); fast.len()];

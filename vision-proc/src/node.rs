@@ -25,6 +25,9 @@ pub struct ServeArgs {
     /// does not depend on it: each filter is computed whole by one thread.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Pin the node's thread and each GIST worker to its own CPU.
+    #[arg(long)]
+    pub pin_threads: bool,
     /// Speak this schema version instead of the built one (tests of the schema check).
     #[arg(long, hide = true)]
     pub schema_version: Option<u32>,
@@ -44,6 +47,9 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
         n => n,
     };
     let mut gist = Gist::new(params, FRAME_HEIGHT, FRAME_WIDTH).map_err(err)?.with_threads(threads);
+    if args.pin_threads {
+        gist.set_pinned(true);
+    }
     tracing::debug!("GIST on {} threads", gist.threads());
     let coder = ChannelCoder::new(args.channels, args.feature_lo, args.feature_hi).map_err(err)?;
     let ws = link.endpoint.waitset()?;

@@ -3,8 +3,9 @@
 //! The sky is drawn after the scene, as a grid of screen cells, into the
 //! pixels the scene left at the cleared depth. Below the horizon nearly every
 //! pixel is ground, so the sky cells there only fail the depth test; on
-//! llvmpipe they still cost rasterisation (the whole sky pass is about 2.5 ms
-//! of a frame; skipping them saves a small part of that). A cell row is skipped
+//! llvmpipe they still cost rasterisation (session 5: the whole sky pass is
+//! 0.5-0.9 ms of a 10 ms frame under load; skipping them saves a part of
+//! that). A cell row is skipped
 //! when the view rays along its top edge (the row's far side) hit one ground
 //! rectangle within the distance up to which its tiles are still drawn:
 //! then every pixel of the rows below sees that ground, and the frame is the

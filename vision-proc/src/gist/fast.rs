@@ -38,6 +38,8 @@ pub struct Gist {
     need_rows: bool,
     /// Filters of the calling thread.
     mine: Vec<usize>,
+    /// Whether the caller and each worker are pinned to their own CPU.
+    pinned: bool,
     workers: Vec<Worker>,
     scratch: Scratch,
     frame: Arc<Frame>,
@@ -92,6 +94,7 @@ impl Gist {
             col_fwd,
             need_rows,
             mine: Vec::new(),
+            pinned: false,
             workers: Vec::new(),
             scratch,
             frame: Arc::new(frame),
@@ -116,6 +119,15 @@ impl Gist {
         self
     }
 
+    /// Pins the calling thread and each worker to its own CPU (of those
+    /// the process may use), so that no thread migrates and finds its cache
+    /// cold; this changes the calling thread's affinity for good. Applies
+    /// to the current and later [`Gist::set_threads`].
+    pub fn set_pinned(&mut self, pinned: bool) {
+        self.pinned = pinned;
+        self.set_threads(self.threads());
+    }
+
     /// Splits the filters over `n` threads: the caller plus `n - 1`
     /// persistent workers (longest filter first onto the least loaded).
     pub fn set_threads(&mut self, n: usize) {
@@ -133,8 +145,15 @@ impl Gist {
         self.workers.clear();
         let mut rest = assignment.split_off(1);
         self.mine = assignment.pop().unwrap_or_default();
-        for ks in rest.drain(..) {
-            match Worker::spawn(Arc::clone(&self.bank), ks.clone(), self.params.n_features()) {
+        let cpus = super::workers::allowed_cpus();
+        let cpu = |i: usize| self.pinned.then(|| cpus[i % cpus.len().max(1)]);
+        if let Some(c) = cpu(0) {
+            if let Err(e) = super::workers::pin_current_thread(c) {
+                tracing::warn!("cannot pin the GIST caller thread to CPU {c}: {e}");
+            }
+        }
+        for (i, ks) in rest.drain(..).enumerate() {
+            match Worker::spawn(Arc::clone(&self.bank), ks.clone(), self.params.n_features(), cpu(i + 1)) {
                 Ok(w) => self.workers.push(w),
                 Err(e) => {
                     tracing::warn!("cannot start a GIST worker thread ({e}); running its filters on the caller");

@@ -41,6 +41,39 @@ pub(super) fn run_filters(bank: &Bank, filters: &[usize], frame: &Frame, scratch
     }
 }
 
+/// The CPUs this process may run on (all of them where that is unknown).
+pub(super) fn allowed_cpus() -> Vec<usize> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: a zeroed cpu_set_t is a valid empty set; the call only
+        // writes into it.
+        let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        if unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } == 0 {
+            return (0..libc::CPU_SETSIZE as usize).filter(|&c| unsafe { libc::CPU_ISSET(c, &set) }).collect();
+        }
+    }
+    (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect()
+}
+
+/// Pins the calling thread to one CPU (Linux; elsewhere a no-op).
+pub(super) fn pin_current_thread(cpu: usize) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: as above; the set names one CPU below CPU_SETSIZE.
+        let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        if cpu >= libc::CPU_SETSIZE as usize {
+            return Err(std::io::Error::other(format!("CPU {cpu} out of range")));
+        }
+        unsafe { libc::CPU_SET(cpu, &mut set) };
+        if unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) } != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = cpu;
+    Ok(())
+}
+
 struct Job {
     frame: Arc<Frame>,
     features: Vec<f32>,
@@ -58,11 +91,17 @@ pub(super) struct Worker {
 }
 
 impl Worker {
-    pub fn spawn(bank: Arc<Bank>, filters: Vec<usize>, n_features: usize) -> std::io::Result<Self> {
+    /// A worker for `filters`, pinned to `cpu` when given.
+    pub fn spawn(bank: Arc<Bank>, filters: Vec<usize>, n_features: usize, cpu: Option<usize>) -> std::io::Result<Self> {
         let (tx, job_rx) = bounded::<Job>(1);
         let (done_tx, rx) = bounded::<Vec<f32>>(1);
         let mine = filters.clone();
         let handle = std::thread::Builder::new().name("gist-worker".into()).spawn(move || {
+            if let Some(cpu) = cpu {
+                if let Err(e) = pin_current_thread(cpu) {
+                    tracing::warn!("cannot pin a GIST worker to CPU {cpu}: {e}");
+                }
+            }
             let mut scratch = Scratch::new(&bank.filters, bank.blocks);
             while let Ok(Job { frame, mut features }) = job_rx.recv() {
                 run_filters(&bank, &mine, &frame, &mut scratch, &mut features);

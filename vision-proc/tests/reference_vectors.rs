@@ -109,3 +109,25 @@ fn fast_implementation_matches_reference_on_synthetic_frames() {
         assert!(err <= 1e-3, "{name}: relative L2 error {err:.3e} > 1e-3");
     }
 }
+
+/// Threads and pinning change where each filter runs, never its result:
+/// 1 thread, 2 threads and 2 pinned threads give the same bits.
+#[test]
+fn thread_count_and_pinning_leave_the_descriptor_unchanged() {
+    let params = GistParams::default();
+    let (rows, cols) = (350, 500);
+    let frame = testimage::road_scene(rows, cols, 0.3, 7);
+    let run = |threads: usize, pinned: bool| {
+        let mut gist = Gist::new(&params, rows, cols).expect("plan").with_threads(threads);
+        gist.set_pinned(pinned);
+        let mut out = vec![0f32; params.n_features()];
+        gist.compute_rgb(&frame, &mut out).expect("gist");
+        out
+    };
+    let one = run(1, false);
+    assert!(one.iter().any(|&v| v > 0.0));
+    assert_eq!(one, run(2, false));
+    // Pinning changes this test thread's affinity: run it on its own thread.
+    let pinned = std::thread::scope(|s| s.spawn(|| run(2, true)).join().expect("pinned run"));
+    assert_eq!(one, pinned);
+}

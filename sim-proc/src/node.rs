@@ -57,6 +57,15 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     let _guard = link.attach(&ws, link.commands.listener())?;
     // Frames (and so every learning result) depend on the adapter: the
     // supervisor records this text in its run report.
+    // Warm-up before Ready: llvmpipe compiles each pipeline on its first
+    // draw, which made the first real-time frame miss its deadline. A frame
+    // does not depend on what was rendered before (tested), so this changes
+    // no frame.
+    if let Some(seg) = town.segments.first() {
+        let pose = VehiclePose::new(f64::from(seg.start.x), f64::from(seg.start.y), f64::from(seg.start.yaw));
+        let mut scratch = vec![0u8; renderer.frame_len()];
+        renderer.render(&pose, args.weather, &mut scratch).map_err(err)?;
+    }
     let info = renderer.adapter_info();
     link.report(StageState::Ready, &format!("render adapter: {} ({:?})", info.name, info.backend))?;
     let mut world: Option<World> = None;

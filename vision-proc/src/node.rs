@@ -52,6 +52,14 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
     }
     tracing::debug!("GIST on {} threads", gist.threads());
     let coder = ChannelCoder::new(args.channels, args.feature_lo, args.feature_hi).map_err(err)?;
+    // Warm-up before Ready (caches, page faults, the workers' first wake-up):
+    // the first real-time frame missed its deadline without it. GIST keeps
+    // no state between frames, so this changes no result.
+    let warm = crate::testimage::road_scene(FRAME_HEIGHT, FRAME_WIDTH, 0.0, 1);
+    let mut scratch = vec![0f32; gist.n_features()];
+    for _ in 0..2 {
+        gist.compute_rgb(&warm, &mut scratch).map_err(err)?;
+    }
     let ws = link.endpoint.waitset()?;
     let _g = [link.attach(&ws, link.commands.listener())?, link.attach(&ws, frames.listener())?];
     link.report(StageState::Ready, "")?;

@@ -280,6 +280,21 @@ mod tests {
     }
 
     #[test]
+    fn shipped_experiment_configs_load() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/experiments");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let cfg = ExperimentConfig::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                cfg.validate().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                n += 1;
+            }
+        }
+        assert!(n >= 2, "{n} configs in {}", dir.display());
+    }
+
+    #[test]
     fn default_round_trips_through_toml() {
         let c = ExperimentConfig::default();
         let back = ExperimentConfig::from_toml(&c.to_toml(), "run.toml").unwrap();

@@ -55,8 +55,6 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     link.segments = town.segments.len() as u32;
     let ws = link.endpoint.waitset()?;
     let _guard = link.attach(&ws, link.commands.listener())?;
-    // Frames (and so every learning result) depend on the adapter: the
-    // supervisor records this text in its run report.
     // Warm-up before Ready: llvmpipe compiles each pipeline on its first
     // draw, which made the first real-time frame miss its deadline. A frame
     // does not depend on what was rendered before (tested), so this changes
@@ -66,8 +64,11 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
         let mut scratch = vec![0u8; renderer.frame_len()];
         renderer.render(&pose, args.weather, &mut scratch).map_err(err)?;
     }
+    // Frames (and so every learning result) depend on the adapter: sim-proc's
+    // Ready text is its description, which the supervisor records in its run
+    // report.
     let info = renderer.adapter_info();
-    link.report(StageState::Ready, &format!("render adapter: {} ({:?})", info.name, info.backend))?;
+    link.report(StageState::Ready, &format!("{} ({:?})", info.name, info.backend))?;
     let mut world: Option<World> = None;
     let mut last_events = 0u32;
     let mut step = |cmd: &Command| -> Result<(), NodeError> {

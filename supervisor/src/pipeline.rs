@@ -422,8 +422,7 @@ impl Pipeline {
     pub fn report(&self) -> RunReport {
         let mut r = self.core.report.clone();
         r.latency_us = self.core.latency.summary();
-        let sim = &self.core.slots[Stage::Sim as usize].ready_text;
-        r.render_adapter = sim.strip_prefix("render adapter: ").unwrap_or(sim).to_string();
+        r.render_adapter = self.core.slots[Stage::Sim as usize].ready_text.clone();
         for s in &self.core.slots {
             let name = s.spec.stage.name().to_string();
             r.restarts.insert(name.clone(), s.restarts.total());

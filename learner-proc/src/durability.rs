@@ -580,10 +580,11 @@ mod tests {
     const RUN: u64 = 0xabc;
 
     fn config() -> LearnerConfig {
-        let mut c = LearnerConfig::default();
-        c.model = ModelParams { features: 16, tau: 0.01, ..ModelParams::default() };
-        c.feature_range = crate::input::FeatureRange::default();
-        c
+        LearnerConfig {
+            model: ModelParams { features: 16, tau: 0.01, ..ModelParams::default() },
+            feature_range: crate::input::FeatureRange::default(),
+            ..LearnerConfig::default()
+        }
     }
 
     /// gamma 0.4: the lazy scale renormalises every ~135 updates.

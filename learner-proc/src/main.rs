@@ -1,6 +1,6 @@
 //! learner-proc: thin command line over the `learner_proc` library.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -24,7 +24,7 @@ enum Command {
     },
 }
 
-fn inspect(path: &PathBuf) -> anyhow::Result<()> {
+fn inspect(path: &Path) -> anyhow::Result<()> {
     let model = QHebbModel::load(path).with_context(|| format!("inspecting {}", path.display()))?;
     let p = model.params();
     let c = model.counters();

@@ -448,7 +448,8 @@ fn refresh_column(m: &[f64], w: &mut [f64], pow_kappa: Power) {
     for &v in m {
         mass += v;
     }
-    if !(mass > 0.0) {
+    // Also catches a NaN mass.
+    if mass.is_nan() || mass <= 0.0 {
         w.fill(0.0);
         return;
     }

@@ -208,7 +208,7 @@ mod tests {
     fn fast_paths_match_powf() {
         for e in [0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 2.5, 12.0, 15.0, 17.0] {
             let (p, r) = (Power::new(e), Root::new(e));
-            for x in [0.0, 5e-324, 1e-310, 2.3e-308, 1e-200, 1e-30, 0.003, 0.25, 0.7, 1.0, 1.4142, 1.9, 1e30, 1e250] {
+            for x in [0.0, 5e-324, 1e-310, 2.3e-308, 1e-200, 1e-30, 0.003, 0.25, 0.7, 1.0, 1.41, 1.9, 1e30, 1e250] {
                 let want = f64::powf(x, e);
                 if !want.is_finite() {
                     continue;

@@ -17,6 +17,7 @@ mod output;
 pub mod pipeline;
 pub mod plot;
 pub mod procfs;
+pub mod progress;
 pub mod profile;
 pub mod report;
 pub mod restart;

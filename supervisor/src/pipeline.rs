@@ -31,6 +31,9 @@ const NODE_SCAN: Duration = Duration::from_millis(500);
 const MAX_MISS_EVENTS: usize = 10_000;
 
 /// The outcome of one frame.
+// One per frame, moved once into the run's record: boxing the control
+// would allocate every frame to save a copy of 224 bytes.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Outcome {
     /// The learner's control arrived before the deadline.
@@ -521,9 +524,7 @@ impl Core {
 
     /// Drains every topic; returns the controls, stamped on arrival.
     fn intake(&mut self, ports: &Ports, now: Instant) -> Result<Vec<Control>, RuntimeError> {
-        for r in [&ports.status, ] {
-            r.drain_events();
-        }
+        ports.status.drain_events();
         ports.frames.drain_events();
         ports.features.drain_events();
         ports.controls.drain_events();

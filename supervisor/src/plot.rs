@@ -153,7 +153,7 @@ impl Chart {
 /// About five round tick values covering `[a, b]`.
 pub fn ticks(a: f64, b: f64) -> Vec<f64> {
     let span = b - a;
-    if !(span > 0.0) || !span.is_finite() {
+    if !span.is_finite() || span <= 0.0 {
         return vec![a];
     }
     let raw = span / 5.0;

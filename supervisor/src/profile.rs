@@ -120,7 +120,7 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
 /// Histograms of the sub-stages, hops and end to end, and latency over time.
 fn plots(book: &LatencyBook, stamped: &[Stamped], out: &Path) -> Result<(), RuntimeError> {
     for (name, _, _) in SPANS {
-        let Some(h) = book.histogram(name).filter(|h| h.len() > 0) else { continue };
+        let Some(h) = book.histogram(name).filter(|h| !h.is_empty()) else { continue };
         // 40 bins up to the p99.9 (beyond: the last bin).
         let top = h.value_at_quantile(0.999).max(h.min() + 40) as f64;
         let width = top / 40.0;

@@ -141,7 +141,7 @@ fn main() {
         let threads = gist.threads();
         let t = median(&mut t_fast[k]);
         let ph = &mut phases[k];
-        ph.sort_by(|a: &PhaseTimes, b| (a.grey + a.prefilter + a.forward + a.filters).cmp(&(b.grey + b.prefilter + b.forward + b.filters)));
+        ph.sort_by_key(|a: &PhaseTimes| a.grey + a.prefilter + a.forward + a.filters);
         let p = ph[ph.len() / 2];
         println!(
             "fast, {threads} thread(s):                                     {:8.3} ms   x{:.1} vs straightforward   rel L2 {:.2e}",

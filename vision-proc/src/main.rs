@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use vision_proc::feature_stats;
 use vision_proc::gist::{Gist, GistParams};
 use vision_proc::image_io::load_rgb;
@@ -93,7 +93,7 @@ fn main() -> Result<()> {
 }
 
 /// GIST of one file, reusing the filter bank while the image size stays.
-fn gist_of(params: &GistParams, path: &PathBuf, cache: &mut Option<Gist>) -> Result<Vec<f32>> {
+fn gist_of(params: &GistParams, path: &Path, cache: &mut Option<Gist>) -> Result<Vec<f32>> {
     let frame = load_rgb(path)?;
     let reuse = cache.as_ref().is_some_and(|g| g.rows() == frame.rows && g.cols() == frame.cols);
     if !reuse {

@@ -30,9 +30,10 @@ fn default_e0() -> f32 {
 /// Which strategy runs, with its parameters. TOML: `kind = "siphon"`,
 /// `t_low = 0.05`, `t_high = 0.4`; noisy: `kind = "noisy"`, `hold = 1`,
 /// `noise = { dist = "uniform", r = 0.25 }`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum StrategyConfig {
+    #[default]
     Autopilot,
     Noisy {
         noise: NoiseKind,
@@ -105,12 +106,6 @@ pub enum StrategyError {
     Tau(f32),
     #[error("could not parse strategy configuration: {0}")]
     Toml(String),
-}
-
-impl Default for StrategyConfig {
-    fn default() -> Self {
-        StrategyConfig::Autopilot
-    }
 }
 
 impl StrategyConfig {

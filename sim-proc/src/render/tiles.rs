@@ -165,8 +165,8 @@ impl TiledIndices {
 /// entirely outside one side of the view frustum (or behind the camera).
 pub fn visible(tile: &Tile, view_proj: &Matrix4<f32>, eye: [f32; 3], max_dist: f32) -> bool {
     let mut d2 = 0.0;
-    for a in 0..3 {
-        let d = (tile.min[a] - eye[a]).max(eye[a] - tile.max[a]).max(0.0);
+    for ((lo, hi), e) in tile.min.iter().zip(&tile.max).zip(eye) {
+        let d = (lo - e).max(e - hi).max(0.0);
         d2 += d * d;
     }
     if d2 > max_dist * max_dist {

@@ -113,7 +113,8 @@ impl WorldConfig {
 
     /// Checks the limits the rest of the code relies on.
     pub fn validate(&self) -> Result<(), String> {
-        if !(self.dt > 0.0) {
+        // Each check also rejects NaN.
+        if self.dt.is_nan() || self.dt <= 0.0 {
             return Err(format!("dt must be positive, got {}", self.dt));
         }
         if self.substep_dt() > 1.0 / 60.0 + 1e-6 {
@@ -124,10 +125,10 @@ impl WorldConfig {
                 self.substeps
             ));
         }
-        if !(self.target_speed_kmh > 0.0) {
+        if self.target_speed_kmh.is_nan() || self.target_speed_kmh <= 0.0 {
             return Err(format!("target_speed_kmh must be positive, got {}", self.target_speed_kmh));
         }
-        if !(self.offroad_limit > 0.0) {
+        if self.offroad_limit.is_nan() || self.offroad_limit <= 0.0 {
             return Err(format!("offroad_limit must be positive, got {}", self.offroad_limit));
         }
         Ok(())

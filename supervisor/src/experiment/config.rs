@@ -185,9 +185,8 @@ pub struct ExperimentConfig {
 
 impl Default for ExperimentConfig {
     fn default() -> Self {
-        let mut learner = LearnerConfig::default();
         // The main job: siphon learning with (t_low, t_high) = (0.05, 0.40); tau = t_low.
-        learner.strategy = StrategyConfig::siphon(0.05, 0.40);
+        let mut learner = LearnerConfig { strategy: StrategyConfig::siphon(0.05, 0.40), ..LearnerConfig::default() };
         learner.model.tau = 0.05;
         // Tuned offline on auto-pilot drives of town1 (train) against town2
         // and town7 (docs/experiments.md): our auto-pilot steers within

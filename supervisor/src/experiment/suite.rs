@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
-use std::time::Instant;
+use crate::progress::Progress;
 
 use learner_proc::strategy::{NoiseKind, SiphonLearning, StrategyConfig};
 
@@ -65,45 +65,29 @@ pub fn grid(base: &ExperimentConfig) -> Result<Vec<(Method, ExperimentConfig)>, 
     Ok(out)
 }
 
-fn eta(started: Instant, done: usize, total: usize) -> String {
-    if done == 0 {
-        return "?".into();
-    }
-    let per = started.elapsed().as_secs_f64() / done as f64;
-    let left = per * (total - done) as f64;
-    format!("{:.0} min", left / 60.0)
-}
-
-fn bar(done: usize, total: usize) -> String {
-    let w = 30;
-    let filled = if total == 0 { w } else { done * w / total };
-    format!("[{}{}] {done}/{total}", "#".repeat(filled), ".".repeat(w - filled))
-}
-
 /// Runs the grid under `root`, skipping finished experiments; writes
 /// `suite.md` and `suite-completed.png` and returns the summaries.
 pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch) -> Result<Vec<(Method, Summary)>, ExperimentError> {
     let grid = grid(base)?;
     std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
-    let total = grid.len();
-    let started = Instant::now();
-    let mut ran = 0usize;
+    let mut progress = Progress::new("suite", grid.len(), true);
     let mut results = Vec::new();
     for (i, (method, cfg)) in grid.into_iter().enumerate() {
         let dir = super::run_dir(&cfg, root);
         let summary_path = dir.join("summary.json");
         let summary = match Summary::load(&summary_path) {
-            Ok(s) => s,
+            Ok(s) => {
+                progress.skip();
+                s
+            }
             Err(_) => {
-                eprintln!("{} {} on {} (ETA {})", bar(i, total), method.label, cfg.train.set, eta(started, ran, total - i + ran));
-                let r = run(&cfg, &dir, launch)?;
-                ran += 1;
-                r.summary
+                eprintln!("{}: {} on {}", progress.now(i), method.label, cfg.train.set);
+                run(&cfg, &dir, launch)?.summary
             }
         };
         results.push((method, summary));
     }
-    eprintln!("{}", bar(total, total));
+    eprintln!("{}", progress.now(results.len()));
     let md = table(&results);
     let p = root.join("suite.md");
     std::fs::write(&p, &md).map_err(super::io("writing", &p))?;

@@ -4,7 +4,6 @@
 //! are ranked by the mean absolute steering error.
 
 pub mod grid;
-pub mod progress;
 pub mod range;
 pub mod report;
 
@@ -166,10 +165,12 @@ pub fn run_grid(spec: &TuneSpec, split: &Split) -> Result<Vec<TuneResult>, TuneE
     let groups = spec.grid.groups();
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
-    let slots: Mutex<Vec<Option<Result<Vec<TuneResult>, TuneError>>>> = Mutex::new((0..groups.len()).map(|_| None).collect());
+    // Per group, its results once a thread has run it.
+    type Slot = Option<Result<Vec<TuneResult>, TuneError>>;
+    let slots: Mutex<Vec<Slot>> = Mutex::new((0..groups.len()).map(|_| None).collect());
     let threads = spec.threads.clamp(1, groups.len().max(1));
     let running = AtomicUsize::new(threads);
-    let mut bar = progress::Progress::new("tune", groups.len(), spec.progress);
+    let mut bar = crate::progress::Progress::new("tune", groups.len(), spec.progress);
     crossbeam::scope(|s| {
         for _ in 0..threads {
             s.spawn(|_| {

@@ -1,4 +1,5 @@
-//! A progress bar redrawn in place on stderr, with the rate and the time left.
+//! The progress bar of the long commands (tune, suite): redrawn in place
+//! on stderr, or printed as a line per step, with the time left.
 
 use std::io::Write as _;
 use std::time::Instant;
@@ -9,21 +10,29 @@ pub struct Progress {
     enabled: bool,
     started: Instant,
     last: Option<usize>,
+    /// Steps found done already (a resumed run): counted, but not in the rate.
+    skipped: usize,
 }
 
 impl Progress {
     pub fn new(label: &str, total: usize, enabled: bool) -> Self {
-        Self { label: label.into(), total, enabled, started: Instant::now(), last: None }
+        Self { label: label.into(), total, enabled, started: Instant::now(), last: None, skipped: 0 }
+    }
+
+    /// One more step that was already done (its time is not in the rate).
+    pub fn skip(&mut self) {
+        self.skipped += 1;
     }
 
     /// The bar's text for `done` of `total` after `elapsed_s` seconds.
     pub fn line(&self, done: usize, elapsed_s: f64) -> String {
         const WIDTH: usize = 30;
-        let filled = if self.total == 0 { WIDTH } else { (done * WIDTH / self.total).min(WIDTH) };
-        let left = if done == 0 {
+        let filled = (done * WIDTH).checked_div(self.total).map_or(WIDTH, |f| f.min(WIDTH));
+        let timed = done.saturating_sub(self.skipped);
+        let left = if timed == 0 {
             "?".to_string()
         } else {
-            let s = elapsed_s / done as f64 * self.total.saturating_sub(done) as f64;
+            let s = elapsed_s / timed as f64 * self.total.saturating_sub(done) as f64;
             if s >= 120.0 { format!("{:.0} min", s / 60.0) } else { format!("{s:.0} s") }
         };
         format!(
@@ -36,6 +45,11 @@ impl Progress {
         )
     }
 
+    /// The bar's text now.
+    pub fn now(&self, done: usize) -> String {
+        self.line(done, self.started.elapsed().as_secs_f64())
+    }
+
     /// Redraws the bar when `done` changed.
     pub fn show(&mut self, done: usize) {
         if !self.enabled || self.last == Some(done) {
@@ -43,7 +57,7 @@ impl Progress {
         }
         self.last = Some(done);
         let mut err = std::io::stderr().lock();
-        let _ = write!(err, "\r{}", self.line(done, self.started.elapsed().as_secs_f64()));
+        let _ = write!(err, "\r{}", self.now(done));
         let _ = err.flush();
     }
 
@@ -68,5 +82,17 @@ mod tests {
         let l = p.line(5, 10.0);
         assert!(l.contains("5/10") && l.contains("ETA 10 s"), "{l}");
         assert!(p.line(10, 20.0).contains(&"#".repeat(30)));
+    }
+
+    #[test]
+    fn skipped_steps_count_but_do_not_set_the_rate() {
+        let mut p = Progress::new("t", 10, false);
+        for _ in 0..4 {
+            p.skip();
+        }
+        assert!(p.line(4, 0.0).contains("ETA ?"));
+        // One step timed in 10 s, five left.
+        let l = p.line(5, 10.0);
+        assert!(l.contains("5/10") && l.contains("ETA 50 s"), "{l}");
     }
 }

@@ -70,7 +70,7 @@ pub fn grid(base: &ExperimentConfig) -> Result<Vec<(Method, ExperimentConfig)>, 
 pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch) -> Result<Vec<(Method, Summary)>, ExperimentError> {
     let grid = grid(base)?;
     std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
-    let mut progress = Progress::new("suite", grid.len(), true);
+    let mut progress = Progress::new("suite", grid.len(), launch.progress);
     let mut results = Vec::new();
     for (i, (method, cfg)) in grid.into_iter().enumerate() {
         let dir = super::run_dir(&cfg, root);
@@ -81,13 +81,17 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch) -> Resul
                 s
             }
             Err(_) => {
-                eprintln!("{}: {} on {}", progress.now(i), method.label, cfg.train.set);
+                if launch.progress {
+                    eprintln!("{}: {} on {}", progress.now(i), method.label, cfg.train.set);
+                }
                 run(&cfg, &dir, launch)?.summary
             }
         };
         results.push((method, summary));
     }
-    eprintln!("{}", progress.now(results.len()));
+    if launch.progress {
+        eprintln!("{}", progress.now(results.len()));
+    }
     let md = table(&results);
     let p = root.join("suite.md");
     std::fs::write(&p, &md).map_err(super::io("writing", &p))?;
@@ -131,4 +135,64 @@ pub fn completed_chart(results: &[(Method, Summary)]) -> Chart {
     }
     chart.width = 1100;
     chart
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::report::TownRow;
+    use std::collections::HashSet;
+
+    #[test]
+    fn the_grid_gives_every_experiment_its_own_folder() {
+        let grid = grid(&ExperimentConfig::default()).unwrap();
+        assert_eq!(grid.len(), methods().len() * TRAINING_SETS.len());
+        let names: HashSet<_> = grid.iter().map(|(_, c)| c.name.clone().unwrap()).collect();
+        assert_eq!(names.len(), grid.len(), "two experiments share a run folder");
+    }
+
+    /// Every experiment already has its summary (an interrupted suite that
+    /// had in fact finished): nothing is launched (the binaries' directory
+    /// does not exist), and the table and plot are written from the summaries.
+    #[test]
+    fn a_resumed_suite_runs_nothing_that_finished() {
+        let root = tempfile::tempdir().unwrap();
+        let base = ExperimentConfig::default();
+        let grid = grid(&base).unwrap();
+        for (i, (m, cfg)) in grid.iter().enumerate() {
+            let dir = crate::experiment::run_dir(cfg, root.path());
+            std::fs::create_dir_all(&dir).unwrap();
+            let town = |t: &str| TownRow {
+                town: t.into(),
+                completed: i % 11,
+                segments: 10,
+                mu_delta: Some(0.3),
+                asld: Some(0.5),
+                mrdg: Some(0.1),
+                frames: 100,
+                misses: 0,
+                outcomes: vec!["completed".into(); 10],
+            };
+            let s = Summary {
+                name: cfg.name.clone().unwrap(),
+                strategy: m.label.into(),
+                training_set: cfg.train.set.to_string(),
+                train_frames: 1000,
+                trained_frames: i as u64,
+                takeovers: 0,
+                train_misses: 0,
+                towns: vec![town("town2"), town("town7")],
+                wall_s: 1.0,
+                render_adapters: Vec::new(),
+            };
+            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
+        }
+        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false };
+        let results = run_suite(&base, root.path(), &launch).unwrap();
+        assert_eq!(results.len(), grid.len());
+        let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
+        assert_eq!(md.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| method")).count(), grid.len());
+        assert!(md.contains("siphon-corrections 0.05/0.15"), "{md}");
+        assert!(root.path().join("suite-completed.png").metadata().unwrap().len() > 0);
+    }
 }

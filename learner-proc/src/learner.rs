@@ -7,7 +7,7 @@ use vision_proc::channel::{Decoded, SparseChannels};
 use crate::error::LearnError;
 use crate::input::{FeatureRange, InputCoder, InputError};
 use crate::model::QHebbModel;
-use crate::params::{ModelParams, ParamError};
+use crate::params::{Decoder, ModelParams, ParamError};
 use crate::strategy::{self, Decision, DriverMode, Strategy, StrategyConfig, StrategyCounters, StrategyError};
 
 /// Everything a learner is built from (one TOML file).
@@ -20,6 +20,9 @@ pub struct LearnerConfig {
     pub feature_range: FeatureRange,
     /// Seed of every random draw (noise).
     pub seed: u64,
+    /// Decoder of the frozen (test) model; training always decodes the
+    /// strongest mode.
+    pub decoder: Decoder,
 }
 
 /// Why a learner cannot be built.
@@ -42,6 +45,7 @@ impl LearnerConfig {
         let c: Self = toml::from_str(text).map_err(|e| ConfigError::Toml(e.to_string()))?;
         c.model.validate()?;
         c.strategy.validate()?;
+        c.decoder.validate()?;
         Ok(c)
     }
 }
@@ -70,6 +74,8 @@ pub struct Learner {
     model: QHebbModel,
     coder: InputCoder,
     mode: Mode,
+    /// Used while frozen.
+    decoder: Decoder,
     coded: Vec<SparseChannels>,
     /// Monotonic ns at which the last frame's prediction was made (latency profile).
     predicted_ns: u64,
@@ -111,14 +117,29 @@ impl Learner {
         let coder = InputCoder::new(p.k_in, p.features, &config.feature_range)?;
         check_coder(&model, &coder, config.model.k_in)?;
         let strategy = strategy::build(&config.strategy, p.tau, config.seed)?;
-        Ok(Self { model, coder, mode: Mode::Training(strategy), coded: Vec::with_capacity(p.features), predicted_ns: 0 })
+        config.decoder.validate()?;
+        Ok(Self {
+            model,
+            coder,
+            mode: Mode::Training(strategy),
+            decoder: config.decoder,
+            coded: Vec::with_capacity(p.features),
+            predicted_ns: 0,
+        })
     }
 
     /// A learner in test mode: the model drives, nothing is trained.
     pub fn frozen(model: QHebbModel, range: &FeatureRange) -> Result<Self, ConfigError> {
         let p = *model.params();
         let coder = InputCoder::new(p.k_in, p.features, range)?;
-        Ok(Self { model, coder, mode: Mode::Frozen, coded: Vec::with_capacity(p.features), predicted_ns: 0 })
+        Ok(Self {
+            model,
+            coder,
+            mode: Mode::Frozen,
+            decoder: Decoder::Strongest,
+            coded: Vec::with_capacity(p.features),
+            predicted_ns: 0,
+        })
     }
 
     /// Switches to test mode (keeps the model).
@@ -182,7 +203,7 @@ impl Learner {
         match &mut self.mode {
             Mode::Frozen => {
                 self.model.count_seen();
-                let p = self.model.predict(&self.coded);
+                let p = self.model.predict_with(&self.coded, self.decoder);
                 self.predicted_ns = shm_schemas::clock::monotonic_ns();
                 Ok(FrameOutput {
                     applied: p.map_or(0.0, |d| d.value),

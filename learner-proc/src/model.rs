@@ -14,7 +14,7 @@
 use vision_proc::channel::{ChannelCoder, Decoded, SparseChannels};
 
 use crate::error::LearnError;
-use crate::params::{ModelParams, ParamError, PredictionRule};
+use crate::params::{Decoder, ModelParams, ParamError, PredictionRule};
 use crate::power::{Power, Root};
 
 /// Below this `scale`, `P` is multiplied by `scale` and `scale` reset to 1,
@@ -259,6 +259,11 @@ impl QHebbModel {
 
     /// Decodes an output channel vector (`None`: no valid mode).
     pub fn decode(&self, y: &[f64]) -> Option<Decoded> {
+        self.decode_with(y, Decoder::Strongest)
+    }
+
+    /// Decodes an output channel vector with `decoder`.
+    pub fn decode_with(&self, y: &[f64], decoder: Decoder) -> Option<Decoded> {
         let mut buf = [0.0f32; 64];
         let mut heap;
         let y32: &mut [f32] = if y.len() <= buf.len() {
@@ -270,7 +275,12 @@ impl QHebbModel {
         for (o, &v) in y32.iter_mut().zip(y) {
             *o = v as f32;
         }
-        self.out_coder.decode(y32).ok().flatten()
+        match decoder {
+            Decoder::Strongest => self.out_coder.decode(y32),
+            Decoder::Blend { ratio } => self.out_coder.decode_blend(y32, ratio),
+        }
+        .ok()
+        .flatten()
     }
 
     /// The predicted steering, or the reason `x` is refused.
@@ -280,6 +290,17 @@ impl QHebbModel {
     }
 
     fn predict_checked(&self, x: &[SparseChannels]) -> Option<Decoded> {
+        self.predict_checked_with(x, Decoder::Strongest)
+    }
+
+    /// The prediction decoded with `decoder`; `None` for no valid mode or a
+    /// malformed input.
+    pub fn predict_with(&self, x: &[SparseChannels], decoder: Decoder) -> Option<Decoded> {
+        self.check_input(x).ok()?;
+        self.predict_checked_with(x, decoder)
+    }
+
+    fn predict_checked_with(&self, x: &[SparseChannels], decoder: Decoder) -> Option<Decoded> {
         let mut buf = [0.0f64; 64];
         let mut heap;
         let k_out = self.params.k_out;
@@ -290,7 +311,7 @@ impl QHebbModel {
             &mut heap
         };
         self.channels_unchecked(x, y);
-        self.decode(y)
+        self.decode_with(y, decoder)
     }
 
     /// The predicted steering; `None` for no valid mode or a malformed input.

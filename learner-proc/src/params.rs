@@ -22,6 +22,8 @@ pub enum ParamError {
     SteerRange(f32, f32),
     #[error("could not parse model parameters: {0}")]
     Toml(String),
+    #[error("decoder blend ratio must be in (0, 1], got {0}")]
+    BlendRatio(f32),
 }
 
 /// How the linkage matrix turns an input into an output channel vector.
@@ -37,6 +39,28 @@ pub enum PredictionRule {
 impl Default for PredictionRule {
     fn default() -> Self {
         PredictionRule::Coherence { kappa: 8.0 }
+    }
+}
+
+/// How the frozen (test) model's output channel vector becomes a steering
+/// value. Training always uses learning.md's decoder (`strongest`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "rule", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Decoder {
+    /// learning.md: the strongest valid mode.
+    #[default]
+    Strongest,
+    /// Beyond learning.md: a separate second mode at least `ratio` times as
+    /// strong as the strongest is averaged in (`ChannelCoder::decode_blend`).
+    Blend { ratio: f32 },
+}
+
+impl Decoder {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match *self {
+            Decoder::Blend { ratio } if ratio.is_nan() || ratio <= 0.0 || ratio > 1.0 => Err(ParamError::BlendRatio(ratio)),
+            _ => Ok(()),
+        }
     }
 }
 
@@ -172,5 +196,18 @@ mod tests {
         assert!(ModelParams { gamma: 1.0, ..base }.validate().is_ok());
         assert!(matches!(ModelParams::from_toml("gamma = 2.0"), Err(ParamError::Gamma(_))));
         assert!(matches!(ModelParams::from_toml("gamma = \"x\""), Err(ParamError::Toml(_))));
+    }
+
+    #[test]
+    fn blend_ratios_outside_zero_to_one_are_refused() {
+        for ratio in [0.0, -0.5, 1.01, f32::NAN] {
+            assert!(matches!(Decoder::Blend { ratio }.validate(), Err(ParamError::BlendRatio(_))), "{ratio} accepted");
+        }
+        assert!(Decoder::Blend { ratio: 1.0 }.validate().is_ok());
+        assert!(Decoder::Strongest.validate().is_ok());
+        let cfg = crate::learner::LearnerConfig::from_toml("[decoder]\nrule = \"blend\"\nratio = 0.7\n").unwrap();
+        assert_eq!(cfg.decoder, Decoder::Blend { ratio: 0.7 });
+        assert!(crate::learner::LearnerConfig::from_toml("[decoder]\nrule = \"blend\"\nratio = 2.0\n").is_err());
+        assert_eq!(crate::learner::LearnerConfig::default().decoder, Decoder::Strongest);
     }
 }

@@ -99,18 +99,60 @@ impl ChannelCoder {
     /// Decodes the strongest valid mode of `c`; `None` when no window is
     /// valid (for example an all-zero vector): the decoder never invents a value.
     pub fn decode(&self, c: &[f32]) -> Result<Option<Decoded>, ChannelError> {
+        Ok(self.decode_mode(c)?.map(|m| self.decoded(m.r, m.confidence)))
+    }
+
+    /// Beyond learning.md's decoder: like [`ChannelCoder::decode`], but when
+    /// a second, separate mode (a window sharing no channel with the
+    /// strongest) is at least `ratio` times as strong, the value is the
+    /// confidence-weighted mean of the two. Two balanced modes, such as the
+    /// left and right corrections a model learns for a straight road, then
+    /// give their middle instead of whichever is stronger by a hair.
+    pub fn decode_blend(&self, c: &[f32], ratio: f32) -> Result<Option<Decoded>, ChannelError> {
+        let Some(best) = self.decode_mode(c)? else { return Ok(None) };
+        let mut second: Option<Mode> = None;
+        for m in self.modes(c)? {
+            if m.window.abs_diff(best.window) >= 3 && second.is_none_or(|s| m.confidence > s.confidence) {
+                second = Some(m);
+            }
+        }
+        Ok(Some(match second {
+            Some(s) if s.confidence >= ratio * best.confidence => {
+                let r = (best.r * best.confidence + s.r * s.confidence) / (best.confidence + s.confidence);
+                self.decoded(r, best.confidence)
+            }
+            _ => self.decoded(best.r, best.confidence),
+        }))
+    }
+
+    /// The strongest valid window (the first of equals).
+    fn decode_mode(&self, c: &[f32]) -> Result<Option<Mode>, ChannelError> {
+        let mut best: Option<Mode> = None;
+        for m in self.modes(c)? {
+            if best.is_none_or(|b| m.confidence > b.confidence) {
+                best = Some(m);
+            }
+        }
+        Ok(best)
+    }
+
+    fn decoded(&self, r: f32, confidence: f32) -> Decoded {
+        Decoded { value: ((r - 0.5) / self.scale + self.lo).clamp(self.lo, self.hi), certainty: confidence / 1.5 }
+    }
+
+    /// The valid windows of `c` (learning.md's decoder), in window order.
+    fn modes<'a>(&self, c: &'a [f32]) -> Result<impl Iterator<Item = Mode> + 'a, ChannelError> {
         if c.len() != self.k {
             return Err(ChannelError::WrongLength { got: c.len(), expected: self.k });
         }
         let (cos1, sin1) = (TWO_PI_3.cos(), TWO_PI_3.sin());
         let (cos2, sin2) = ((2.0 * TWO_PI_3).cos(), (2.0 * TWO_PI_3).sin());
-        let mut best: Option<(f32, f32)> = None; // (confidence, r)
-        for i in 0..=self.k - 3 {
+        Ok((0..=self.k - 3).filter_map(move |i| {
             let (a, b, d) = (c[i], c[i + 1], c[i + 2]);
             let confidence = a + b + d;
             // Also skips a NaN confidence.
             if confidence.is_nan() || confidence <= 0.0 {
-                continue;
+                return None;
             }
             let re = a + b * cos1 + d * cos2;
             let im = b * sin1 + d * sin2;
@@ -122,17 +164,19 @@ impl ChannelCoder {
             // Small slack absorbs rounding at the window edges.
             let eps = 1e-5;
             if r < i as f32 + 0.5 - eps || r > i as f32 + 1.5 + eps {
-                continue;
+                return None;
             }
-            if best.is_none_or(|(bc, _)| confidence > bc) {
-                best = Some((confidence, r));
-            }
-        }
-        Ok(best.map(|(confidence, r)| Decoded {
-            value: ((r - 0.5) / self.scale + self.lo).clamp(self.lo, self.hi),
-            certainty: confidence / 1.5,
+            Some(Mode { window: i, confidence, r })
         }))
     }
+}
+
+/// A valid decoding window: its first channel, confidence and position.
+#[derive(Debug, Clone, Copy)]
+struct Mode {
+    window: usize,
+    confidence: f32,
+    r: f32,
 }
 
 #[cfg(test)]
@@ -168,6 +212,27 @@ mod tests {
     fn zero_vector_decodes_to_nothing() {
         let coder = ChannelCoder::new(7, -1.0, 1.0).unwrap();
         assert_eq!(coder.decode(&[0.0; 7]).unwrap(), None);
+    }
+
+    /// Two encoded values summed: `decode` takes the stronger mode,
+    /// `decode_blend` their weighted middle once the weaker is strong enough.
+    #[test]
+    fn blend_meets_two_balanced_modes_in_the_middle() {
+        let coder = ChannelCoder::new(9, -0.2, 0.2).unwrap();
+        let (mut a, mut b) = (vec![0.0; 9], vec![0.0; 9]);
+        coder.encode_dense(-0.1, &mut a).unwrap();
+        coder.encode_dense(0.1, &mut b).unwrap();
+        let mix: Vec<f32> = a.iter().zip(&b).map(|(x, y)| 0.45 * x + 0.55 * y).collect();
+        let strongest = coder.decode(&mix).unwrap().unwrap();
+        assert!((strongest.value - 0.1).abs() < 1e-5, "{strongest:?}");
+        let blended = coder.decode_blend(&mix, 0.8).unwrap().unwrap();
+        assert!((blended.value - 0.01).abs() < 1e-5, "{blended:?}");
+        assert_eq!(blended.certainty, strongest.certainty);
+        // The weaker mode below the ratio: the strongest alone.
+        assert_eq!(coder.decode_blend(&mix, 0.9).unwrap(), Some(strongest));
+        // One mode only: the same as decode.
+        assert_eq!(coder.decode_blend(&b, 0.5).unwrap(), coder.decode(&b).unwrap());
+        assert_eq!(coder.decode_blend(&[0.0; 9], 0.5).unwrap(), None);
     }
 
     #[test]

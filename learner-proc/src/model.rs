@@ -286,21 +286,17 @@ impl QHebbModel {
     /// The predicted steering, or the reason `x` is refused.
     pub fn try_predict(&self, x: &[SparseChannels]) -> Result<Option<Decoded>, LearnError> {
         self.check_input(x)?;
-        Ok(self.predict_checked(x))
-    }
-
-    fn predict_checked(&self, x: &[SparseChannels]) -> Option<Decoded> {
-        self.predict_checked_with(x, Decoder::Strongest)
+        Ok(self.predict_checked(x, Decoder::Strongest))
     }
 
     /// The prediction decoded with `decoder`; `None` for no valid mode or a
     /// malformed input.
     pub fn predict_with(&self, x: &[SparseChannels], decoder: Decoder) -> Option<Decoded> {
         self.check_input(x).ok()?;
-        self.predict_checked_with(x, decoder)
+        self.predict_checked(x, decoder)
     }
 
-    fn predict_checked_with(&self, x: &[SparseChannels], decoder: Decoder) -> Option<Decoded> {
+    fn predict_checked(&self, x: &[SparseChannels], decoder: Decoder) -> Option<Decoded> {
         let mut buf = [0.0f64; 64];
         let mut heap;
         let k_out = self.params.k_out;
@@ -343,7 +339,7 @@ impl QHebbModel {
             self.counters.frames_rejected += 1;
             return Err(e);
         }
-        let prediction = self.predict_checked(x);
+        let prediction = self.predict_checked(x, Decoder::Strongest);
         let trained = decide(prediction);
         if trained {
             self.update_unchecked(x, label);

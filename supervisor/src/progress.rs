@@ -46,8 +46,16 @@ impl Progress {
     }
 
     /// The bar's text now.
-    pub fn now(&self, done: usize) -> String {
+    fn now(&self, done: usize) -> String {
         self.line(done, self.started.elapsed().as_secs_f64())
+    }
+
+    /// Prints the bar, then `what`, as a line of its own (for steps long
+    /// enough to log each one).
+    pub fn log(&self, done: usize, what: &str) {
+        if self.enabled {
+            eprintln!("{}{}{what}", self.now(done), if what.is_empty() { "" } else { ": " });
+        }
     }
 
     /// Redraws the bar when `done` changed.

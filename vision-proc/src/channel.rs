@@ -99,7 +99,7 @@ impl ChannelCoder {
     /// Decodes the strongest valid mode of `c`; `None` when no window is
     /// valid (for example an all-zero vector): the decoder never invents a value.
     pub fn decode(&self, c: &[f32]) -> Result<Option<Decoded>, ChannelError> {
-        Ok(self.decode_mode(c)?.map(|m| self.decoded(m.r, m.confidence)))
+        Ok(strongest(self.modes(c)?).map(|m| self.decoded(m.r, m.confidence)))
     }
 
     /// Beyond learning.md's decoder: like [`ChannelCoder::decode`], but when
@@ -109,13 +109,8 @@ impl ChannelCoder {
     /// left and right corrections a model learns for a straight road, then
     /// give their middle instead of whichever is stronger by a hair.
     pub fn decode_blend(&self, c: &[f32], ratio: f32) -> Result<Option<Decoded>, ChannelError> {
-        let Some(best) = self.decode_mode(c)? else { return Ok(None) };
-        let mut second: Option<Mode> = None;
-        for m in self.modes(c)? {
-            if m.window.abs_diff(best.window) >= 3 && second.is_none_or(|s| m.confidence > s.confidence) {
-                second = Some(m);
-            }
-        }
+        let Some(best) = strongest(self.modes(c)?) else { return Ok(None) };
+        let second = strongest(self.modes(c)?.filter(|m| m.window.abs_diff(best.window) >= 3));
         Ok(Some(match second {
             Some(s) if s.confidence >= ratio * best.confidence => {
                 let r = (best.r * best.confidence + s.r * s.confidence) / (best.confidence + s.confidence);
@@ -123,17 +118,6 @@ impl ChannelCoder {
             }
             _ => self.decoded(best.r, best.confidence),
         }))
-    }
-
-    /// The strongest valid window (the first of equals).
-    fn decode_mode(&self, c: &[f32]) -> Result<Option<Mode>, ChannelError> {
-        let mut best: Option<Mode> = None;
-        for m in self.modes(c)? {
-            if best.is_none_or(|b| m.confidence > b.confidence) {
-                best = Some(m);
-            }
-        }
-        Ok(best)
     }
 
     fn decoded(&self, r: f32, confidence: f32) -> Decoded {
@@ -177,6 +161,17 @@ struct Mode {
     window: usize,
     confidence: f32,
     r: f32,
+}
+
+/// The most confident of `modes` (the first of equals).
+fn strongest(modes: impl Iterator<Item = Mode>) -> Option<Mode> {
+    let mut best: Option<Mode> = None;
+    for m in modes {
+        if best.is_none_or(|b| m.confidence > b.confidence) {
+            best = Some(m);
+        }
+    }
+    best
 }
 
 #[cfg(test)]

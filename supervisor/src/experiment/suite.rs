@@ -4,7 +4,6 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
-use crate::progress::Progress;
 
 use learner_proc::strategy::{NoiseKind, SiphonLearning, StrategyConfig};
 
@@ -12,6 +11,7 @@ use super::config::{ExperimentConfig, TrainingSet};
 use super::report::Summary;
 use super::{run, ExperimentError, Launch};
 use crate::plot::{Chart, Style};
+use crate::progress::Progress;
 
 /// A strategy of the grid with its training threshold.
 #[derive(Debug, Clone, Copy)]
@@ -81,17 +81,13 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch) -> Resul
                 s
             }
             Err(_) => {
-                if launch.progress {
-                    eprintln!("{}: {} on {}", progress.now(i), method.label, cfg.train.set);
-                }
+                progress.log(i, &format!("{} on {}", method.label, cfg.train.set));
                 run(&cfg, &dir, launch)?.summary
             }
         };
         results.push((method, summary));
     }
-    if launch.progress {
-        eprintln!("{}", progress.now(results.len()));
-    }
+    progress.log(results.len(), "");
     let md = table(&results);
     let p = root.join("suite.md");
     std::fs::write(&p, &md).map_err(super::io("writing", &p))?;

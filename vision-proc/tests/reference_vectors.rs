@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use vision_proc::gist::straightforward::Straightforward;
 use vision_proc::gist::{reference, Gist, GistParams};
-use vision_proc::testimage;
 use vision_proc::image_io::load_rgb;
+use vision_proc::testimage;
 
 fn reference_dir() -> PathBuf {
     match std::env::var_os("GIST_REFERENCE_DIR") {
@@ -32,7 +32,8 @@ fn cases() -> Vec<(String, PathBuf, Vec<f64>)> {
         let name = path.file_stem().and_then(|s| s.to_str()).expect("utf-8 name").to_string();
         let txt = dir.join(format!("{name}.gist.txt"));
         let text = std::fs::read_to_string(&txt).unwrap_or_else(|e| panic!("{}: {e}", txt.display()));
-        let values = text.lines().filter(|l| !l.trim().is_empty()).map(|l| l.trim().parse::<f64>().expect("number")).collect();
+        let values =
+            text.lines().filter(|l| !l.trim().is_empty()).map(|l| l.trim().parse::<f64>().expect("number")).collect();
         out.push((name, path, values));
     }
     out.sort_by(|a, b| a.0.cmp(&b.0));
@@ -102,7 +103,8 @@ fn fast_implementation_matches_reference_on_synthetic_frames() {
     let mut gist = Gist::new(&params, rows, cols).expect("plan").with_threads(2);
     let mut out = vec![0f32; params.n_features()];
     for (name, frame) in frames {
-        let want: Vec<f64> = reference::gist(&params, &frame, rows, cols).expect("gist").iter().map(|&v| v as f64).collect();
+        let want: Vec<f64> =
+            reference::gist(&params, &frame, rows, cols).expect("gist").iter().map(|&v| v as f64).collect();
         gist.compute_rgb(&frame, &mut out).expect("gist");
         let err = rel_l2(&out, &want);
         eprintln!("fast {name}: rel L2 vs reference {err:.3e}");
@@ -110,8 +112,9 @@ fn fast_implementation_matches_reference_on_synthetic_frames() {
     }
 }
 
-/// Threads and pinning change where each filter runs, never its result:
-/// 1 thread, 2 threads and 2 pinned threads give the same bits.
+/// Threads and pinning change where each filter and each share of the
+/// serial stages runs, never its result: 1, 2 and 3 threads and 2 pinned
+/// threads give the same bits.
 #[test]
 fn thread_count_and_pinning_leave_the_descriptor_unchanged() {
     let params = GistParams::default();
@@ -127,7 +130,25 @@ fn thread_count_and_pinning_leave_the_descriptor_unchanged() {
     let one = run(1, false);
     assert!(one.iter().any(|&v| v > 0.0));
     assert_eq!(one, run(2, false));
+    // Three parts split rows and columns unevenly.
+    assert_eq!(one, run(3, false));
     // Pinning changes this test thread's affinity: run it on its own thread.
     let pinned = std::thread::scope(|s| s.spawn(|| run(2, true)).join().expect("pinned run"));
     assert_eq!(one, pinned);
+}
+
+/// Nothing of one frame leaks into the next: a frame computed after
+/// another gives the bits it gives on a fresh instance.
+#[test]
+fn a_frame_after_another_gives_the_same_descriptor() {
+    let params = GistParams::default();
+    let (rows, cols) = (350, 500);
+    let (a, b) = (testimage::road_scene(rows, cols, 0.3, 7), testimage::noise(rows, cols, 3));
+    let mut fresh = vec![0f32; params.n_features()];
+    Gist::new(&params, rows, cols).expect("plan").with_threads(2).compute_rgb(&a, &mut fresh).expect("gist");
+    let mut gist = Gist::new(&params, rows, cols).expect("plan").with_threads(2);
+    let mut out = vec![0f32; params.n_features()];
+    gist.compute_rgb(&b, &mut out).expect("gist");
+    gist.compute_rgb(&a, &mut out).expect("gist");
+    assert_eq!(out, fresh);
 }

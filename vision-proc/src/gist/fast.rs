@@ -2,16 +2,18 @@
 //! built once per image size; no allocation per frame. The per-filter
 //! algorithm is in `filters.rs`.
 
+pub use super::filters::FastOptions;
 use super::filters::{gain_table, Axis, FilterPlan, Scratch};
 use super::prefilter::Prefilter;
 use super::spec::{self, Geometry};
-use super::workers::{run_filters, Bank, Frame, Worker};
+use super::split::{lock, part_range, row_scratches, RowScratch, Shared};
+use super::workers::{claim_filters, compute_filter, Bank, Frame, Pool, Worker};
 use super::{GistError, GistParams};
-pub use super::filters::FastOptions;
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
-use std::sync::Arc;
+use std::sync::atomic::AtomicUsize;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Tile edge of the blocked spectrum transpose.
@@ -36,11 +38,17 @@ pub struct Gist {
     col_fwd: Arc<dyn Fft<f32>>,
     /// Whether any plan reads the row-major spectrum.
     need_rows: bool,
-    /// Filters of the calling thread.
+    /// Filters the caller computed in the last frame.
     mine: Vec<usize>,
+    /// Per filter: computed in this frame (by any thread).
+    computed: Vec<bool>,
     /// Whether the caller and each worker are pinned to their own CPU.
     pinned: bool,
-    workers: Vec<Worker>,
+    pool: Pool,
+    /// One scratch per part of the split stages.
+    parts: Vec<Mutex<RowScratch>>,
+    /// Row and FFT-scratch lengths the parts need.
+    part_needs: (usize, usize),
     scratch: Scratch,
     frame: Arc<Frame>,
     phases: PhaseTimes,
@@ -48,14 +56,11 @@ pub struct Gist {
     sums: Vec<u16>,
     logged: Vec<f32>,
     pre: Vec<f32>,
-    row_real: Vec<f32>,
-    row_spec: Vec<Complex32>,
     /// Padded-grid index -> image index (symmetric padding), per axis.
     row_src: Vec<usize>,
     col_src: Vec<usize>,
     /// Row spectra of the prefiltered image rows, `rows x (nc/2+1)`.
     distinct: Vec<Complex32>,
-    fwd_scratch: Vec<Complex32>,
 }
 
 impl Gist {
@@ -79,35 +84,39 @@ impl Gist {
         let need_rows = filters.iter().any(|f| f.transposed);
         let r2c = RealFftPlanner::<f32>::new().plan_fft_forward(nc);
         let col_fwd = planner.plan_fft_forward(nr);
-        let fwd_scratch = vec![Complex32::default(); r2c.get_scratch_len().max(col_fwd.get_inplace_scratch_len())];
+        let prefilter = Prefilter::new(params, &geo);
+        let (pre_len, pre_fft) = prefilter.scratch_needs();
+        let part_needs = (pre_len.max(nc), pre_fft.max(r2c.get_scratch_len()).max(col_fwd.get_inplace_scratch_len()));
         let scratch = Scratch::new(&filters, params.blocks);
         let frame = Frame {
             cols: vec![Complex32::default(); nr * nc],
             rows: if need_rows { vec![Complex32::default(); nr * nc] } else { Vec::new() },
+            next: AtomicUsize::new(0),
         };
+        let n_filters = filters.len();
         let mut gist = Self {
             params: params.clone(),
             geo,
-            prefilter: Prefilter::new(params, &geo),
-            bank: Arc::new(Bank { filters, blocks: params.blocks }),
+            prefilter,
+            bank: Arc::new(Bank::new(filters, params.blocks)),
             r2c,
             col_fwd,
             need_rows,
-            mine: Vec::new(),
+            mine: Vec::with_capacity(n_filters),
+            computed: vec![false; n_filters],
             pinned: false,
-            workers: Vec::new(),
+            pool: Pool::default(),
+            parts: Vec::new(),
+            part_needs,
             scratch,
             frame: Arc::new(frame),
             phases: PhaseTimes::default(),
             sums: vec![0; rows * cols],
             logged: vec![0.0; rows * cols],
             pre: vec![0.0; rows * cols],
-            row_real: vec![0.0; nc],
             row_src: (0..nr).map(|r| spec::reflect(r as isize - geo.top as isize, rows)).collect(),
             col_src: (0..nc).map(|c| spec::reflect(c as isize - geo.left as isize, cols)).collect(),
-            row_spec: vec![Complex32::default(); nc / 2 + 1],
             distinct: vec![Complex32::default(); rows * (nc / 2 + 1)],
-            fwd_scratch,
         };
         gist.set_threads(1);
         Ok(gist)
@@ -128,23 +137,11 @@ impl Gist {
         self.set_threads(self.threads());
     }
 
-    /// Splits the filters over `n` threads: the caller plus `n - 1`
-    /// persistent workers (longest filter first onto the least loaded).
+    /// Shares the filters among `n` threads: the caller plus `n - 1`
+    /// persistent workers, each claiming the most expensive filter left.
     pub fn set_threads(&mut self, n: usize) {
-        let filters = &self.bank.filters;
-        let n = n.clamp(1, filters.len().max(1));
-        let mut order: Vec<usize> = (0..filters.len()).collect();
-        order.sort_by(|&a, &b| filters[b].cost.total_cmp(&filters[a].cost));
-        let mut load = vec![0.0f64; n];
-        let mut assignment = vec![Vec::new(); n];
-        for k in order {
-            let t = (0..n).min_by(|&a, &b| load[a].total_cmp(&load[b])).unwrap_or(0);
-            load[t] += filters[k].cost;
-            assignment[t].push(k);
-        }
-        self.workers.clear();
-        let mut rest = assignment.split_off(1);
-        self.mine = assignment.pop().unwrap_or_default();
+        let n = n.clamp(1, self.bank.filters.len().max(1));
+        self.pool.workers.clear();
         let cpus = super::workers::allowed_cpus();
         let cpu = |i: usize| self.pinned.then(|| cpus[i % cpus.len().max(1)]);
         if let Some(c) = cpu(0) {
@@ -152,19 +149,18 @@ impl Gist {
                 tracing::warn!("cannot pin the GIST caller thread to CPU {c}: {e}");
             }
         }
-        for (i, ks) in rest.drain(..).enumerate() {
-            match Worker::spawn(Arc::clone(&self.bank), ks.clone(), self.params.n_features(), cpu(i + 1)) {
-                Ok(w) => self.workers.push(w),
-                Err(e) => {
-                    tracing::warn!("cannot start a GIST worker thread ({e}); running its filters on the caller");
-                    self.mine.extend(ks);
-                }
+        for i in 1..n {
+            match Worker::spawn(Arc::clone(&self.bank), cpu(i)) {
+                Ok(w) => self.pool.workers.push(w),
+                Err(e) => tracing::warn!("cannot start a GIST worker thread ({e}); its share runs on the others"),
             }
         }
+        let (len, fft) = self.part_needs;
+        self.parts = row_scratches(self.pool.parts(), len, fft);
     }
 
     pub fn threads(&self) -> usize {
-        1 + self.workers.len()
+        self.pool.parts()
     }
 
     pub fn n_features(&self) -> usize {
@@ -216,18 +212,27 @@ impl Gist {
         let t0 = Instant::now();
         self.log_grey(rgb);
         let t1 = Instant::now();
-        self.prefilter.run(&self.logged, &mut self.pre);
+        self.prefilter.run(&self.logged, &mut self.pre, &mut self.pool, &self.parts);
         let t2 = Instant::now();
         self.forward();
         let t3 = Instant::now();
-        for w in &mut self.workers {
+        for w in &mut self.pool.workers {
             w.start(&self.frame);
         }
-        run_filters(&self.bank, &self.mine, &self.frame, &mut self.scratch, out);
+        self.mine.clear();
+        claim_filters(&self.bank, &self.frame, &mut self.scratch, out, &mut self.mine);
+        self.computed.iter_mut().for_each(|c| *c = false);
+        for &k in &self.mine {
+            self.computed[k] = true;
+        }
         let per = self.params.blocks * self.params.blocks;
-        for w in &mut self.workers {
-            if !w.finish(out, per) {
-                run_filters(&self.bank, &w.filters, &self.frame, &mut self.scratch, out);
+        for w in &mut self.pool.workers {
+            w.finish(out, per, &mut self.computed);
+        }
+        // Filters claimed by a worker that died.
+        for k in 0..self.computed.len() {
+            if !self.computed[k] {
+                compute_filter(&self.bank, k, &self.frame, &mut self.scratch, out);
             }
         }
         let t4 = Instant::now();
@@ -238,11 +243,33 @@ impl Gist {
     /// `ln(I + 1)` of the scaled grey image. `I` only takes the 766 values
     /// of `R + G + B`, so the logarithm is a table look-up.
     fn log_grey(&mut self, rgb: &[u8]) {
+        let len = self.sums.len();
+        let scratch = &self.parts;
+        // A lost worker's share is simply redone: these steps only read `rgb` and `sums`.
+        loop {
+            let sums = Shared::new(&mut self.sums);
+            let ok = self.pool.run(&|part, parts| {
+                let range = part_range(len, part, parts);
+                // SAFETY: pixels `range` belong to this part.
+                let dst = unsafe { sums.slice(range.clone()) };
+                let (mut lo, mut hi) = (u16::MAX, 0u16);
+                for (s, px) in dst.iter_mut().zip(rgb[range.start * 3..range.end * 3].chunks_exact(3)) {
+                    *s = px[0] as u16 + px[1] as u16 + px[2] as u16;
+                    lo = lo.min(*s);
+                    hi = hi.max(*s);
+                }
+                let mut s = lock(&scratch[part]);
+                (s.lo, s.hi) = (lo, hi);
+            });
+            if ok {
+                break;
+            }
+        }
         let (mut lo, mut hi) = (u16::MAX, 0u16);
-        for (s, px) in self.sums.iter_mut().zip(rgb.chunks_exact(3)) {
-            *s = px[0] as u16 + px[1] as u16 + px[2] as u16;
-            lo = lo.min(*s);
-            hi = hi.max(*s);
+        for s in scratch {
+            let s = lock(s);
+            lo = lo.min(s.lo);
+            hi = hi.max(s.hi);
         }
         let mut table = [0f32; 766];
         if hi > lo {
@@ -251,64 +278,114 @@ impl Gist {
                 *t = ((s - lo as usize) as f64 * k + 1.0).ln() as f32;
             }
         }
-        for (v, &s) in self.logged.iter_mut().zip(&self.sums) {
-            *v = table[s as usize];
+        let (sums, table) = (&self.sums, &table);
+        loop {
+            let logged = Shared::new(&mut self.logged);
+            let ok = self.pool.run(&|part, parts| {
+                let range = part_range(len, part, parts);
+                // SAFETY: pixels `range` belong to this part.
+                let dst = unsafe { logged.slice(range.clone()) };
+                for (v, &s) in dst.iter_mut().zip(&sums[range]) {
+                    *v = table[s as usize];
+                }
+            });
+            if ok {
+                break;
+            }
         }
     }
 
     /// `F = fft2(padded prefiltered image)`, full spectrum, column-major
-    /// (and row-major when a plan needs it).
+    /// (and row-major when a plan needs it), split over the pool.
     fn forward(&mut self) {
         if Arc::get_mut(&mut self.frame).is_none() {
             // A worker still holds the last frame (it died mid-frame): start afresh.
             let len = self.frame.cols.len();
             let rows_len = self.frame.rows.len();
-            self.frame = Arc::new(Frame { cols: vec![Complex32::default(); len], rows: vec![Complex32::default(); rows_len] });
+            self.frame = Arc::new(Frame {
+                cols: vec![Complex32::default(); len],
+                rows: vec![Complex32::default(); rows_len],
+                next: AtomicUsize::new(0),
+            });
         }
-        let Some(frame) = Arc::get_mut(&mut self.frame) else { return };
-        let geo = &self.geo;
+        // Every step reads only `pre` or what an earlier step wrote, so a
+        // worker lost mid-step costs a redo of the whole transform.
+        while !self.try_forward() {}
+    }
+
+    fn try_forward(&mut self) -> bool {
+        let Self { geo, frame, pre, distinct, row_src, col_src, r2c, col_fwd, parts: scratch, pool, need_rows, .. } =
+            self;
+        let Some(frame) = Arc::get_mut(frame) else {
+            return true;
+        };
+        *frame.next.get_mut() = 0;
         let (nr, nc, rows, cols) = (geo.nr, geo.nc, geo.rows, geo.cols);
         let half = nc / 2 + 1;
+        let (r2c, col_fwd, pre) = (&**r2c, &**col_fwd, &*pre);
+        let mut ok = true;
         // Padded rows repeat image rows: one real FFT per image row.
-        for r in 0..rows {
-            let src = &self.pre[r * cols..(r + 1) * cols];
-            for (v, &c) in self.row_real.iter_mut().zip(&self.col_src) {
-                *v = src[c];
-            }
-            self.r2c.process_with_scratch(&mut self.row_real, &mut self.row_spec, &mut self.fwd_scratch).ok();
-            self.distinct[r * half..(r + 1) * half].copy_from_slice(&self.row_spec);
-        }
-        let spectrum = &mut frame.cols;
-        for r0 in (0..nr).step_by(TILE) {
-            let r1 = (r0 + TILE).min(nr);
-            for c in 0..half {
-                for (r, &sr) in self.row_src[r0..r1].iter().enumerate() {
-                    spectrum[c * nr + r0 + r] = self.distinct[sr * half + c];
+        {
+            let distinct = Shared::new(distinct);
+            ok &= pool.run(&|part, parts| {
+                let s = &mut *lock(&scratch[part]);
+                for r in part_range(rows, part, parts) {
+                    let src = &pre[r * cols..(r + 1) * cols];
+                    let real = &mut s.real[..nc];
+                    for (v, &c) in real.iter_mut().zip(col_src.iter()) {
+                        *v = src[c];
+                    }
+                    // SAFETY: row `r` belongs to this part.
+                    let dst = unsafe { distinct.slice(r * half..(r + 1) * half) };
+                    r2c.process_with_scratch(real, dst, &mut s.fft).ok();
                 }
-            }
+            });
         }
-        self.col_fwd.process_with_scratch(&mut spectrum[..half * nr], &mut self.fwd_scratch);
-        // Negative column frequencies by Hermitian symmetry.
-        let (pos, neg) = spectrum.split_at_mut(half * nr);
-        for c in half..nc {
-            let mirror = &pos[(nc - c) * nr..(nc - c + 1) * nr];
-            let dst = &mut neg[(c - half) * nr..(c - half + 1) * nr];
-            dst[0] = mirror[0].conj();
-            for r in 1..nr {
-                dst[r] = mirror[nr - r].conj();
-            }
-        }
-        if self.need_rows {
-            let (src, dst) = (&frame.cols, &mut frame.rows);
-            for c0 in (0..nc).step_by(TILE) {
-                for r0 in (0..nr).step_by(TILE) {
-                    for c in c0..(c0 + TILE).min(nc) {
-                        for r in r0..(r0 + TILE).min(nr) {
-                            dst[r * nc + c] = src[c * nr + r];
+        // Column FFTs on the half spectrum, TILE columns at a time; the
+        // negative column frequencies by Hermitian symmetry.
+        {
+            let spectrum = Shared::new(&mut frame.cols);
+            let distinct = &*distinct;
+            ok &= pool.run(&|part, parts| {
+                let s = &mut *lock(&scratch[part]);
+                for tile in part_range(half.div_ceil(TILE), part, parts) {
+                    let (c0, c1) = (tile * TILE, (tile * TILE + TILE).min(half));
+                    for (r, &sr) in row_src.iter().enumerate() {
+                        for c in c0..c1 {
+                            // SAFETY: columns `c0..c1` (and their mirrors) belong to this part.
+                            unsafe { spectrum.set(c * nr + r, distinct[sr * half + c]) };
+                        }
+                    }
+                    for c in c0..c1 {
+                        let col = unsafe { spectrum.slice(c * nr..(c + 1) * nr) };
+                        col_fwd.process_with_scratch(col, &mut s.fft);
+                        if c >= 1 && nc - c >= half {
+                            let dst = unsafe { spectrum.slice((nc - c) * nr..(nc - c + 1) * nr) };
+                            dst[0] = col[0].conj();
+                            for r in 1..nr {
+                                dst[r] = col[nr - r].conj();
+                            }
                         }
                     }
                 }
-            }
+            });
         }
+        if *need_rows {
+            let (src, dst) = (&frame.cols, Shared::new(&mut frame.rows));
+            ok &= pool.run(&|part, parts| {
+                for tile in part_range(nr.div_ceil(TILE), part, parts) {
+                    let (r0, r1) = (tile * TILE, (tile * TILE + TILE).min(nr));
+                    for c0 in (0..nc).step_by(TILE) {
+                        for c in c0..(c0 + TILE).min(nc) {
+                            for r in r0..r1 {
+                                // SAFETY: rows `r0..r1` belong to this part.
+                                unsafe { dst.set(r * nc + c, src[c * nr + r]) };
+                            }
+                        }
+                    }
+                }
+            });
+        }
+        ok
     }
 }

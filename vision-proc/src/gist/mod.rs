@@ -11,6 +11,7 @@ mod prefilter;
 pub mod reference;
 mod simd;
 pub(crate) mod spec;
+mod split;
 pub mod straightforward;
 mod workers;
 

@@ -1,14 +1,17 @@
 //! Fast prefilter (section 2) in f32. The Gaussian low-pass keeps only
 //! about `s1 * 4.3` frequencies per axis, so the column FFTs run only on
 //! those columns of the row spectra, and the final row inverses only on the
-//! rows that are used.
+//! rows that are used. Every step is split over the GIST threads by rows
+//! or columns (`split.rs`).
 
 use super::spec::{self, Geometry};
+use super::split::{lock, part_range, RowScratch, Shared};
+use super::workers::Pool;
 use super::GistParams;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// Gains below this (relative to 1 at DC) are dropped; their effect on the
 /// low-pass images is far below f32 rounding of the result.
@@ -34,12 +37,8 @@ pub struct Prefilter {
     o: Vec<f32>,
     /// Spectrum columns `0..=kmax`, column-major (`[c * n + r]`).
     cols_t: Vec<Complex32>,
-    row_real: Vec<f32>,
-    row_spec: Vec<Complex32>,
     /// Row spectra of the distinct image rows (`rows x (kmax+1)`).
     distinct: Vec<Complex32>,
-    scratch_real: Vec<Complex32>,
-    scratch_cplx: Vec<Complex32>,
 }
 
 impl Prefilter {
@@ -67,9 +66,6 @@ impl Prefilter {
         let c2r = real.plan_fft_inverse(n);
         let col_fwd = cplx.plan_fft_forward(n);
         let col_inv = cplx.plan_fft_inverse(n);
-        let scratch_real = vec![Complex32::default(); r2c.get_scratch_len().max(c2r.get_scratch_len())];
-        let scratch_cplx =
-            vec![Complex32::default(); col_fwd.get_inplace_scratch_len().max(col_inv.get_inplace_scratch_len())];
         Self {
             n,
             rows: geo.rows,
@@ -85,93 +81,149 @@ impl Prefilter {
             img: vec![0.0; n * n],
             o: vec![0.0; n * n],
             cols_t: vec![Complex32::default(); (kmax + 1) * n],
-            row_real: vec![0.0; n],
-            row_spec: vec![Complex32::default(); n / 2 + 1],
             distinct: vec![Complex32::default(); geo.rows * (kmax + 1)],
-            scratch_real,
-            scratch_cplx,
         }
+    }
+
+    /// Row length and FFT scratch length that each part's [`RowScratch`] needs.
+    pub fn scratch_needs(&self) -> (usize, usize) {
+        let fft = [
+            self.r2c.get_scratch_len(),
+            self.c2r.get_scratch_len(),
+            self.col_fwd.get_inplace_scratch_len(),
+            self.col_inv.get_inplace_scratch_len(),
+        ];
+        (self.n, fft.into_iter().max().unwrap_or(0))
     }
 
     /// `logged` (`ln(I + 1)` of the scaled grey image, `rows x cols`) ->
-    /// prefiltered image in `out`.
-    pub fn run(&mut self, logged: &[f32], out: &mut [f32]) {
-        let (n, k1) = (self.n, self.kmax + 1);
-        // Padded image. Padded rows repeat image rows, so the row FFTs
-        // are computed once per image row and scattered.
-        for (sr, dst) in self.distinct.chunks_exact_mut(k1).enumerate() {
-            let src = &logged[sr * self.cols..(sr + 1) * self.cols];
-            for (v, &c) in self.row_real.iter_mut().zip(&self.col_src) {
-                *v = src[c];
-            }
-            self.r2c.process_with_scratch(&mut self.row_real, &mut self.row_spec, &mut self.scratch_real).ok();
-            dst.copy_from_slice(&self.row_spec[..k1]);
-        }
-        for (r, &sr) in self.row_src.iter().enumerate() {
-            let src = &logged[sr * self.cols..(sr + 1) * self.cols];
-            let row = &mut self.img[r * n..(r + 1) * n];
-            for (v, &c) in row.iter_mut().zip(&self.col_src) {
-                *v = src[c];
-            }
-            let spec_row = &self.distinct[sr * k1..(sr + 1) * k1];
-            for (c, v) in spec_row.iter().enumerate() {
-                self.cols_t[c * n + r] = *v;
-            }
-        }
-        self.filter_columns();
-        // O = I - lowpass(I) on the whole grid; O^2 row spectra.
-        for r in 0..n {
-            self.inverse_row(r);
-            let (img, o) = (&self.img[r * n..(r + 1) * n], &mut self.o[r * n..(r + 1) * n]);
-            for ((ov, &iv), &lv) in o.iter_mut().zip(img).zip(&self.row_real) {
-                *ov = iv - lv;
-            }
-        }
-        for r in 0..n {
-            for (v, &ov) in self.row_real.iter_mut().zip(&self.o[r * n..(r + 1) * n]) {
-                *v = ov * ov;
-            }
-            self.r2c.process_with_scratch(&mut self.row_real, &mut self.row_spec, &mut self.scratch_real).ok();
-            for c in 0..k1 {
-                self.cols_t[c * n + r] = self.row_spec[c];
-            }
-        }
-        self.filter_columns();
-        let w = spec::PREFILTER_PAD;
-        for r in 0..self.rows {
-            self.inverse_row(r + w);
-            let o = &self.o[(r + w) * n + w..(r + w) * n + w + self.cols];
-            let l = &self.row_real[w..w + self.cols];
-            for ((dst, &ov), &lv) in out[r * self.cols..(r + 1) * self.cols].iter_mut().zip(o).zip(l) {
-                *dst = ov / (0.2 + lv.abs().sqrt());
-            }
-        }
+    /// prefiltered image in `out`, split over the pool (one scratch per part).
+    pub fn run(&mut self, logged: &[f32], out: &mut [f32], pool: &mut Pool, scratch: &[Mutex<RowScratch>]) {
+        // A worker that dies mid-step may leave its share half done: every
+        // step reads only `logged` or what an earlier step wrote, so the
+        // whole prefilter is redone (without it).
+        while !self.try_run(logged, out, pool, scratch) {}
     }
 
-    /// Column FFT, Gaussian, inverse column FFT on the kept columns.
-    fn filter_columns(&mut self) {
-        let n = self.n;
-        self.col_fwd.process_with_scratch(&mut self.cols_t, &mut self.scratch_cplx);
-        for (v, &g) in self.cols_t.iter_mut().zip(&self.gains) {
-            *v *= g;
+    fn try_run(&mut self, logged: &[f32], out: &mut [f32], pool: &mut Pool, scratch: &[Mutex<RowScratch>]) -> bool {
+        let (n, k1, rows, cols) = (self.n, self.kmax + 1, self.rows, self.cols);
+        let Self { gains, row_src, col_src, r2c, c2r, col_fwd, col_inv, img, o, cols_t, distinct, .. } = self;
+        let (r2c, c2r) = (&**r2c, &**c2r);
+        let mut ok = true;
+        // Padded rows repeat image rows: one row FFT per image row.
+        {
+            let distinct = Shared::new(distinct);
+            ok &= pool.run(&|part, parts| {
+                let s = &mut *lock(&scratch[part]);
+                for sr in part_range(rows, part, parts) {
+                    let src = &logged[sr * cols..(sr + 1) * cols];
+                    let real = &mut s.real[..n];
+                    for (v, &c) in real.iter_mut().zip(col_src.iter()) {
+                        *v = src[c];
+                    }
+                    let spec = &mut s.spec[..n / 2 + 1];
+                    r2c.process_with_scratch(real, spec, &mut s.fft).ok();
+                    // SAFETY: row `sr` belongs to this part alone.
+                    unsafe { distinct.slice(sr * k1..(sr + 1) * k1) }.copy_from_slice(&spec[..k1]);
+                }
+            });
         }
-        self.col_inv.process_with_scratch(&mut self.cols_t, &mut self.scratch_cplx);
-        debug_assert_eq!(self.cols_t.len() % n, 0);
+        // The padded image, and its row spectra scattered into columns.
+        {
+            let (img, cols_s, distinct) = (Shared::new(img), Shared::new(cols_t), &*distinct);
+            ok &= pool.run(&|part, parts| {
+                for r in part_range(n, part, parts) {
+                    let sr = row_src[r];
+                    let src = &logged[sr * cols..(sr + 1) * cols];
+                    // SAFETY: padded row `r` (and element `r` of every column) belongs to this part.
+                    let row = unsafe { img.slice(r * n..(r + 1) * n) };
+                    for (v, &c) in row.iter_mut().zip(col_src.iter()) {
+                        *v = src[c];
+                    }
+                    for (c, v) in distinct[sr * k1..(sr + 1) * k1].iter().enumerate() {
+                        unsafe { cols_s.set(c * n + r, *v) };
+                    }
+                }
+            });
+        }
+        let filter_columns = |cols_s: &Shared<Complex32>, part: usize, parts: usize| {
+            let s = &mut *lock(&scratch[part]);
+            for c in part_range(k1, part, parts) {
+                // SAFETY: column `c` belongs to this part.
+                let col = unsafe { cols_s.slice(c * n..(c + 1) * n) };
+                col_fwd.process_with_scratch(col, &mut s.fft);
+                for (v, &g) in col.iter_mut().zip(&gains[c * n..(c + 1) * n]) {
+                    *v *= g;
+                }
+                col_inv.process_with_scratch(col, &mut s.fft);
+            }
+        };
+        {
+            let cols_s = Shared::new(cols_t);
+            ok &= pool.run(&|part, parts| filter_columns(&cols_s, part, parts));
+            // O = I - lowpass(I) on the whole grid; then the row spectra of O^2.
+            let (img, o_s) = (&*img, Shared::new(o));
+            ok &= pool.run(&|part, parts| {
+                let s = &mut *lock(&scratch[part]);
+                for r in part_range(n, part, parts) {
+                    // SAFETY: row `r` of `o` and element `r` of every column belong to this part.
+                    inverse_row(&cols_s, r, n, k1, c2r, s);
+                    let o = unsafe { o_s.slice(r * n..(r + 1) * n) };
+                    for ((ov, &iv), &lv) in o.iter_mut().zip(&img[r * n..(r + 1) * n]).zip(&s.real[..n]) {
+                        *ov = iv - lv;
+                    }
+                    for (v, &ov) in s.real[..n].iter_mut().zip(o.iter()) {
+                        *v = ov * ov;
+                    }
+                    r2c.process_with_scratch(&mut s.real[..n], &mut s.spec[..n / 2 + 1], &mut s.fft).ok();
+                    for c in 0..k1 {
+                        unsafe { cols_s.set(c * n + r, s.spec[c]) };
+                    }
+                }
+            });
+            ok &= pool.run(&|part, parts| filter_columns(&cols_s, part, parts));
+            let (o, out) = (&*o, Shared::new(out));
+            let w = spec::PREFILTER_PAD;
+            ok &= pool.run(&|part, parts| {
+                let s = &mut *lock(&scratch[part]);
+                for r in part_range(rows, part, parts) {
+                    // SAFETY: output row `r` belongs to this part; the columns are only read.
+                    inverse_row(&cols_s, r + w, n, k1, c2r, s);
+                    let o = &o[(r + w) * n + w..(r + w) * n + w + cols];
+                    let l = &s.real[w..w + cols];
+                    let dst = unsafe { out.slice(r * cols..(r + 1) * cols) };
+                    for ((d, &ov), &lv) in dst.iter_mut().zip(o).zip(l) {
+                        *d = ov / (0.2 + lv.abs().sqrt());
+                    }
+                }
+            });
+        }
+        ok
     }
+}
 
-    /// Inverse real FFT of padded row `r` of the filtered spectrum into `row_real`.
-    fn inverse_row(&mut self, r: usize) {
-        let n = self.n;
-        self.row_spec.iter_mut().for_each(|v| *v = Complex32::default());
-        for c in 0..=self.kmax {
-            self.row_spec[c] = self.cols_t[c * n + r];
-        }
-        // The spectrum is Hermitian in theory; drop rounding residue so the
-        // real inverse accepts it.
-        self.row_spec[0].im = 0.0;
-        if let Some(last) = self.row_spec.last_mut() {
-            last.im = 0.0;
-        }
-        self.c2r.process_with_scratch(&mut self.row_spec, &mut self.row_real, &mut self.scratch_real).ok();
+/// Inverse real FFT of padded row `r` of the filtered spectrum (columns
+/// `0..k1` of `cols`) into `s.real[..n]`. No other part may write element
+/// `r` of those columns meanwhile.
+fn inverse_row(
+    cols: &Shared<Complex32>,
+    r: usize,
+    n: usize,
+    k1: usize,
+    c2r: &dyn ComplexToReal<f32>,
+    s: &mut RowScratch,
+) {
+    let spec = &mut s.spec[..n / 2 + 1];
+    spec.iter_mut().for_each(|v| *v = Complex32::default());
+    for (c, v) in spec.iter_mut().enumerate().take(k1) {
+        // SAFETY: upheld by the caller.
+        *v = unsafe { cols.get(c * n + r) };
     }
+    // The spectrum is Hermitian in theory; drop rounding residue so the
+    // real inverse accepts it.
+    spec[0].im = 0.0;
+    if let Some(last) = spec.last_mut() {
+        last.im = 0.0;
+    }
+    c2r.process_with_scratch(spec, &mut s.real[..n], &mut s.fft).ok();
 }

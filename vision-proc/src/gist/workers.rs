@@ -2,11 +2,17 @@
 //! `set_threads`, fed each frame through bounded channels (a frame spawns
 //! nothing and allocates nothing); the spectrum is shared read-only through
 //! an `Arc` that every worker drops before it reports back, so the caller
-//! can refill it in place for the next frame.
+//! can refill it in place for the next frame. The caller and the workers
+//! claim filters from one queue per frame (most expensive first), so no
+//! thread idles while another still has a static share to finish; each
+//! filter is computed whole by one thread, so the output does not depend on
+//! who claimed what.
 
 use super::filters::{run_filter, FilterPlan, Scratch};
+use super::split::{ErasedStage, Stage};
 use crossbeam::channel::{bounded, Receiver, Sender};
 use rustfft::num_complex::Complex32;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
@@ -14,6 +20,16 @@ use std::thread::JoinHandle;
 pub(super) struct Bank {
     pub filters: Vec<FilterPlan>,
     pub blocks: usize,
+    /// Filter indices, most expensive first: the order they are claimed in.
+    pub order: Vec<usize>,
+}
+
+impl Bank {
+    pub fn new(filters: Vec<FilterPlan>, blocks: usize) -> Self {
+        let mut order: Vec<usize> = (0..filters.len()).collect();
+        order.sort_by(|&a, &b| filters[b].cost.total_cmp(&filters[a].cost));
+        Self { filters, blocks, order }
+    }
 }
 
 /// One frame's spectrum in both layouts: column-major (`[kc * nr + kr]`)
@@ -21,6 +37,8 @@ pub(super) struct Bank {
 pub(super) struct Frame {
     pub cols: Vec<Complex32>,
     pub rows: Vec<Complex32>,
+    /// The next position of `Bank::order` to claim.
+    pub next: AtomicUsize,
 }
 
 impl Frame {
@@ -33,11 +51,20 @@ impl Frame {
     }
 }
 
-/// Runs `filters` of the bank for one frame into `out` (all features).
-pub(super) fn run_filters(bank: &Bank, filters: &[usize], frame: &Frame, scratch: &mut Scratch, out: &mut [f32]) {
-    for &k in filters {
-        let f = &bank.filters[k];
-        run_filter(f, k, frame.layout(f.transposed), bank.blocks, scratch, out);
+/// Computes filter `k` of the bank for one frame into `out` (all features).
+pub(super) fn compute_filter(bank: &Bank, k: usize, frame: &Frame, scratch: &mut Scratch, out: &mut [f32]) {
+    let f = &bank.filters[k];
+    run_filter(f, k, frame.layout(f.transposed), bank.blocks, scratch, out);
+}
+
+/// Claims and computes filters until the frame's queue is empty; the
+/// computed ones are appended to `done` (capacity: all filters).
+pub(super) fn claim_filters(bank: &Bank, frame: &Frame, scratch: &mut Scratch, out: &mut [f32], done: &mut Vec<usize>) {
+    loop {
+        let i = frame.next.fetch_add(1, Ordering::Relaxed);
+        let Some(&k) = bank.order.get(i) else { return };
+        compute_filter(bank, k, frame, scratch, out);
+        done.push(k);
     }
 }
 
@@ -74,28 +101,38 @@ pub(super) fn pin_current_thread(cpu: usize) -> std::io::Result<()> {
     Ok(())
 }
 
-struct Job {
-    frame: Arc<Frame>,
-    features: Vec<f32>,
+/// What a worker is asked to do.
+enum Job {
+    /// Claim filters of the frame; the buffers carry the results back.
+    Filters { frame: Arc<Frame>, features: Vec<f32>, done: Vec<usize> },
+    /// Run one part of a split stage.
+    Stage { stage: ErasedStage, part: usize, parts: usize },
+}
+
+/// The buffers of a finished filter job: features and the filters computed.
+type Results = (Vec<f32>, Vec<usize>);
+
+enum Reply {
+    Filters(Results),
+    Stage,
 }
 
 pub(super) struct Worker {
-    /// The filters this worker computes.
-    pub filters: Vec<usize>,
     tx: Option<Sender<Job>>,
-    rx: Receiver<Vec<f32>>,
+    rx: Receiver<Reply>,
     handle: Option<JoinHandle<()>>,
-    /// The result buffer while it is not with the worker.
-    features: Option<Vec<f32>>,
+    /// The result buffers while they are not with the worker.
+    buffers: Option<Results>,
     pending: bool,
 }
 
 impl Worker {
-    /// A worker for `filters`, pinned to `cpu` when given.
-    pub fn spawn(bank: Arc<Bank>, filters: Vec<usize>, n_features: usize, cpu: Option<usize>) -> std::io::Result<Self> {
+    /// A worker for the bank, pinned to `cpu` when given.
+    pub fn spawn(bank: Arc<Bank>, cpu: Option<usize>) -> std::io::Result<Self> {
         let (tx, job_rx) = bounded::<Job>(1);
-        let (done_tx, rx) = bounded::<Vec<f32>>(1);
-        let mine = filters.clone();
+        let (done_tx, rx) = bounded::<Reply>(1);
+        let buffers =
+            (vec![0.0; bank.filters.len() * bank.blocks * bank.blocks], Vec::with_capacity(bank.filters.len()));
         let handle = std::thread::Builder::new().name("gist-worker".into()).spawn(move || {
             if let Some(cpu) = cpu {
                 if let Err(e) = pin_current_thread(cpu) {
@@ -103,51 +140,79 @@ impl Worker {
                 }
             }
             let mut scratch = Scratch::new(&bank.filters, bank.blocks);
-            while let Ok(Job { frame, mut features }) = job_rx.recv() {
-                run_filters(&bank, &mine, &frame, &mut scratch, &mut features);
-                drop(frame);
-                if done_tx.send(features).is_err() {
+            while let Ok(job) = job_rx.recv() {
+                let reply = match job {
+                    Job::Filters { frame, mut features, mut done } => {
+                        done.clear();
+                        claim_filters(&bank, &frame, &mut scratch, &mut features, &mut done);
+                        drop(frame);
+                        Reply::Filters((features, done))
+                    }
+                    Job::Stage { stage, part, parts } => {
+                        // SAFETY: `Pool::run` keeps the stage alive until this reply.
+                        unsafe { stage.run(part, parts) };
+                        Reply::Stage
+                    }
+                };
+                if done_tx.send(reply).is_err() {
                     break;
                 }
             }
         })?;
-        Ok(Self { filters, tx: Some(tx), rx, handle: Some(handle), features: Some(vec![0.0; n_features]), pending: false })
+        Ok(Self { tx: Some(tx), rx, handle: Some(handle), buffers: Some(buffers), pending: false })
+    }
+
+    /// Sends a job; false (and `pending` unset) if the worker is gone.
+    fn send(&mut self, job: Job) -> Result<(), Job> {
+        let Some(tx) = &self.tx else { return Err(job) };
+        tx.send(job).map_err(|e| e.0)?;
+        self.pending = true;
+        Ok(())
+    }
+
+    /// The worker's reply to the pending job; `None` if there is none or
+    /// the worker died (it is then dropped from the pool's work).
+    fn reply(&mut self) -> Option<Reply> {
+        if !std::mem::take(&mut self.pending) {
+            return None;
+        }
+        let reply = self.rx.recv().ok();
+        if reply.is_none() {
+            tracing::warn!("GIST worker thread stopped; the caller takes over its work");
+            self.tx = None;
+        }
+        reply
     }
 
     /// Hands the frame to the worker; false if it is gone.
     pub fn start(&mut self, frame: &Arc<Frame>) -> bool {
-        let (Some(tx), Some(features)) = (&self.tx, self.features.take()) else {
+        let Some((features, done)) = self.buffers.take() else {
             return false;
         };
-        match tx.send(Job { frame: Arc::clone(frame), features }) {
-            Ok(()) => {
-                self.pending = true;
-                true
-            }
-            Err(back) => {
-                self.features = Some(back.0.features);
+        match self.send(Job::Filters { frame: Arc::clone(frame), features, done }) {
+            Ok(()) => true,
+            Err(Job::Filters { features, done, .. }) => {
+                self.buffers = Some((features, done));
                 false
             }
+            Err(Job::Stage { .. }) => false,
         }
     }
 
-    /// Waits for the worker's results and copies its filters' features into
-    /// `out`; false if it had none (the caller then computes them).
-    pub fn finish(&mut self, out: &mut [f32], per_filter: usize) -> bool {
-        if !std::mem::take(&mut self.pending) {
-            return false;
-        }
-        let Ok(features) = self.rx.recv() else {
-            tracing::warn!("GIST worker thread stopped; computing its filters on the caller");
-            self.tx = None;
-            return false;
+    /// Waits for the worker's results, copies the features of the filters
+    /// it computed into `out` and marks them in `computed`. A filter the
+    /// worker claimed but never reported (it died) stays unmarked, for the
+    /// caller to compute.
+    pub fn finish(&mut self, out: &mut [f32], per_filter: usize, computed: &mut [bool]) {
+        let Some(Reply::Filters((features, done))) = self.reply() else {
+            return;
         };
-        for &k in &self.filters {
+        for &k in &done {
             let r = k * per_filter..(k + 1) * per_filter;
             out[r.clone()].copy_from_slice(&features[r]);
+            computed[k] = true;
         }
-        self.features = Some(features);
-        true
+        self.buffers = Some((features, done));
     }
 }
 
@@ -157,5 +222,64 @@ impl Drop for Worker {
         if let Some(h) = self.handle.take() {
             h.join().ok();
         }
+    }
+}
+
+/// The caller's helpers: the persistent workers.
+#[derive(Default)]
+pub(super) struct Pool {
+    pub workers: Vec<Worker>,
+}
+
+impl Pool {
+    /// Parts a split stage is cut into: the caller and one per worker.
+    pub fn parts(&self) -> usize {
+        1 + self.workers.len()
+    }
+
+    /// Runs every part of `stage`: part 0 on the caller, part `i + 1` on
+    /// worker `i` (or on the caller where that worker is gone), and returns
+    /// when all are done. False if a worker died while running its part,
+    /// which may then be half done: the caller must redo the stages from
+    /// inputs they do not overwrite.
+    pub fn run(&mut self, stage: &Stage<'_>) -> bool {
+        let parts = self.parts();
+        for (i, w) in self.workers.iter_mut().enumerate() {
+            // SAFETY: this function waits below for every worker's reply
+            // (or its death) before `stage` can go out of scope.
+            let job = Job::Stage { stage: unsafe { ErasedStage::new(stage) }, part: i + 1, parts };
+            w.send(job).ok();
+        }
+        // Waits for the workers even if a part on this thread panics.
+        let mut join = Join(&mut self.workers);
+        stage(0, parts);
+        for (i, w) in join.0.iter().enumerate() {
+            if !w.pending {
+                stage(i + 1, parts);
+            }
+        }
+        join.wait()
+    }
+}
+
+/// Waits for every pending worker, on drop too.
+struct Join<'a>(&'a mut [Worker]);
+
+impl Join<'_> {
+    /// False if a pending worker died instead of replying.
+    fn wait(&mut self) -> bool {
+        let mut all = true;
+        for w in self.0.iter_mut() {
+            if w.pending && w.reply().is_none() {
+                all = false;
+            }
+        }
+        all
+    }
+}
+
+impl Drop for Join<'_> {
+    fn drop(&mut self) {
+        self.wait();
     }
 }

@@ -1,0 +1,121 @@
+//! Splitting a serial frame stage (grey image, prefilter, forward spectrum)
+//! over the caller and the GIST workers. Each part owns a contiguous share
+//! of rows or columns and writes only its own elements of the shared
+//! buffers, and every row or column is computed by the same code whichever
+//! part owns it, so the result is the same, bit for bit, for any number of
+//! parts.
+
+use rustfft::num_complex::Complex32;
+use std::marker::PhantomData;
+use std::ops::Range;
+use std::sync::{Mutex, MutexGuard};
+
+/// A split stage: `stage(part, parts)` does the `part`-th share of the work.
+pub(super) type Stage<'a> = dyn Fn(usize, usize) + Sync + 'a;
+
+/// The `part`-th of `parts` contiguous shares of `0..len`.
+pub(super) fn part_range(len: usize, part: usize, parts: usize) -> Range<usize> {
+    len * part / parts..len * (part + 1) / parts
+}
+
+/// A stage with its lifetime erased, so that it can travel to a worker
+/// thread through a channel. [`super::workers::Pool::run`] keeps the stage
+/// alive until every worker that received it has reported back or died.
+pub(super) struct ErasedStage(*const Stage<'static>);
+
+// SAFETY: the pointee is `Sync`, and `Pool::run` outlives every use.
+unsafe impl Send for ErasedStage {}
+
+impl ErasedStage {
+    /// # Safety
+    /// `stage` must stay alive until every receiver has finished running it.
+    pub unsafe fn new(stage: &Stage<'_>) -> Self {
+        // SAFETY: only the lifetime changes; the caller upholds it.
+        Self(unsafe { std::mem::transmute::<*const Stage<'_>, *const Stage<'static>>(stage) })
+    }
+
+    /// # Safety
+    /// The stage given to [`ErasedStage::new`] must still be alive.
+    pub unsafe fn run(&self, part: usize, parts: usize) {
+        // SAFETY: upheld by the caller.
+        unsafe { (*self.0)(part, parts) }
+    }
+}
+
+/// A mutable buffer that the parts of a stage write at disjoint places.
+pub(super) struct Shared<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _buffer: PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: access is through the unsafe methods, whose callers keep the
+// parts' elements disjoint.
+unsafe impl<T: Send> Send for Shared<'_, T> {}
+unsafe impl<T: Send> Sync for Shared<'_, T> {}
+
+impl<'a, T> Shared<'a, T> {
+    pub fn new(buffer: &'a mut [T]) -> Self {
+        Self { ptr: buffer.as_mut_ptr(), len: buffer.len(), _buffer: PhantomData }
+    }
+
+    /// # Safety
+    /// No other part touches `range` while the slice is alive.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn slice(&self, range: Range<usize>) -> &mut [T] {
+        assert!(range.start <= range.end && range.end <= self.len, "shared slice out of bounds");
+        // SAFETY: in bounds (checked); exclusive by the caller's contract.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.end - range.start) }
+    }
+
+    /// # Safety
+    /// No other part touches element `i` meanwhile.
+    pub unsafe fn set(&self, i: usize, value: T) {
+        assert!(i < self.len, "shared index out of bounds");
+        // SAFETY: in bounds (checked); exclusive by the caller's contract.
+        unsafe { self.ptr.add(i).write(value) }
+    }
+
+    /// # Safety
+    /// No other part writes element `i` meanwhile.
+    pub unsafe fn get(&self, i: usize) -> T
+    where
+        T: Copy,
+    {
+        assert!(i < self.len, "shared index out of bounds");
+        // SAFETY: in bounds (checked); not written concurrently by contract.
+        unsafe { self.ptr.add(i).read() }
+    }
+}
+
+/// One part's buffers for row and column transforms.
+pub(super) struct RowScratch {
+    pub real: Vec<f32>,
+    pub spec: Vec<Complex32>,
+    pub fft: Vec<Complex32>,
+    /// The part's minimum and maximum of the grey sums.
+    pub lo: u16,
+    pub hi: u16,
+}
+
+/// Buffers for `parts` parts: rows of at most `len` reals, FFT scratch of
+/// `fft_len`.
+pub(super) fn row_scratches(parts: usize, len: usize, fft_len: usize) -> Vec<Mutex<RowScratch>> {
+    (0..parts)
+        .map(|_| {
+            Mutex::new(RowScratch {
+                real: vec![0.0; len],
+                spec: vec![Complex32::default(); len / 2 + 1],
+                fft: vec![Complex32::default(); fft_len],
+                lo: 0,
+                hi: 0,
+            })
+        })
+        .collect()
+}
+
+/// Locks a part's scratch (each part has its own, so it is never contended;
+/// a panicked part leaves nothing that the next frame does not overwrite).
+pub(super) fn lock(scratch: &Mutex<RowScratch>) -> MutexGuard<'_, RowScratch> {
+    scratch.lock().unwrap_or_else(|e| e.into_inner())
+}

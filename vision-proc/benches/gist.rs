@@ -5,7 +5,8 @@
 //! prints accuracy and time for a grid of fast-path options; `GIST_PROFILE=N`
 //! runs only the fast path for N frames (for `perf record`). It also times
 //! the fast path's floor: the filter stage's 1-D inverse FFTs alone, on one
-//! thread and split over two (how far the cores scale on FFT work).
+//! thread and split over two (how far the cores scale on FFT work), and
+//! the fast path with an idle gap before each frame, as in real time.
 
 use rustfft::num_complex::Complex32;
 use rustfft::FftPlanner;
@@ -18,6 +19,9 @@ use vision_proc::testimage;
 
 const ROWS: usize = 350;
 const COLS: usize = 500;
+/// Idle time before each frame in the real-time comparison (a 50 ms
+/// period less a frame's render and GIST).
+const IDLE_GAP_MS: u64 = 30;
 
 /// Median seconds per call over `iters` calls after `warm` calls.
 fn time<F: FnMut()>(warm: usize, iters: usize, mut f: F) -> f64 {
@@ -157,6 +161,30 @@ fn main() {
             ms(p.filters)
         );
     }
+
+    // Real time gives the stage 20-odd ms of idle between frames: the same
+    // frames with an idle gap, against back to back, alternating.
+    let (mut warm, mut idle) = (Vec::new(), Vec::new());
+    for round in 0..6 {
+        for k in 0..25 {
+            let gap = round % 2 == 1;
+            if gap {
+                std::thread::sleep(std::time::Duration::from_millis(IDLE_GAP_MS));
+            }
+            let s = Instant::now();
+            fast[1].compute_rgb(black_box(&frame), &mut out).ok();
+            if k > 0 {
+                if gap { &mut idle } else { &mut warm }.push(s.elapsed().as_secs_f64());
+            }
+        }
+    }
+    let (t_warm, t_idle) = (median(&mut warm), median(&mut idle));
+    println!(
+        "fast, 2 threads, {IDLE_GAP_MS} ms idle before each frame:        {:8.3} ms   x{:.2} vs back to back ({:.3} ms)",
+        t_idle * 1e3,
+        t_idle / t_warm,
+        t_warm * 1e3
+    );
 
     let work = fast[0].inverse_transforms();
     let desc: Vec<String> = work.iter().map(|(len, n)| format!("{n} x {len}")).collect();

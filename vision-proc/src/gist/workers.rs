@@ -283,3 +283,44 @@ impl Drop for Join<'_> {
         self.wait();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{Bank, Pool, Worker};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::{Arc, Mutex};
+    use std::thread::{self, ThreadId};
+
+    fn pool(threads: usize) -> Pool {
+        let bank = Arc::new(Bank::new(Vec::new(), 8));
+        Pool { workers: (1..threads).map(|_| Worker::spawn(Arc::clone(&bank), None).expect("spawn")).collect() }
+    }
+
+    #[test]
+    fn a_split_stage_runs_every_part_once() {
+        let mut pool = pool(3);
+        let hits: Vec<AtomicUsize> = (0..3).map(|_| AtomicUsize::new(0)).collect();
+        assert!(pool.run(&|part, parts| {
+            assert_eq!(parts, 3);
+            hits[part].fetch_add(1, Ordering::SeqCst);
+        }));
+        assert!(hits.iter().all(|h| h.load(Ordering::SeqCst) == 1));
+    }
+
+    #[test]
+    fn a_worker_that_dies_in_a_stage_leaves_its_part_to_the_caller() {
+        let mut pool = pool(2);
+        let caller = thread::current().id();
+        // The worker panics in its part: the stage reports it, not the caller.
+        assert!(!pool.run(&|part, _| {
+            if part == 1 && thread::current().id() != caller {
+                panic!("injected worker fault");
+            }
+        }));
+        let ran: Mutex<Vec<(usize, ThreadId)>> = Mutex::new(Vec::new());
+        assert!(pool.run(&|part, _| ran.lock().expect("lock").push((part, thread::current().id()))));
+        let mut ran = ran.into_inner().expect("lock");
+        ran.sort_by_key(|r| r.0);
+        assert_eq!(ran, vec![(0, caller), (1, caller)]);
+    }
+}

@@ -62,7 +62,30 @@ pub struct Drive {
     readers: Vec<JoinHandle<()>>,
     stdout: Arc<Lines>,
     json: PathBuf,
-    _dir: tempfile::TempDir,
+    _dir: ScratchDir,
+}
+
+/// A fresh directory under the system temp dir, removed on drop. Not
+/// `tempfile`: as a normal dependency of this crate it would turn on
+/// features (bitflags' `std`) that the supervisor's own dependency graph
+/// lacks, and `cargo run -p supervisor` after a workspace build would then
+/// rebuild wgpu and the rest with other features.
+struct ScratchDir(PathBuf);
+
+impl ScratchDir {
+    fn new() -> Self {
+        static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("qhebb-e2e-{}-{n}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        Self(dir)
+    }
+}
+
+impl Drop for ScratchDir {
+    fn drop(&mut self) {
+        std::fs::remove_dir_all(&self.0).ok();
+    }
 }
 
 /// A finished drive.
@@ -89,8 +112,8 @@ impl Finished {
 impl Drive {
     /// `supervisor drive <args> --json <tmp>`.
     pub fn start(args: &[&str]) -> Self {
-        let dir = tempfile::tempdir().expect("tempdir");
-        let json = dir.path().join("report.json");
+        let dir = ScratchDir::new();
+        let json = dir.0.join("report.json");
         let mut child = Command::new(bin_dir().join("supervisor"))
             .arg("drive")
             .args(args)

@@ -6,7 +6,7 @@ pub use super::filters::FastOptions;
 use super::filters::{gain_table, Axis, FilterPlan, Scratch};
 use super::prefilter::Prefilter;
 use super::spec::{self, Geometry};
-use super::split::{lock, part_range, row_scratches, RowScratch, Shared};
+use super::split::{lock, part_range, row_scratches, row_spectra, PaddedRows, RowScratch, Shared};
 use super::workers::{claim_filters, compute_filter, Bank, Frame, Pool, Worker};
 use super::{GistError, GistParams};
 use realfft::{RealFftPlanner, RealToComplex};
@@ -320,27 +320,12 @@ impl Gist {
             return true;
         };
         *frame.next.get_mut() = 0;
-        let (nr, nc, rows, cols) = (geo.nr, geo.nc, geo.rows, geo.cols);
+        let (nr, nc, cols) = (geo.nr, geo.nc, geo.cols);
         let half = nc / 2 + 1;
         let (r2c, col_fwd, pre) = (&**r2c, &**col_fwd, &*pre);
         let mut ok = true;
         // Padded rows repeat image rows: one real FFT per image row.
-        {
-            let distinct = Shared::new(distinct);
-            ok &= pool.run(&|part, parts| {
-                let s = &mut *lock(&scratch[part]);
-                for r in part_range(rows, part, parts) {
-                    let src = &pre[r * cols..(r + 1) * cols];
-                    let real = &mut s.real[..nc];
-                    for (v, &c) in real.iter_mut().zip(col_src.iter()) {
-                        *v = src[c];
-                    }
-                    // SAFETY: row `r` belongs to this part.
-                    let dst = unsafe { distinct.slice(r * half..(r + 1) * half) };
-                    r2c.process_with_scratch(real, dst, &mut s.fft).ok();
-                }
-            });
-        }
+        ok &= row_spectra(pool, scratch, PaddedRows { image: pre, cols, col_src }, r2c, half, distinct);
         // Column FFTs on the half spectrum, TILE columns at a time; the
         // negative column frequencies by Hermitian symmetry.
         {

@@ -5,7 +5,7 @@
 //! or columns (`split.rs`).
 
 use super::spec::{self, Geometry};
-use super::split::{lock, part_range, RowScratch, Shared};
+use super::split::{lock, part_range, row_spectra, PaddedRows, RowScratch, Shared};
 use super::workers::Pool;
 use super::GistParams;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
@@ -111,23 +111,7 @@ impl Prefilter {
         let (r2c, c2r) = (&**r2c, &**c2r);
         let mut ok = true;
         // Padded rows repeat image rows: one row FFT per image row.
-        {
-            let distinct = Shared::new(distinct);
-            ok &= pool.run(&|part, parts| {
-                let s = &mut *lock(&scratch[part]);
-                for sr in part_range(rows, part, parts) {
-                    let src = &logged[sr * cols..(sr + 1) * cols];
-                    let real = &mut s.real[..n];
-                    for (v, &c) in real.iter_mut().zip(col_src.iter()) {
-                        *v = src[c];
-                    }
-                    let spec = &mut s.spec[..n / 2 + 1];
-                    r2c.process_with_scratch(real, spec, &mut s.fft).ok();
-                    // SAFETY: row `sr` belongs to this part alone.
-                    unsafe { distinct.slice(sr * k1..(sr + 1) * k1) }.copy_from_slice(&spec[..k1]);
-                }
-            });
-        }
+        ok &= row_spectra(pool, scratch, PaddedRows { image: logged, cols, col_src }, r2c, k1, distinct);
         // The padded image, and its row spectra scattered into columns.
         {
             let (img, cols_s, distinct) = (Shared::new(img), Shared::new(cols_t), &*distinct);

@@ -5,6 +5,8 @@
 //! part owns it, so the result is the same, bit for bit, for any number of
 //! parts.
 
+use super::workers::Pool;
+use realfft::RealToComplex;
 use rustfft::num_complex::Complex32;
 use std::marker::PhantomData;
 use std::ops::Range;
@@ -118,4 +120,48 @@ pub(super) fn row_scratches(parts: usize, len: usize, fft_len: usize) -> Vec<Mut
 /// a panicked part leaves nothing that the next frame does not overwrite).
 pub(super) fn lock(scratch: &Mutex<RowScratch>) -> MutexGuard<'_, RowScratch> {
     scratch.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// An image's rows as an FFT sees them: each padded to the FFT length
+/// through `col_src` (padded index -> image column).
+pub(super) struct PaddedRows<'a> {
+    pub image: &'a [f32],
+    pub cols: usize,
+    pub col_src: &'a [usize],
+}
+
+/// Real FFTs of every padded row, split over the pool: bins `0..keep` of
+/// row `r` go to `out[r * keep..]`. The prefilter and the forward spectrum
+/// both start this way. False if a worker died mid-step (see
+/// [`Pool::run`]).
+pub(super) fn row_spectra(
+    pool: &mut Pool,
+    scratch: &[Mutex<RowScratch>],
+    rows: PaddedRows<'_>,
+    r2c: &dyn RealToComplex<f32>,
+    keep: usize,
+    out: &mut [Complex32],
+) -> bool {
+    let PaddedRows { image, cols, col_src } = rows;
+    let n = r2c.len();
+    let out = Shared::new(out);
+    pool.run(&|part, parts| {
+        let s = &mut *lock(&scratch[part]);
+        for r in part_range(image.len() / cols, part, parts) {
+            let src = &image[r * cols..(r + 1) * cols];
+            let real = &mut s.real[..n];
+            for (v, &c) in real.iter_mut().zip(col_src) {
+                *v = src[c];
+            }
+            // SAFETY: row `r` belongs to this part.
+            let dst = unsafe { out.slice(r * keep..(r + 1) * keep) };
+            if keep == n / 2 + 1 {
+                r2c.process_with_scratch(real, dst, &mut s.fft).ok();
+            } else {
+                let spec = &mut s.spec[..n / 2 + 1];
+                r2c.process_with_scratch(real, spec, &mut s.fft).ok();
+                dst.copy_from_slice(&spec[..keep]);
+            }
+        }
+    })
 }

@@ -61,8 +61,10 @@ fn fft_floor(work: &[(usize, usize)], threads: usize, frames: usize) -> f64 {
     const BATCH: usize = 64;
     let plans: Vec<_> = work.iter().map(|&(len, _)| FftPlanner::<f32>::new().plan_fft_inverse(len)).collect();
     let run = |share: usize| {
-        let mut bufs: Vec<Vec<Complex32>> =
-            work.iter().map(|&(len, n)| vec![Complex32::new(0.5, -0.25); len * BATCH.min(n.div_ceil(threads)).max(1)]).collect();
+        let mut bufs: Vec<Vec<Complex32>> = work
+            .iter()
+            .map(|&(len, n)| vec![Complex32::new(0.5, -0.25); len * BATCH.min(n.div_ceil(threads)).max(1)])
+            .collect();
         let scratch_len = plans.iter().map(|p| p.get_inplace_scratch_len()).max().unwrap_or(0);
         let mut scratch = vec![Complex32::default(); scratch_len];
         let s = Instant::now();
@@ -86,6 +88,32 @@ fn fft_floor(work: &[(usize, usize)], threads: usize, frames: usize) -> f64 {
     })
 }
 
+/// Times `gist` with an idle gap before each frame against back to back,
+/// alternating rounds, and prints both medians.
+fn idle_comparison(label: &str, gist: &mut Gist, frame: &[u8], out: &mut [f32]) {
+    let (mut warm, mut idle) = (Vec::new(), Vec::new());
+    for round in 0..6 {
+        for k in 0..25 {
+            let gap = round % 2 == 1;
+            if gap {
+                std::thread::sleep(std::time::Duration::from_millis(IDLE_GAP_MS));
+            }
+            let s = Instant::now();
+            gist.compute_rgb(black_box(frame), out).ok();
+            if k > 0 {
+                if gap { &mut idle } else { &mut warm }.push(s.elapsed().as_secs_f64());
+            }
+        }
+    }
+    let (t_warm, t_idle) = (median(&mut warm), median(&mut idle));
+    println!(
+        "fast, 2 threads{label}, {IDLE_GAP_MS} ms idle before each frame: {:8.3} ms   x{:.2} vs back to back ({:.3} ms)",
+        t_idle * 1e3,
+        t_idle / t_warm,
+        t_warm * 1e3
+    );
+}
+
 fn main() {
     let params = GistParams::default();
     let frame = testimage::road_scene(ROWS, COLS, 0.3, 7);
@@ -105,7 +133,8 @@ fn main() {
     // frames per thread count), so load from other work on a shared
     // machine hits all of them alike and the ratios stay comparable.
     let mut plain = Straightforward::new(&params, ROWS, COLS).expect("plan");
-    let mut fast: Vec<Gist> = [1, 2].iter().map(|&n| Gist::new(&params, ROWS, COLS).expect("plan").with_threads(n)).collect();
+    let mut fast: Vec<Gist> =
+        [1, 2].iter().map(|&n| Gist::new(&params, ROWS, COLS).expect("plan").with_threads(n)).collect();
     if std::env::var_os("GIST_PIN").is_some() {
         // Pins this thread too, so the 1-thread figures move with it.
         fast[1].set_pinned(true);
@@ -163,28 +192,19 @@ fn main() {
     }
 
     // Real time gives the stage 20-odd ms of idle between frames: the same
-    // frames with an idle gap, against back to back, alternating.
-    let (mut warm, mut idle) = (Vec::new(), Vec::new());
-    for round in 0..6 {
-        for k in 0..25 {
-            let gap = round % 2 == 1;
-            if gap {
-                std::thread::sleep(std::time::Duration::from_millis(IDLE_GAP_MS));
-            }
-            let s = Instant::now();
-            fast[1].compute_rgb(black_box(&frame), &mut out).ok();
-            if k > 0 {
-                if gap { &mut idle } else { &mut warm }.push(s.elapsed().as_secs_f64());
-            }
-        }
-    }
-    let (t_warm, t_idle) = (median(&mut warm), median(&mut idle));
-    println!(
-        "fast, 2 threads, {IDLE_GAP_MS} ms idle before each frame:        {:8.3} ms   x{:.2} vs back to back ({:.3} ms)",
-        t_idle * 1e3,
-        t_idle / t_warm,
-        t_warm * 1e3
-    );
+    // frames with an idle gap, against back to back, alternating; then the
+    // same with every thread pinned to its own CPU (on a scheduler that packs
+    // the threads of a lightly loaded machine onto fewer CPUs, pinning is
+    // what keeps the two threads apart after an idle gap). The pinned
+    // instance lives on its own thread, so this one's affinity is left alone.
+    idle_comparison("", &mut fast[1], &frame, &mut out);
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            let mut pinned = Gist::new(&params, ROWS, COLS).expect("plan").with_threads(2);
+            pinned.set_pinned(true);
+            idle_comparison(", pinned", &mut pinned, &frame, &mut vec![0f32; params.n_features()]);
+        });
+    });
 
     let work = fast[0].inverse_transforms();
     let desc: Vec<String> = work.iter().map(|(len, n)| format!("{n} x {len}")).collect();

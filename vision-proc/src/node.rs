@@ -2,7 +2,6 @@
 //! shared memory it computes the GIST descriptor and its channel coding
 //! directly into a loaned features message and publishes it (runtime.md).
 
-
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{stamp, CameraFrame, Features, MessageKind, Services, Stage, StageState, FRAME_HEIGHT, FRAME_WIDTH};
@@ -25,8 +24,12 @@ pub struct ServeArgs {
     /// does not depend on it: each filter is computed whole by one thread.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// Pin the node's thread and each GIST worker to its own CPU.
-    #[arg(long)]
+    /// Pin the node's thread and each GIST worker to its own CPU (default;
+    /// `--pin-threads=false` leaves them to the scheduler). After the idle
+    /// of a real-time period a scheduler that packs a lightly loaded
+    /// machine's threads onto fewer CPUs runs both GIST threads on one;
+    /// pinned, a frame after idle is as fast as back to back (vision.md).
+    #[arg(long, default_value_t = true, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set)]
     pub pin_threads: bool,
     /// Speak this schema version instead of the built one (tests of the schema check).
     #[arg(long, hide = true)]
@@ -99,4 +102,29 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
     }
     let _ = link.report(StageState::Stopping, "");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ServeArgs;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        serve: ServeArgs,
+    }
+
+    fn pinned(args: &[&str]) -> bool {
+        Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied())).map(|c| c.serve.pin_threads).unwrap()
+    }
+
+    #[test]
+    fn threads_are_pinned_unless_turned_off() {
+        assert!(pinned(&[]));
+        assert!(pinned(&["--pin-threads"]));
+        assert!(pinned(&["--pin-threads=true"]));
+        assert!(!pinned(&["--pin-threads=false"]));
+        assert!(Cli::try_parse_from(["serve", "--pin-threads=maybe"]).is_err());
+    }
 }

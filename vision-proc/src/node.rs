@@ -24,11 +24,12 @@ pub struct ServeArgs {
     /// does not depend on it: each filter is computed whole by one thread.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// Pin the node's thread and each GIST worker to its own CPU (default;
-    /// `--pin-threads=false` leaves them to the scheduler). After the idle
-    /// of a real-time period a scheduler that packs a lightly loaded
-    /// machine's threads onto fewer CPUs runs both GIST threads on one;
-    /// pinned, a frame after idle is as fast as back to back (vision.md).
+    /// Pin the node's thread and each GIST worker to its own CPU when GIST
+    /// runs on more than one (default; `--pin-threads=false` leaves them to
+    /// the scheduler). After the idle of a real-time period, a scheduler
+    /// that packs a lightly loaded machine's threads onto fewer CPUs runs
+    /// both GIST threads on one; pinned, a frame after idle is about as fast
+    /// as back to back (vision.md).
     #[arg(long, default_value_t = true, num_args = 0..=1, default_missing_value = "true", action = clap::ArgAction::Set)]
     pub pin_threads: bool,
     /// Speak this schema version instead of the built one (tests of the schema check).
@@ -50,7 +51,9 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
         n => n,
     };
     let mut gist = Gist::new(params, FRAME_HEIGHT, FRAME_WIDTH).map_err(err)?.with_threads(threads);
-    if args.pin_threads {
+    // Pinning keeps the threads apart; one thread is left to the scheduler
+    // (several one-thread nodes would otherwise all land on the first CPU).
+    if args.pin_threads && gist.threads() > 1 {
         gist.set_pinned(true);
     }
     tracing::debug!("GIST on {} threads", gist.threads());

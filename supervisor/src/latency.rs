@@ -75,6 +75,11 @@ impl LatencyBook {
     }
 }
 
+/// Every span of `header` whose two stamps are set, in microseconds.
+pub fn spans_us(header: &Header) -> BTreeMap<String, f64> {
+    SPANS.iter().filter_map(|&(name, from, to)| Some((name.to_string(), header.span_ns(from, to)? as f64 / 1e3))).collect()
+}
+
 /// A new histogram of nanoseconds: 1 ns .. 1 h, 3 significant digits, auto-resizing beyond.
 pub fn histogram() -> Histogram<u64> {
     let mut h = Histogram::new_with_bounds(1, 3_600_000_000_000, 3).expect("static bounds are valid");

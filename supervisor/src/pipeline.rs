@@ -354,7 +354,7 @@ impl Pipeline {
                         let flow = core.accept(&c, &mut carry, observer);
                         stop |= core.apply_flow(flow, &mut carry);
                     }
-                    _ => core.report.late_controls += 1,
+                    _ => core.late(&c),
                 }
             }
             let now = Instant::now();
@@ -745,6 +745,15 @@ impl Core {
         self.segment_end(c.info.events, carry, flow)
     }
 
+    /// A control after its frame's deadline: counted and discarded; its
+    /// spans go to the frame's miss event.
+    fn late(&mut self, c: &Control) {
+        self.report.late_controls += 1;
+        if let Some(e) = self.report.miss_events.iter_mut().rev().find(|e| e.frame_id == c.header.frame_id) {
+            e.late_spans_us = crate::latency::spans_us(&c.header);
+        }
+    }
+
     fn miss(&mut self, p: &Pending, carry: &mut Carry, observer: &mut dyn FnMut(&FrameRecord) -> Flow) -> Flow {
         let id = p.frame_id;
         let late_stage = Stage::ALL
@@ -759,6 +768,7 @@ impl Core {
                 stage: late_stage.name().into(),
                 deadline_ns: p.deadline_ns,
                 detected_ns: monotonic_ns(),
+                late_spans_us: BTreeMap::new(),
             });
         }
         let _ = p.sent_ns;

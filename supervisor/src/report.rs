@@ -19,6 +19,11 @@ pub struct MissEvent {
     /// CLOCK_MONOTONIC ns of the deadline and of its detection.
     pub deadline_ns: u64,
     pub detected_ns: u64,
+    /// The spans of the frame's control when it came in after all (counted
+    /// as late and discarded), in microseconds: where the missed frame's
+    /// time went. Empty if it never came.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub late_spans_us: BTreeMap<String, f64>,
 }
 
 /// What cleanup found and removed.

@@ -1,7 +1,8 @@
 //! SIGSTOP of vision-proc in real-time mode: the missed deadlines are detected
 //! at the first frame the stopped stage cannot deliver, blamed on vision, the
 //! fallback applied; after SIGCONT the run recovers (controlled frames again)
-//! and completes. With a hang timeout longer than the stop the stage is left
+//! and completes; a control that comes in after its deadline leaves its
+//! spans in that frame's miss event. With a hang timeout longer than the stop the stage is left
 //! alone; with a shorter one it is killed as hung and restarted.
 //!
 //! The period is 300 ms, not the 20 Hz default: the dev build on the shared
@@ -85,6 +86,13 @@ fn stopped_stage_misses_then_recovers() {
     let due_while_stopped = (cont_ns - stop_ns) / period_ns - 1;
     assert!(during.len() as u64 >= due_while_stopped, "{} misses while stopped, {due_while_stopped} frames due: {o}", during.len());
     assert!(during.iter().all(|e| e["stage"] == "vision"), "{during:?}");
+    // After SIGCONT vision finishes a frame whose deadline has passed: its
+    // control comes in late, and that frame's miss event keeps its spans. A
+    // control is late when it arrives after the tick that follows its step,
+    // so its cycle (step sent to control received) is longer than a period.
+    let late: Vec<f64> = events.iter().filter_map(|e| e["late_spans_us"]["cycle"].as_f64()).collect();
+    assert!(!late.is_empty(), "no miss event has a late control's spans: {events:?}");
+    assert!(late.iter().all(|&us| us > (PERIOD_MS * 1000) as f64), "a late cycle shorter than the period: {late:?}");
     for stage in ["sim", "vision", "learner"] {
         assert_eq!(by_stage(r, "hang_kills", stage), 0, "{stage} killed although the stop was shorter than --hang-ms");
         assert_eq!(by_stage(r, "restarts", stage), 0, "{stage} restarted: {}", run.stderr);

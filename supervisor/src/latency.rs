@@ -63,10 +63,8 @@ impl LatencyBook {
 
     /// Records every span of `header` whose two stamps are set.
     pub fn record(&mut self, header: &Header) {
-        for (h, (_, from, to)) in self.hists.iter_mut().zip(SPANS) {
-            if let Some(ns) = header.span_ns(from, to) {
-                let _ = h.record(ns.max(1));
-            }
+        for (i, _, ns) in set_spans_ns(header) {
+            let _ = self.hists[i].record(ns.max(1));
         }
     }
 
@@ -75,9 +73,14 @@ impl LatencyBook {
     }
 }
 
+/// The spans of `header` whose two stamps are set: (index in [`SPANS`], name, ns).
+fn set_spans_ns(header: &Header) -> impl Iterator<Item = (usize, &'static str, u64)> + '_ {
+    SPANS.iter().enumerate().filter_map(|(i, &(name, from, to))| Some((i, name, header.span_ns(from, to)?)))
+}
+
 /// Every span of `header` whose two stamps are set, in microseconds.
 pub fn spans_us(header: &Header) -> BTreeMap<String, f64> {
-    SPANS.iter().filter_map(|&(name, from, to)| Some((name.to_string(), header.span_ns(from, to)? as f64 / 1e3))).collect()
+    set_spans_ns(header).map(|(_, name, ns)| (name.to_string(), ns as f64 / 1e3)).collect()
 }
 
 /// A new histogram of nanoseconds: 1 ns .. 1 h, 3 significant digits, auto-resizing beyond.

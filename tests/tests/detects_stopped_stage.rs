@@ -2,8 +2,9 @@
 //! at the first frame the stopped stage cannot deliver, blamed on vision, the
 //! fallback applied; after SIGCONT the run recovers (controlled frames again)
 //! and completes; a control that comes in after its deadline leaves its
-//! spans in that frame's miss event. With a hang timeout longer than the stop the stage is left
-//! alone; with a shorter one it is killed as hung and restarted.
+//! spans in that frame's miss event. With a hang timeout longer than the
+//! stop the stage is left alone; with a shorter one it is killed as hung and
+//! restarted.
 //!
 //! The period is 300 ms, not the 20 Hz default: the dev build on the shared
 //! 2-core machine needs ~110 ms a cycle, so at 50 ms every frame would miss

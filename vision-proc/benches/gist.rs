@@ -61,10 +61,8 @@ fn fft_floor(work: &[(usize, usize)], threads: usize, frames: usize) -> f64 {
     const BATCH: usize = 64;
     let plans: Vec<_> = work.iter().map(|&(len, _)| FftPlanner::<f32>::new().plan_fft_inverse(len)).collect();
     let run = |share: usize| {
-        let mut bufs: Vec<Vec<Complex32>> = work
-            .iter()
-            .map(|&(len, n)| vec![Complex32::new(0.5, -0.25); len * BATCH.min(n.div_ceil(threads)).max(1)])
-            .collect();
+        let mut bufs: Vec<Vec<Complex32>> =
+            work.iter().map(|&(len, n)| vec![Complex32::new(0.5, -0.25); len * BATCH.min(n.div_ceil(threads)).max(1)]).collect();
         let scratch_len = plans.iter().map(|p| p.get_inplace_scratch_len()).max().unwrap_or(0);
         let mut scratch = vec![Complex32::default(); scratch_len];
         let s = Instant::now();
@@ -133,8 +131,7 @@ fn main() {
     // frames per thread count), so load from other work on a shared
     // machine hits all of them alike and the ratios stay comparable.
     let mut plain = Straightforward::new(&params, ROWS, COLS).expect("plan");
-    let mut fast: Vec<Gist> =
-        [1, 2].iter().map(|&n| Gist::new(&params, ROWS, COLS).expect("plan").with_threads(n)).collect();
+    let mut fast: Vec<Gist> = [1, 2].iter().map(|&n| Gist::new(&params, ROWS, COLS).expect("plan").with_threads(n)).collect();
     if std::env::var_os("GIST_PIN").is_some() {
         // Pins this thread too, so the 1-thread figures move with it.
         fast[1].set_pinned(true);

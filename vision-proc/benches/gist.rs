@@ -5,8 +5,10 @@
 //! prints accuracy and time for a grid of fast-path options; `GIST_PROFILE=N`
 //! runs only the fast path for N frames (for `perf record`). It also times
 //! the fast path's floor: the filter stage's 1-D inverse FFTs alone, on one
-//! thread and split over two (how far the cores scale on FFT work), and
-//! the fast path with an idle gap before each frame, as in real time.
+//! thread and split over two (how far the cores scale on FFT work), one
+//! full-size 2-D FFT with the same kernel (this machine against gist.md's
+//! figure), and the fast path with an idle gap before each frame, as in
+//! real time.
 
 use rustfft::num_complex::Complex32;
 use rustfft::FftPlanner;
@@ -206,13 +208,19 @@ fn main() {
     let work = fast[0].inverse_transforms();
     let desc: Vec<String> = work.iter().map(|(len, n)| format!("{n} x {len}")).collect();
     let (floor1, floor2) = (fft_floor(&work, 1, 30), fft_floor(&work, 2, 30));
+    // The machine against gist.md's figure for it: one full-size 2-D FFT
+    // of the filter grid (its rows, then its columns, same kernel as above).
+    let (nr, nc) = (432, 576);
+    let full = fft_floor(&[(nc, nr), (nr, nc)], 1, 30);
     println!(
-        "filter-stage inverse FFTs alone ({}): 1 thread {:.3} ms, 2 threads {:.3} ms (x{:.2})",
+        "filter-stage inverse FFTs alone ({}): 1 thread {:.3} ms, 2 threads {:.3} ms (x{:.2}) = {:.1} full {nr} x {nc} 2-D FFTs",
         desc.join(", "),
         floor1 * 1e3,
         floor2 * 1e3,
-        floor1 / floor2
+        floor1 / floor2,
+        floor1 / full
     );
+    println!("one full {nr} x {nc} complex 2-D FFT, 1 thread: {:.3} ms (gist.md: about 0.6 ms on these machines)", full * 1e3);
 
     let coder = ChannelCoder::new(7, 0.0, 0.2).expect("coder");
     let mut coded = vec![SparseChannels::default(); out.len()];
@@ -230,7 +238,7 @@ fn main() {
         let want_road2 = reference::gist(&params, &road2, ROWS, COLS).expect("reference");
         for gain_eps in [1e-4] {
             for band_eps in [1e-2, 1e-3] {
-                for oversample in [1.5, 2.0, 2.5, 3.0] {
+                for oversample in [1.5, 1.75, 2.0, 2.5, 3.0] {
                     let opts = FastOptions { gain_eps, band_eps, oversample };
                     let mut gist = Gist::with_options(&params, ROWS, COLS, opts).expect("plan");
                     let t = time(3, 15, || {
@@ -241,9 +249,11 @@ fn main() {
                     let e_road2 = rel_l2(&out, &want_road2);
                     gist.compute_rgb(&noise, &mut out).ok();
                     let e_noise = rel_l2(&out, &want_noise);
+                    let floor = fft_floor(&gist.inverse_transforms(), 1, 10);
                     println!(
-                        "sweep gain {gain_eps:.0e} band {band_eps:.0e} oversample {oversample:4}: {:7.3} ms  road {e_road:.2e}  road2 {e_road2:.2e}  noise {e_noise:.2e}",
-                        t * 1e3
+                        "sweep gain {gain_eps:.0e} band {band_eps:.0e} oversample {oversample:4}: {:7.3} ms (filter FFTs alone {:.3} ms)  road {e_road:.2e}  road2 {e_road2:.2e}  noise {e_noise:.2e}",
+                        t * 1e3,
+                        floor * 1e3
                     );
                 }
             }

@@ -10,34 +10,11 @@
 
 use super::filters::{run_filter, FilterPlan, Scratch};
 use super::split::{ErasedStage, Stage};
-use crossbeam::channel::{bounded, Receiver, RecvError, Sender, TryRecvError};
+use crossbeam::channel::{bounded, Receiver, Sender};
 use rustfft::num_complex::Complex32;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
-
-/// How long a thread waiting on a channel polls it before it sleeps. A
-/// frame hands work to the workers about ten times (each split stage
-/// ends in a barrier) with gaps of microseconds between; waking a
-/// sleeping thread costs tens of microseconds on a virtual machine, each
-/// time, both ways. Polling this long covers the gaps within a frame. A
-/// worker does not poll after the filter stage, a frame's last: the next
-/// job is a frame away, and polling would take the CPU from other stages.
-const POLL_BEFORE_SLEEP: Duration = Duration::from_micros(200);
-
-/// `rx.recv()`, polling for up to [`POLL_BEFORE_SLEEP`] first.
-fn recv_polling<T>(rx: &Receiver<T>) -> Result<T, RecvError> {
-    let start = Instant::now();
-    loop {
-        match rx.try_recv() {
-            Ok(v) => return Ok(v),
-            Err(TryRecvError::Disconnected) => return Err(RecvError),
-            Err(TryRecvError::Empty) if start.elapsed() >= POLL_BEFORE_SLEEP => return rx.recv(),
-            Err(TryRecvError::Empty) => std::hint::spin_loop(),
-        }
-    }
-}
 
 /// The filter plans, shared by all threads.
 pub(super) struct Bank {
@@ -163,9 +140,7 @@ impl Worker {
                 }
             }
             let mut scratch = Scratch::new(&bank.filters, bank.blocks);
-            let mut frame_done = true;
-            while let Ok(job) = if frame_done { job_rx.recv() } else { recv_polling(&job_rx) } {
-                frame_done = matches!(job, Job::Filters { .. });
+            while let Ok(job) = job_rx.recv() {
                 let reply = match job {
                     Job::Filters { frame, mut features, mut done } => {
                         done.clear();
@@ -201,7 +176,7 @@ impl Worker {
         if !std::mem::take(&mut self.pending) {
             return None;
         }
-        let reply = recv_polling(&self.rx).ok();
+        let reply = self.rx.recv().ok();
         if reply.is_none() {
             tracing::warn!("GIST worker thread stopped; the caller takes over its work");
             self.tx = None;
@@ -319,19 +294,6 @@ mod tests {
     fn pool(threads: usize) -> Pool {
         let bank = Arc::new(Bank::new(Vec::new(), 8));
         Pool { workers: (1..threads).map(|_| Worker::spawn(Arc::clone(&bank), None).expect("spawn")).collect() }
-    }
-
-    #[test]
-    fn a_polling_receive_falls_back_to_sleeping_and_sees_a_hang_up() {
-        let (tx, rx) = crossbeam::channel::bounded(1);
-        // Sent well after the polling window: the receive must sleep, not give up.
-        let sender = thread::spawn(move || {
-            thread::sleep(super::POLL_BEFORE_SLEEP * 5);
-            tx.send(7).expect("send");
-        });
-        assert_eq!(super::recv_polling(&rx), Ok(7));
-        sender.join().expect("join");
-        assert_eq!(super::recv_polling(&rx), Err(crossbeam::channel::RecvError), "the sender is gone");
     }
 
     #[test]

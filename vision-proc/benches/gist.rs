@@ -209,7 +209,8 @@ fn main() {
     let desc: Vec<String> = work.iter().map(|(len, n)| format!("{n} x {len}")).collect();
     let (floor1, floor2) = (fft_floor(&work, 1, 30), fft_floor(&work, 2, 30));
     // The machine against gist.md's figure for it: one full-size 2-D FFT
-    // of the filter grid (its rows, then its columns, same kernel as above).
+    // of the filter grid (its rows, then its columns, same kernel as above);
+    // gist.md's padded size for 350 x 500: smooth(350 + 64) x smooth(500 + 64).
     let (nr, nc) = (432, 576);
     let full = fft_floor(&[(nc, nr), (nr, nc)], 1, 30);
     println!(

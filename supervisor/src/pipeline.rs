@@ -751,6 +751,7 @@ impl Core {
         self.report.late_controls += 1;
         if let Some(e) = self.report.miss_events.iter_mut().rev().find(|e| e.frame_id == c.header.frame_id) {
             e.late_spans_us = crate::latency::spans_us(&c.header);
+            e.late_stamps = Some(c.header.stamps);
         }
     }
 
@@ -769,6 +770,7 @@ impl Core {
                 deadline_ns: p.deadline_ns,
                 detected_ns: monotonic_ns(),
                 late_spans_us: BTreeMap::new(),
+                late_stamps: None,
             });
         }
         let _ = p.sent_ns;

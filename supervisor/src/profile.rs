@@ -83,6 +83,7 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
     }
     let run = pipeline.finish();
     outcome?;
+    let late: Vec<Stamped> = run.miss_events.iter().filter_map(|e| e.late_stamps.map(|s| (e.frame_id, s))).collect();
     let mut tick = latency::histogram();
     let period_ns = period.as_nanos() as i64;
     for w in stamped.windows(2).filter(|w| w[1].0 == w[0].0 + 1) {
@@ -112,7 +113,7 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
     output::write(&json_path, text)?;
     plots(&book, &stamped, out)?;
     let trace_path = out.join("trace.json");
-    let trace = trace(&stamped, &missed, &pids);
+    let trace = trace(&stamped, &missed, &late, &pids);
     output::write(&trace_path, serde_json::to_string(&trace).map_err(|e| output::err(&trace_path, e))?)?;
     Ok(report)
 }
@@ -152,8 +153,10 @@ fn plots(book: &LatencyBook, stamped: &[Stamped], out: &Path) -> Result<(), Runt
 
 /// The trace (Chrome trace event format): one process per stage, one
 /// complete event ("X") per span and frame, hops on a thread of the
-/// receiving process, an instant event ("i") per missed frame.
-fn trace(stamped: &[Stamped], missed: &[(u64, Stage)], pids: &BTreeMap<String, u32>) -> serde_json::Value {
+/// receiving process, an instant event ("i") per missed frame, and the
+/// spans of a missed frame's control that came in late, named
+/// "SPAN (late)", so the trace shows where that frame's time went.
+fn trace(stamped: &[Stamped], missed: &[(u64, Stage)], late: &[Stamped], pids: &BTreeMap<String, u32>) -> serde_json::Value {
     let t0 = stamped.first().map_or(0, |(_, s)| s[stamp::STEP_SENT]);
     let us = |ns: u64| ns.saturating_sub(t0) as f64 / 1e3;
     let pid = |name: &str| pids.get(name).copied().unwrap_or(0);
@@ -174,14 +177,15 @@ fn trace(stamped: &[Stamped], missed: &[(u64, Stage)], pids: &BTreeMap<String, u
         events.push(json!({"name": "process_name", "ph": "M", "pid": pid(name), "args": {"name": name}}));
         events.push(json!({"name": "thread_name", "ph": "M", "pid": pid(name), "tid": 2, "args": {"name": "ipc"}}));
     }
-    for (id, s) in stamped {
+    let frames = stamped.iter().map(|f| (f, "")).chain(late.iter().map(|f| (f, " (late)")));
+    for ((id, s), suffix) in frames {
         for (name, from, to) in SPANS {
             if s[from] == 0 || s[to] < s[from] {
                 continue;
             }
             let (proc_name, tid) = place(name);
             events.push(json!({
-                "name": name, "ph": "X", "ts": us(s[from]), "dur": (s[to] - s[from]) as f64 / 1e3,
+                "name": format!("{name}{suffix}"), "ph": "X", "ts": us(s[from]), "dur": (s[to] - s[from]) as f64 / 1e3,
                 "pid": pid(proc_name), "tid": tid, "args": {"frame": id}
             }));
         }
@@ -220,5 +224,41 @@ impl ProfileReport {
             s += &format!("cpu {name} (pid {}): {:.2} s, {:.2} cores\n", c.pid, c.cpu_s, c.cores);
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Stamps `start + k * step` ns for stamp index `k`.
+    fn stamps(start: u64, step: u64) -> [u64; stamp::COUNT] {
+        std::array::from_fn(|k| start + k as u64 * step)
+    }
+
+    fn events<'a>(trace: &'a serde_json::Value, name: &str) -> Vec<&'a serde_json::Value> {
+        trace["traceEvents"].as_array().expect("events").iter().filter(|e| e["name"] == name).collect()
+    }
+
+    #[test]
+    fn a_late_control_is_drawn_beside_its_miss() {
+        let on_time = (1, stamps(1_000_000, 100_000));
+        let mut late = (2, stamps(51_000_000, 100_000));
+        // The late frame's GIST took 60 ms.
+        late.1[stamp::GIST_DONE] = late.1[stamp::VISION_RECEIVED] + 60_000_000;
+        let pids = BTreeMap::from([("vision".to_string(), 7), ("supervisor".to_string(), 1)]);
+        let trace = trace(&[on_time], &[(2, Stage::Vision)], &[late], &pids);
+
+        let gist = events(&trace, "gist");
+        assert_eq!(gist.len(), 1, "only the frame in time has plain spans");
+        assert_eq!(gist[0]["args"]["frame"], 1);
+        let late_gist = events(&trace, "gist (late)");
+        assert_eq!(late_gist.len(), 1);
+        assert_eq!(late_gist[0]["args"]["frame"], 2);
+        assert_eq!(late_gist[0]["pid"], 7);
+        assert_eq!(late_gist[0]["dur"].as_f64(), Some(60_000.0), "microseconds");
+        let miss = events(&trace, "miss (vision)");
+        assert_eq!(miss.len(), 1);
+        assert_eq!(miss[0]["args"]["frame"], 2);
     }
 }

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 
 use serde::Serialize;
-use shm_schemas::Rejections;
+use shm_schemas::{stamp, Rejections};
 
 use crate::config::Mode;
 use crate::latency::SpanSummary;
@@ -24,6 +24,10 @@ pub struct MissEvent {
     /// time went. Empty if it never came.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub late_spans_us: BTreeMap<String, f64>,
+    /// The late control's stamps (CLOCK_MONOTONIC ns), for the profile's
+    /// trace; not in the JSON, where `late_spans_us` says the same.
+    #[serde(skip)]
+    pub late_stamps: Option<[u64; stamp::COUNT]>,
 }
 
 /// What cleanup found and removed.

@@ -74,7 +74,7 @@ impl LatencyBook {
 }
 
 /// The spans of `header` whose two stamps are set: (index in [`SPANS`], name, ns).
-fn set_spans_ns(header: &Header) -> impl Iterator<Item = (usize, &'static str, u64)> + '_ {
+pub fn set_spans_ns(header: &Header) -> impl Iterator<Item = (usize, &'static str, u64)> + '_ {
     SPANS.iter().enumerate().filter_map(|(i, &(name, from, to))| Some((i, name, header.span_ns(from, to)?)))
 }
 

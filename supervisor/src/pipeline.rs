@@ -750,8 +750,7 @@ impl Core {
     fn late(&mut self, c: &Control) {
         self.report.late_controls += 1;
         if let Some(e) = self.report.miss_events.iter_mut().rev().find(|e| e.frame_id == c.header.frame_id) {
-            e.late_spans_us = crate::latency::spans_us(&c.header);
-            e.late_stamps = Some(c.header.stamps);
+            e.late_control = Some(c.header);
         }
     }
 
@@ -769,8 +768,7 @@ impl Core {
                 stage: late_stage.name().into(),
                 deadline_ns: p.deadline_ns,
                 detected_ns: monotonic_ns(),
-                late_spans_us: BTreeMap::new(),
-                late_stamps: None,
+                late_control: None,
             });
         }
         let _ = p.sent_ns;

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use serde::Serialize;
 use serde_json::json;
-use shm_schemas::{stamp, Stage};
+use shm_schemas::{stamp, Header, Stage};
 
 use crate::latency::{self, LatencyBook, SpanSummary, SPANS};
 use crate::output;
@@ -48,8 +48,6 @@ pub struct ProfileReport {
     pub run: RunReport,
 }
 
-/// One controlled frame: its id and stamps.
-type Stamped = (u64, [u64; stamp::COUNT]);
 
 /// Runs the pipeline in real time for `seconds` and writes the profile to `out`.
 pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileReport, RuntimeError> {
@@ -62,11 +60,12 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
     pids.insert("supervisor".into(), std::process::id());
     let cpu0: BTreeMap<u32, Duration> = pids.values().filter_map(|&p| procfs::cpu_time(p).map(|c| (p, c))).collect();
     let t0 = Instant::now();
-    let mut stamped: Vec<Stamped> = Vec::with_capacity(frames as usize);
+    // The headers of the controls that came in time.
+    let mut stamped: Vec<Header> = Vec::with_capacity(frames as usize);
     let mut missed: Vec<(u64, Stage)> = Vec::new();
     let outcome = pipeline.drive(frames, &mut |r| {
         match &r.outcome {
-            Outcome::Controlled(c) => stamped.push((r.frame_id, c.header.stamps)),
+            Outcome::Controlled(c) => stamped.push(c.header),
             Outcome::Missed { late_stage } => missed.push((r.frame_id, *late_stage)),
         }
         Flow::Continue
@@ -83,18 +82,16 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
     }
     let run = pipeline.finish();
     outcome?;
-    let late: Vec<Stamped> = run.miss_events.iter().filter_map(|e| e.late_stamps.map(|s| (e.frame_id, s))).collect();
+    let late: Vec<Header> = run.miss_events.iter().filter_map(|e| e.late_control).collect();
     let mut tick = latency::histogram();
     let period_ns = period.as_nanos() as i64;
-    for w in stamped.windows(2).filter(|w| w[1].0 == w[0].0 + 1) {
-        let dt = w[1].1[stamp::STEP_SENT] as i64 - w[0].1[stamp::STEP_SENT] as i64;
+    for w in stamped.windows(2).filter(|w| w[1].frame_id == w[0].frame_id + 1) {
+        let dt = w[1].stamps[stamp::STEP_SENT] as i64 - w[0].stamps[stamp::STEP_SENT] as i64;
         let _ = tick.record((dt - period_ns).unsigned_abs().max(1));
     }
     let mut book = LatencyBook::new();
-    for (id, stamps) in &stamped {
-        let mut h = shm_schemas::Header::new(0, shm_schemas::MessageKind::Control, 0, *id);
-        h.stamps = *stamps;
-        book.record(&h);
+    for h in &stamped {
+        book.record(h);
     }
     let report = ProfileReport {
         seconds: wall,
@@ -119,7 +116,7 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
 }
 
 /// Histograms of the sub-stages, hops and end to end, and latency over time.
-fn plots(book: &LatencyBook, stamped: &[Stamped], out: &Path) -> Result<(), RuntimeError> {
+fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), RuntimeError> {
     for (name, _, _) in SPANS {
         let Some(h) = book.histogram(name).filter(|h| !h.is_empty()) else { continue };
         // 40 bins up to the p99.9 (beyond: the last bin).
@@ -135,12 +132,14 @@ fn plots(book: &LatencyBook, stamped: &[Stamped], out: &Path) -> Result<(), Runt
         let path = out.join(format!("hist_{name}.png"));
         chart.save(&path).map_err(|e| output::err(&path, e))?;
     }
-    let t0 = stamped.first().map_or(0, |(_, s)| s[stamp::STEP_SENT]);
+    let t0 = stamped.first().map_or(0, |h| h.stamps[stamp::STEP_SENT]);
     let series = |from: usize, to: usize| -> Vec<[f64; 2]> {
         stamped
             .iter()
-            .filter(|(_, s)| s[from] != 0 && s[to] >= s[from])
-            .map(|(_, s)| [(s[stamp::STEP_SENT] - t0) as f64 / 1e9, (s[to] - s[from]) as f64 / 1e6])
+            .filter_map(|h| {
+                let ns = h.span_ns(from, to)?;
+                Some([(h.stamps[stamp::STEP_SENT] - t0) as f64 / 1e9, ns as f64 / 1e6])
+            })
             .collect()
     };
     let mut chart = Chart::new("latency over time", "time (s)", "latency (ms)");
@@ -156,8 +155,8 @@ fn plots(book: &LatencyBook, stamped: &[Stamped], out: &Path) -> Result<(), Runt
 /// receiving process, an instant event ("i") per missed frame, and the
 /// spans of a missed frame's control that came in late, named
 /// "SPAN (late)", so the trace shows where that frame's time went.
-fn trace(stamped: &[Stamped], missed: &[(u64, Stage)], late: &[Stamped], pids: &BTreeMap<String, u32>) -> serde_json::Value {
-    let t0 = stamped.first().map_or(0, |(_, s)| s[stamp::STEP_SENT]);
+fn trace(stamped: &[Header], missed: &[(u64, Stage)], late: &[Header], pids: &BTreeMap<String, u32>) -> serde_json::Value {
+    let t0 = stamped.first().map_or(0, |h| h.stamps[stamp::STEP_SENT]);
     let us = |ns: u64| ns.saturating_sub(t0) as f64 / 1e3;
     let pid = |name: &str| pids.get(name).copied().unwrap_or(0);
     // Where each span is drawn: (process, thread).
@@ -178,20 +177,17 @@ fn trace(stamped: &[Stamped], missed: &[(u64, Stage)], late: &[Stamped], pids: &
         events.push(json!({"name": "thread_name", "ph": "M", "pid": pid(name), "tid": 2, "args": {"name": "ipc"}}));
     }
     let frames = stamped.iter().map(|f| (f, "")).chain(late.iter().map(|f| (f, " (late)")));
-    for ((id, s), suffix) in frames {
-        for (name, from, to) in SPANS {
-            if s[from] == 0 || s[to] < s[from] {
-                continue;
-            }
+    for (h, suffix) in frames {
+        for (i, name, ns) in latency::set_spans_ns(h) {
             let (proc_name, tid) = place(name);
             events.push(json!({
-                "name": format!("{name}{suffix}"), "ph": "X", "ts": us(s[from]), "dur": (s[to] - s[from]) as f64 / 1e3,
-                "pid": pid(proc_name), "tid": tid, "args": {"frame": id}
+                "name": format!("{name}{suffix}"), "ph": "X", "ts": us(h.stamps[SPANS[i].1]), "dur": ns as f64 / 1e3,
+                "pid": pid(proc_name), "tid": tid, "args": {"frame": h.frame_id}
             }));
         }
     }
     // A miss has no stamps: placed one period after the previous frame's step.
-    let by_id: BTreeMap<u64, u64> = stamped.iter().map(|(id, s)| (*id, s[stamp::STEP_SENT])).collect();
+    let by_id: BTreeMap<u64, u64> = stamped.iter().map(|h| (h.frame_id, h.stamps[stamp::STEP_SENT])).collect();
     for (id, stage) in missed {
         let ts = by_id.range(..*id).next_back().map_or(0.0, |(_, &t)| us(t));
         events.push(json!({"name": format!("miss ({stage})"), "ph": "i", "s": "g", "ts": ts, "pid": pid("supervisor"), "tid": 1, "args": {"frame": id}}));
@@ -231,9 +227,11 @@ impl ProfileReport {
 mod tests {
     use super::*;
 
-    /// Stamps `start + k * step` ns for stamp index `k`.
-    fn stamps(start: u64, step: u64) -> [u64; stamp::COUNT] {
-        std::array::from_fn(|k| start + k as u64 * step)
+    /// A control of frame `id` with stamps `start + k * step` ns for stamp index `k`.
+    fn control(id: u64, start: u64, step: u64) -> Header {
+        let mut h = Header::new(1, shm_schemas::MessageKind::Control, 1, id);
+        h.stamps = std::array::from_fn(|k| start + k as u64 * step);
+        h
     }
 
     fn events<'a>(trace: &'a serde_json::Value, name: &str) -> Vec<&'a serde_json::Value> {
@@ -242,10 +240,10 @@ mod tests {
 
     #[test]
     fn a_late_control_is_drawn_beside_its_miss() {
-        let on_time = (1, stamps(1_000_000, 100_000));
-        let mut late = (2, stamps(51_000_000, 100_000));
+        let on_time = control(1, 1_000_000, 100_000);
+        let mut late = control(2, 51_000_000, 100_000);
         // The late frame's GIST took 60 ms.
-        late.1[stamp::GIST_DONE] = late.1[stamp::VISION_RECEIVED] + 60_000_000;
+        late.stamps[stamp::GIST_DONE] = late.stamps[stamp::VISION_RECEIVED] + 60_000_000;
         let pids = BTreeMap::from([("vision".to_string(), 7), ("supervisor".to_string(), 1)]);
         let trace = trace(&[on_time], &[(2, Stage::Vision)], &[late], &pids);
 

@@ -4,8 +4,8 @@
 use std::collections::BTreeMap;
 use std::fmt;
 
-use serde::Serialize;
-use shm_schemas::{stamp, Rejections};
+use serde::{Serialize, Serializer};
+use shm_schemas::{Header, Rejections};
 
 use crate::config::Mode;
 use crate::latency::SpanSummary;
@@ -19,15 +19,16 @@ pub struct MissEvent {
     /// CLOCK_MONOTONIC ns of the deadline and of its detection.
     pub deadline_ns: u64,
     pub detected_ns: u64,
-    /// The spans of the frame's control when it came in after all (counted
-    /// as late and discarded), in microseconds: where the missed frame's
-    /// time went. Empty if it never came.
-    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
-    pub late_spans_us: BTreeMap<String, f64>,
-    /// The late control's stamps (CLOCK_MONOTONIC ns), for the profile's
-    /// trace; not in the JSON, where `late_spans_us` says the same.
-    #[serde(skip)]
-    pub late_stamps: Option<[u64; stamp::COUNT]>,
+    /// The header of the frame's control when it came in after all (counted
+    /// as late and discarded): its stamps say where the missed frame's time
+    /// went. In the JSON as `late_spans_us`, its set spans in microseconds;
+    /// absent if it never came.
+    #[serde(rename = "late_spans_us", serialize_with = "late_spans_us", skip_serializing_if = "Option::is_none")]
+    pub late_control: Option<Header>,
+}
+
+fn late_spans_us<S: Serializer>(late: &Option<Header>, s: S) -> Result<S::Ok, S::Error> {
+    late.as_ref().map(crate::latency::spans_us).unwrap_or_default().serialize(s)
 }
 
 /// What cleanup found and removed.

@@ -240,6 +240,7 @@ impl MeshBuilder {
 
     /// Carriageway, markings and sidewalks of a road along `line`.
     pub fn road(&mut self, line: &[[f64; 2]], section: &RoadSection) {
+        let line = &drop_collinear(line, STRAIGHT_TOLERANCE);
         self.band(line, section.right, section.left, ROAD_Z, colors::ASPHALT, Material::Asphalt);
         for m in &section.markings {
             self.marking(line, m);
@@ -368,6 +369,38 @@ impl MeshBuilder {
             self.mesh.indices.extend_from_slice(&[base, base + k, base + k + 1]);
         }
     }
+}
+
+/// How far (metres) a centreline point may lie off the chord of its
+/// neighbours and still be dropped from a road's mesh: straight stretches
+/// (waypoints every 2 m) become one long quad per band instead of one per
+/// waypoint, which cuts town1's triangles by three quarters (docs/rendering.md).
+pub const STRAIGHT_TOLERANCE: f64 = 1e-4;
+
+/// The polyline without the points that lie within `tol` of the chord
+/// between the kept points around them (the ends are always kept).
+pub fn drop_collinear(line: &[[f64; 2]], tol: f64) -> Vec<[f64; 2]> {
+    let Some((&first, rest)) = line.split_first() else { return Vec::new() };
+    let mut out = vec![first];
+    let mut anchor = 0;
+    for end in 1..rest.len() {
+        // Can the chord from the anchor reach `end + 1` past every point in between?
+        let (a, b) = (line[anchor], line[end + 1]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l = dx.hypot(dy);
+        let on_chord = |p: &[f64; 2]| {
+            let (px, py) = (p[0] - a[0], p[1] - a[1]);
+            (px * dy - py * dx).abs() / l <= tol && px * dx + py * dy >= 0.0
+        };
+        if l == 0.0 || !line[anchor + 1..=end].iter().all(on_chord) {
+            out.push(line[end]);
+            anchor = end;
+        }
+    }
+    if line.len() > 1 {
+        out.push(line[line.len() - 1]);
+    }
+    out
 }
 
 /// The polyline shifted sideways by `d` (left positive), with mitred joints.
@@ -568,6 +601,20 @@ pub fn build_town(town: &crate::town::Town) -> SceneMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn collinear_points_are_dropped_and_corners_kept() {
+        let straight: Vec<[f64; 2]> = (0..=10).map(|i| [2.0 * i as f64, 0.0]).collect();
+        assert_eq!(drop_collinear(&straight, STRAIGHT_TOLERANCE), vec![[0.0, 0.0], [20.0, 0.0]]);
+        let mut corner = straight.clone();
+        corner.extend((1..=5).map(|i| [20.0, 2.0 * i as f64]));
+        assert_eq!(drop_collinear(&corner, STRAIGHT_TOLERANCE), vec![[0.0, 0.0], [20.0, 0.0], [20.0, 10.0]]);
+        // A 200 m radius bend sags 2.5 mm between waypoints 2 m apart: all kept.
+        let bend: Vec<[f64; 2]> = (0..20).map(|i| [200.0 * (i as f64 * 0.01).sin(), 200.0 * (1.0 - (i as f64 * 0.01).cos())]).collect();
+        assert_eq!(drop_collinear(&bend, STRAIGHT_TOLERANCE), bend);
+        assert!(drop_collinear(&[], STRAIGHT_TOLERANCE).is_empty());
+        assert_eq!(drop_collinear(&[[1.0, 2.0]], STRAIGHT_TOLERANCE), vec![[1.0, 2.0]]);
+    }
 
     #[test]
     fn offset_of_a_right_angle_keeps_distance_from_both_legs() {

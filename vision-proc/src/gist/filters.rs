@@ -139,6 +139,14 @@ pub(super) struct FilterPlan {
     gains: Vec<f32>,
     /// Grid columns that receive bins (sorted, unique).
     live: Vec<usize>,
+    /// The grid ranges to clear before the fold: with `folds`, the whole
+    /// live columns (bins are summed into them); without, only the parts of
+    /// the live columns that no run writes (each cell gets one bin, which
+    /// is stored, not added). Nothing else of the grid is ever read, so
+    /// what a previous filter left there does not matter.
+    clear: Vec<(usize, usize)>,
+    /// Whether two bins land on one grid cell (a decimated grid).
+    folds: bool,
     /// The other grid columns, as ranges `a..b`.
     dead: Vec<(usize, usize)>,
     w1: AxisWeights,
@@ -258,6 +266,27 @@ impl FilterPlan {
         }
         live.sort_unstable();
         live.dedup();
+        let mut written: Vec<(usize, usize)> = runs.iter().map(|r| (r.dst, r.dst + r.len)).collect();
+        written.sort_unstable();
+        let folds = written.windows(2).any(|w| w[1].0 < w[0].1);
+        let clear = if folds {
+            live.iter().map(|&c| (c * m1, (c + 1) * m1)).collect()
+        } else {
+            let mut gaps = Vec::new();
+            for &c in &live {
+                let mut next = c * m1;
+                for &(a, b) in written.iter().filter(|w| w.0 >= c * m1 && w.1 <= (c + 1) * m1) {
+                    if a > next {
+                        gaps.push((next, a));
+                    }
+                    next = b;
+                }
+                if next < (c + 1) * m1 {
+                    gaps.push((next, (c + 1) * m1));
+                }
+            }
+            gaps
+        };
         let dead = complement(&live, m2);
         let n_rows = (w1.hi - w1.lo + 1) as f64;
         let n_out = (w2.hi - w2.lo + 1) as f64;
@@ -271,6 +300,8 @@ impl FilterPlan {
             runs,
             gains,
             live,
+            clear,
+            folds,
             dead,
             w1,
             w2,
@@ -321,14 +352,23 @@ avx2_dispatch! {
 pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], blocks: usize, s: &mut Scratch, out: &mut [f32]) {
     let (m1, m2) = (f.m1, f.m2);
     let grid = &mut s.grid[..m1 * m2];
+    for &(a, b) in &f.clear {
+        grid[a..b].iter_mut().for_each(|v| *v = Complex32::default());
+    }
     // Fold the filtered spectrum onto the sample grid (column-major).
     for run in &f.runs {
         let src = &spectrum[run.src..run.src + run.len];
         let dst = &mut grid[run.dst..run.dst + run.len];
         let gains = &f.gains[run.gain_at..run.gain_at + run.len];
-        for ((d, s), &g) in dst.iter_mut().zip(src).zip(gains) {
-            d.re += s.re * g;
-            d.im += s.im * g;
+        if f.folds {
+            for ((d, s), &g) in dst.iter_mut().zip(src).zip(gains) {
+                d.re += s.re * g;
+                d.im += s.im * g;
+            }
+        } else {
+            for ((d, s), &g) in dst.iter_mut().zip(src).zip(gains) {
+                *d = Complex32::new(s.re * g, s.im * g);
+            }
         }
     }
     for &c in &f.live {
@@ -374,10 +414,6 @@ pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], block
             let (br, bc) = if f.transposed { (b2, b1) } else { (b1, b2) };
             out[spec::feature_index(0, bc, br, blocks)] = v;
         }
-    }
-    // Leave the grid zero for the next filter.
-    for &c in &f.live {
-        grid[c * m1..(c + 1) * m1].iter_mut().for_each(|v| *v = Complex32::default());
     }
 }
 }

@@ -380,10 +380,10 @@ pub const STRAIGHT_TOLERANCE: f64 = 1e-4;
 /// The polyline without the points that lie within `tol` of the chord
 /// between the kept points around them (the ends are always kept).
 pub fn drop_collinear(line: &[[f64; 2]], tol: f64) -> Vec<[f64; 2]> {
-    let Some((&first, rest)) = line.split_first() else { return Vec::new() };
+    let Some(&first) = line.first() else { return Vec::new() };
     let mut out = vec![first];
     let mut anchor = 0;
-    for end in 1..rest.len() {
+    for end in 1..line.len() - 1 {
         // Can the chord from the anchor reach `end + 1` past every point in between?
         let (a, b) = (line[anchor], line[end + 1]);
         let (dx, dy) = (b[0] - a[0], b[1] - a[1]);

@@ -48,7 +48,6 @@ pub struct ProfileReport {
     pub run: RunReport,
 }
 
-
 /// Runs the pipeline in real time for `seconds` and writes the profile to `out`.
 pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileReport, RuntimeError> {
     spec.mode = Mode::Realtime;

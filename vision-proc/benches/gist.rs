@@ -16,7 +16,7 @@ use std::hint::black_box;
 use std::time::Instant;
 use vision_proc::channel::{ChannelCoder, SparseChannels};
 use vision_proc::gist::straightforward::Straightforward;
-use vision_proc::gist::{reference, FastOptions, Gist, GistParams, PhaseTimes};
+use vision_proc::gist::{reference, smooth, FastOptions, Gist, GistParams, PhaseTimes};
 use vision_proc::testimage;
 
 const ROWS: usize = 350;
@@ -209,9 +209,9 @@ fn main() {
     let desc: Vec<String> = work.iter().map(|(len, n)| format!("{n} x {len}")).collect();
     let (floor1, floor2) = (fft_floor(&work, 1, 30), fft_floor(&work, 2, 30));
     // The machine against gist.md's figure for it: one full-size 2-D FFT
-    // of the filter grid (its rows, then its columns, same kernel as above);
-    // gist.md's padded size for 350 x 500: smooth(350 + 64) x smooth(500 + 64).
-    let (nr, nc) = (432, 576);
+    // of the filter grid (its rows, then its columns, same kernel as above),
+    // gist.md's padded size: 432 x 576 for 350 x 500.
+    let (nr, nc) = (smooth(ROWS + 2 * params.boundary), smooth(COLS + 2 * params.boundary));
     let full = fft_floor(&[(nc, nr), (nr, nc)], 1, 30);
     println!(
         "filter-stage inverse FFTs alone ({}): 1 thread {:.3} ms, 2 threads {:.3} ms (x{:.2}) = {:.1} full {nr} x {nc} 2-D FFTs",

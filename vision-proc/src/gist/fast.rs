@@ -5,6 +5,7 @@
 pub use super::filters::FastOptions;
 use super::filters::{gain_table, Axis, FilterPlan, Scratch};
 use super::prefilter::Prefilter;
+use super::simd::{avx2_dispatch, columns_to_rows};
 use super::spec::{self, Geometry};
 use super::split::{lock, part_range, row_scratches, row_spectra, PaddedRows, RowScratch, Shared};
 use super::workers::{claim_filters, compute_filter, Bank, Frame, Pool, Worker};
@@ -61,6 +62,36 @@ pub struct Gist {
     col_src: Vec<usize>,
     /// Row spectra of the prefiltered image rows, `rows x (nc/2+1)`.
     distinct: Vec<Complex32>,
+}
+
+avx2_dispatch! {
+/// `R + G + B` of each pixel of `rgb` into `sums`, 16 pixels at a time
+/// (a fixed-size block, which compiles to vector shuffles).
+fn pixel_sums(rgb: &[u8], sums: &mut [u16]) {
+    const LANES: usize = 16;
+    let mut blocks = rgb.chunks_exact(3 * LANES).zip(sums.chunks_exact_mut(LANES));
+    let sum = |px: &[u8]| px[0] as u16 + px[1] as u16 + px[2] as u16;
+    for (px, s) in &mut blocks {
+        for i in 0..LANES {
+            s[i] = sum(&px[3 * i..]);
+        }
+    }
+    let done = sums.len() / LANES * LANES;
+    for (s, px) in sums[done..].iter_mut().zip(rgb[done * 3..].chunks_exact(3)) {
+        *s = sum(px);
+    }
+}
+}
+
+avx2_dispatch! {
+/// `out[i] = table[sums[i]]`; sums are below 1024 (at most 765), so the
+/// mask changes nothing but drops the bounds check, and the look-up
+/// compiles to vector gathers.
+fn look_up(sums: &[u16], table: &[f32; 1024], out: &mut [f32]) {
+    for (v, &s) in out.iter_mut().zip(sums) {
+        *v = table[s as usize & 1023];
+    }
+}
 }
 
 impl Gist {
@@ -252,12 +283,8 @@ impl Gist {
                 let range = part_range(len, part, parts);
                 // SAFETY: pixels `range` belong to this part.
                 let dst = unsafe { sums.slice(range.clone()) };
-                let (mut lo, mut hi) = (u16::MAX, 0u16);
-                for (s, px) in dst.iter_mut().zip(rgb[range.start * 3..range.end * 3].chunks_exact(3)) {
-                    *s = px[0] as u16 + px[1] as u16 + px[2] as u16;
-                    lo = lo.min(*s);
-                    hi = hi.max(*s);
-                }
+                pixel_sums(&rgb[range.start * 3..range.end * 3], dst);
+                let (lo, hi) = dst.iter().fold((u16::MAX, 0u16), |(lo, hi), &s| (lo.min(s), hi.max(s)));
                 let mut s = lock(&scratch[part]);
                 (s.lo, s.hi) = (lo, hi);
             });
@@ -271,7 +298,8 @@ impl Gist {
             lo = lo.min(s.lo);
             hi = hi.max(s.hi);
         }
-        let mut table = [0f32; 766];
+        // 1024 entries (sums reach 765), for `look_up`.
+        let mut table = [0f32; 1024];
         if hi > lo {
             let k = 255.0 / (hi - lo) as f64;
             for (s, t) in table.iter_mut().enumerate().skip(lo as usize).take((hi - lo) as usize + 1) {
@@ -285,9 +313,7 @@ impl Gist {
                 let range = part_range(len, part, parts);
                 // SAFETY: pixels `range` belong to this part.
                 let dst = unsafe { logged.slice(range.clone()) };
-                for (v, &s) in dst.iter_mut().zip(&sums[range]) {
-                    *v = table[s as usize];
-                }
+                look_up(&sums[range], table, dst);
             });
             if ok {
                 break;
@@ -360,14 +386,8 @@ impl Gist {
             ok &= pool.run(&|part, parts| {
                 for tile in part_range(nr.div_ceil(TILE), part, parts) {
                     let (r0, r1) = (tile * TILE, (tile * TILE + TILE).min(nr));
-                    for c0 in (0..nc).step_by(TILE) {
-                        for c in c0..(c0 + TILE).min(nc) {
-                            for r in r0..r1 {
-                                // SAFETY: rows `r0..r1` belong to this part.
-                                unsafe { dst.set(r * nc + c, src[c * nr + r]) };
-                            }
-                        }
-                    }
+                    // SAFETY: rows `r0..r1` belong to this part.
+                    columns_to_rows(src, nr, nc, r0, r1, unsafe { dst.slice(r0 * nc..r1 * nc) });
                 }
             });
         }

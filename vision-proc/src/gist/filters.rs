@@ -15,7 +15,7 @@
 //! the sample rows that touch the interior; each filter runs row-first or
 //! column-first, whichever is cheaper (the spectrum is kept in both layouts).
 
-use super::simd::{avx2_dispatch, dot};
+use super::simd::{avx2_dispatch, dot, four_columns_to_rows};
 use super::spec::{self, Gabor};
 use rustfft::num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
@@ -346,6 +346,27 @@ impl Scratch {
     }
 }
 
+/// Copies rows `j0 .. j0 + batch` of the live columns of the column-major
+/// grid into the row-major `rows`, four adjacent live columns at a time
+/// where they are adjacent.
+#[inline(always)]
+fn gather_rows(grid: &[Complex32], rows: &mut [Complex32], live: &[usize], m1: usize, m2: usize, j0: usize, batch: usize) {
+    let mut i = 0;
+    while i < live.len() {
+        let c = live[i];
+        if i + 3 < live.len() && live[i + 3] == c + 3 {
+            let tile = std::array::from_fn(|k| &grid[(c + k) * m1 + j0..(c + k) * m1 + j0 + batch]);
+            four_columns_to_rows(tile, batch, &mut rows[c..], m2);
+            i += 4;
+        } else {
+            for (j, v) in grid[c * m1 + j0..c * m1 + j0 + batch].iter().enumerate() {
+                rows[j * m2 + c] = *v;
+            }
+            i += 1;
+        }
+    }
+}
+
 avx2_dispatch! {
 /// Block means of `|R|` for filter `k` into `out[k * blocks^2 ..]`.
 /// `spectrum` is the full spectrum in the plan's layout.
@@ -386,11 +407,7 @@ pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], block
                 row[a..b].iter_mut().for_each(|v| *v = Complex32::default());
             }
         }
-        for &c in &f.live {
-            for (j, v) in grid[c * m1 + j0..c * m1 + j1].iter().enumerate() {
-                rows[j * m2 + c] = *v;
-            }
-        }
+        gather_rows(grid, rows, &f.live, m1, m2, j0, batch);
         f.inv2.process_with_scratch(rows, &mut s.fft);
         for j in 0..batch {
             let mag = &mut s.mag[..n_len];

@@ -4,6 +4,8 @@
 //! compiled for AVX2 + FMA, which every machine we run on has. rustfft
 //! already dispatches its own kernels the same way.
 
+use rustfft::num_complex::Complex32;
+
 /// Defines a free function whose body is compiled twice: for AVX2 + FMA
 /// (used when the CPU has them, checked per call: a cached atomic load)
 /// and for the baseline target.
@@ -46,9 +48,54 @@ pub(super) fn dot(w: &[f32], x: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
+/// Moves `rows` rows of four adjacent columns into row-major `dst`
+/// (`dst[j * stride + k] = cols[k][j]`): the 4 x 4 blocks of a transpose,
+/// which compile to vector shuffles and one 4-wide store per row.
+#[inline(always)]
+pub(super) fn four_columns_to_rows(cols: [&[Complex32]; 4], rows: usize, dst: &mut [Complex32], stride: usize) {
+    let cols = cols.map(|c| &c[..rows]);
+    for j in 0..rows {
+        let d = &mut dst[j * stride..j * stride + 4];
+        for k in 0..4 {
+            d[k] = cols[k][j];
+        }
+    }
+}
+
+avx2_dispatch! {
+/// Rows `r0..r1` of a column-major `nr x nc` matrix (`src[c * nr + r]`)
+/// into the row-major `dst` (`dst[(r - r0) * nc + c]`).
+pub(super) fn columns_to_rows(src: &[Complex32], nr: usize, nc: usize, r0: usize, r1: usize, dst: &mut [Complex32]) {
+    let col = |c: usize| &src[c * nr + r0..c * nr + r1];
+    let mut c = 0;
+    while c + 4 <= nc {
+        four_columns_to_rows(std::array::from_fn(|k| col(c + k)), r1 - r0, &mut dst[c..], nc);
+        c += 4;
+    }
+    for c in c..nc {
+        for (j, v) in col(c).iter().enumerate() {
+            dst[j * nc + c] = *v;
+        }
+    }
+}
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn columns_to_rows_transposes() {
+        let (nr, nc) = (7, 10);
+        let src: Vec<Complex32> = (0..nr * nc).map(|i| Complex32::new(i as f32, -(i as f32))).collect();
+        let mut dst = vec![Complex32::default(); 3 * nc];
+        columns_to_rows(&src, nr, nc, 2, 5, &mut dst);
+        for r in 2..5 {
+            for c in 0..nc {
+                assert_eq!(dst[(r - 2) * nc + c], src[c * nr + r]);
+            }
+        }
+    }
 
     #[test]
     fn dot_matches_plain_sum() {

@@ -10,11 +10,33 @@
 
 use super::filters::{run_filter, FilterPlan, Scratch};
 use super::split::{ErasedStage, Stage};
-use crossbeam::channel::{bounded, Receiver, Sender};
+use crossbeam::channel::{bounded, Receiver, RecvError, Sender, TryRecvError};
 use rustfft::num_complex::Complex32;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How long a thread polls for the next message of a frame before it
+/// sleeps. A frame's split stages follow each other within tens of
+/// microseconds, but waking a sleeping thread costs 70 to 110 us on these
+/// virtual machines (measured), about a tenth of a stage; between frames
+/// (after the filter stage) the worker sleeps at once, leaving the core to
+/// other processes.
+const SPIN: Duration = Duration::from_micros(500);
+
+/// `rx.recv()`, polling for up to `spin` first.
+fn recv_spinning<T>(rx: &Receiver<T>, spin: Duration) -> Result<T, RecvError> {
+    let start = Instant::now();
+    loop {
+        match rx.try_recv() {
+            Ok(v) => return Ok(v),
+            Err(TryRecvError::Disconnected) => return Err(RecvError),
+            Err(TryRecvError::Empty) if start.elapsed() < spin => std::hint::spin_loop(),
+            Err(TryRecvError::Empty) => return rx.recv(),
+        }
+    }
+}
 
 /// The filter plans, shared by all threads.
 pub(super) struct Bank {
@@ -140,17 +162,22 @@ impl Worker {
                 }
             }
             let mut scratch = Scratch::new(&bank.filters, bank.blocks);
-            while let Ok(job) = job_rx.recv() {
+            // A split stage is followed by another stage or the filters of
+            // the same frame; the filter stage ends the frame.
+            let mut spin = Duration::ZERO;
+            while let Ok(job) = recv_spinning(&job_rx, spin) {
                 let reply = match job {
                     Job::Filters { frame, mut features, mut done } => {
                         done.clear();
                         claim_filters(&bank, &frame, &mut scratch, &mut features, &mut done);
                         drop(frame);
+                        spin = Duration::ZERO;
                         Reply::Filters((features, done))
                     }
                     Job::Stage { stage, part, parts } => {
                         // SAFETY: `Pool::run` keeps the stage alive until this reply.
                         unsafe { stage.run(part, parts) };
+                        spin = SPIN;
                         Reply::Stage
                     }
                 };
@@ -176,7 +203,7 @@ impl Worker {
         if !std::mem::take(&mut self.pending) {
             return None;
         }
-        let reply = self.rx.recv().ok();
+        let reply = recv_spinning(&self.rx, SPIN).ok();
         if reply.is_none() {
             tracing::warn!("GIST worker thread stopped; the caller takes over its work");
             self.tx = None;

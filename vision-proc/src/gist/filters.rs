@@ -129,6 +129,15 @@ impl AxisWeights {
     }
 }
 
+/// The runs and clear ranges of one live grid column, as index ranges
+/// into `FilterPlan::runs` and `FilterPlan::clear`.
+#[derive(Debug, Clone)]
+struct LiveColumn {
+    col: usize,
+    runs: std::ops::Range<usize>,
+    clear: std::ops::Range<usize>,
+}
+
 pub(super) struct FilterPlan {
     /// Row-first: axis 1 is the image's columns and the spectrum is read
     /// row-major.
@@ -139,6 +148,11 @@ pub(super) struct FilterPlan {
     gains: Vec<f32>,
     /// Grid columns that receive bins (sorted, unique).
     live: Vec<usize>,
+    /// Per live column (same order): its runs and its `clear` ranges, so a
+    /// column is cleared, folded and transformed while it is in L1.
+    /// `runs` is ordered by grid column, keeping the order of the runs
+    /// within one column (so the sums of a folded cell are the same).
+    columns: Vec<LiveColumn>,
     /// The grid ranges to clear before the fold: with `folds`, the whole
     /// live columns (bins are summed into them); without, only the parts of
     /// the live columns that no run writes (each cell gets one bin, which
@@ -266,6 +280,8 @@ impl FilterPlan {
         }
         live.sort_unstable();
         live.dedup();
+        // Stable: the runs of one column keep their order.
+        runs.sort_by_key(|r| r.dst / m1);
         let mut written: Vec<(usize, usize)> = runs.iter().map(|r| (r.dst, r.dst + r.len)).collect();
         written.sort_unstable();
         let folds = written.windows(2).any(|w| w[1].0 < w[0].1);
@@ -287,6 +303,23 @@ impl FilterPlan {
             }
             gaps
         };
+        let range_of = |start: &mut usize, n: usize| {
+            let r = *start..*start + n;
+            *start += n;
+            r
+        };
+        let (mut next_run, mut next_clear) = (0, 0);
+        let columns = live
+            .iter()
+            .map(|&c| {
+                let in_col = |a: usize| a / m1 == c;
+                LiveColumn {
+                    col: c,
+                    runs: range_of(&mut next_run, runs.iter().filter(|r| in_col(r.dst)).count()),
+                    clear: range_of(&mut next_clear, clear.iter().filter(|r| in_col(r.0)).count()),
+                }
+            })
+            .collect();
         let dead = complement(&live, m2);
         let n_rows = (w1.hi - w1.lo + 1) as f64;
         let n_out = (w2.hi - w2.lo + 1) as f64;
@@ -300,6 +333,7 @@ impl FilterPlan {
             runs,
             gains,
             live,
+            columns,
             clear,
             folds,
             dead,
@@ -373,27 +407,28 @@ avx2_dispatch! {
 pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], blocks: usize, s: &mut Scratch, out: &mut [f32]) {
     let (m1, m2) = (f.m1, f.m2);
     let grid = &mut s.grid[..m1 * m2];
-    for &(a, b) in &f.clear {
-        grid[a..b].iter_mut().for_each(|v| *v = Complex32::default());
-    }
-    // Fold the filtered spectrum onto the sample grid (column-major).
-    for run in &f.runs {
-        let src = &spectrum[run.src..run.src + run.len];
-        let dst = &mut grid[run.dst..run.dst + run.len];
-        let gains = &f.gains[run.gain_at..run.gain_at + run.len];
-        if f.folds {
-            for ((d, s), &g) in dst.iter_mut().zip(src).zip(gains) {
-                d.re += s.re * g;
-                d.im += s.im * g;
-            }
-        } else {
-            for ((d, s), &g) in dst.iter_mut().zip(src).zip(gains) {
-                *d = Complex32::new(s.re * g, s.im * g);
+    // Per live column: clear, fold the filtered spectrum onto the sample
+    // grid (column-major), first inverse pass.
+    for lc in &f.columns {
+        for &(a, b) in &f.clear[lc.clear.clone()] {
+            grid[a..b].iter_mut().for_each(|v| *v = Complex32::default());
+        }
+        for run in &f.runs[lc.runs.clone()] {
+            let src = &spectrum[run.src..run.src + run.len];
+            let dst = &mut grid[run.dst..run.dst + run.len];
+            let gains = &f.gains[run.gain_at..run.gain_at + run.len];
+            if f.folds {
+                for ((d, s), &g) in dst.iter_mut().zip(src).zip(gains) {
+                    d.re += s.re * g;
+                    d.im += s.im * g;
+                }
+            } else {
+                for ((d, s), &g) in dst.iter_mut().zip(src).zip(gains) {
+                    *d = Complex32::new(s.re * g, s.im * g);
+                }
             }
         }
-    }
-    for &c in &f.live {
-        f.inv1.process_with_scratch(&mut grid[c * m1..(c + 1) * m1], &mut s.fft);
+        f.inv1.process_with_scratch(&mut grid[lc.col * m1..(lc.col + 1) * m1], &mut s.fft);
     }
     let (w1, w2) = (&f.w1, &f.w2);
     let (n_lo, n_len) = (w2.lo, w2.hi - w2.lo + 1);

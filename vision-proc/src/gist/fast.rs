@@ -37,8 +37,9 @@ pub struct Gist {
     bank: Arc<Bank>,
     r2c: Arc<dyn RealToComplex<f32>>,
     col_fwd: Arc<dyn Fft<f32>>,
-    /// Whether any plan reads the row-major spectrum.
-    need_rows: bool,
+    /// The tiles of `TILE` rows of the row-major spectrum that some plan
+    /// reads (sorted): only they are copied (about half of them).
+    row_tiles: Vec<usize>,
     /// Filters the caller computed in the last frame.
     mine: Vec<usize>,
     /// Per filter: computed in this frame (by any thread).
@@ -112,7 +113,11 @@ impl Gist {
             let row_first = FilterPlan::new(&ax_c, &ax_r, true, |kc, kr| t[kr * nc + kc], &opts, &mut planner);
             filters.push(if row_first.cost < col_first.cost { row_first } else { col_first });
         }
-        let need_rows = filters.iter().any(|f| f.transposed);
+        let mut row_tiles: Vec<usize> =
+            filters.iter().filter(|f| f.transposed).flat_map(|f| f.spectrum_lines()).map(|r| r / TILE).collect();
+        row_tiles.sort_unstable();
+        row_tiles.dedup();
+        let need_rows = !row_tiles.is_empty();
         let r2c = RealFftPlanner::<f32>::new().plan_fft_forward(nc);
         let col_fwd = planner.plan_fft_forward(nr);
         let prefilter = Prefilter::new(params, &geo);
@@ -132,7 +137,7 @@ impl Gist {
             bank: Arc::new(Bank::new(filters, params.blocks)),
             r2c,
             col_fwd,
-            need_rows,
+            row_tiles,
             mine: Vec::with_capacity(n_filters),
             computed: vec![false; n_filters],
             pinned: false,
@@ -340,7 +345,7 @@ impl Gist {
     }
 
     fn try_forward(&mut self) -> bool {
-        let Self { geo, frame, pre, distinct, row_src, col_src, r2c, col_fwd, parts: scratch, pool, need_rows, .. } =
+        let Self { geo, frame, pre, distinct, row_src, col_src, r2c, col_fwd, parts: scratch, pool, row_tiles, .. } =
             self;
         let Some(frame) = Arc::get_mut(frame) else {
             return true;
@@ -381,10 +386,10 @@ impl Gist {
                 }
             });
         }
-        if *need_rows {
+        if !row_tiles.is_empty() {
             let (src, dst) = (&frame.cols, Shared::new(&mut frame.rows));
             ok &= pool.run(&|part, parts| {
-                for tile in part_range(nr.div_ceil(TILE), part, parts) {
+                for &tile in &row_tiles[part_range(row_tiles.len(), part, parts)] {
                     let (r0, r1) = (tile * TILE, (tile * TILE + TILE).min(nr));
                     // SAFETY: rows `r0..r1` belong to this part.
                     columns_to_rows(src, nr, nc, r0, r1, unsafe { dst.slice(r0 * nc..r1 * nc) });

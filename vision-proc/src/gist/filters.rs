@@ -142,6 +142,8 @@ pub(super) struct FilterPlan {
     /// Row-first: axis 1 is the image's columns and the spectrum is read
     /// row-major.
     pub transposed: bool,
+    /// Padded size of axis 1 (the length of a line of the spectrum layout).
+    n1: usize,
     m1: usize,
     m2: usize,
     runs: Vec<ColumnRun>,
@@ -328,6 +330,7 @@ impl FilterPlan {
             + n_rows * (fft_cost(m2) + 2.0 * m2 as f64 + 3.0 * n_out);
         Self {
             transposed,
+            n1,
             m1,
             m2,
             runs,
@@ -343,6 +346,12 @@ impl FilterPlan {
             inv2: planner.plan_fft_inverse(m2),
             cost,
         }
+    }
+
+    /// The lines of its spectrum layout (columns, or rows when
+    /// `transposed`) that the plan reads, in no particular order.
+    pub fn spectrum_lines(&self) -> impl Iterator<Item = usize> + '_ {
+        self.runs.iter().map(|r| r.src / self.n1)
     }
 
     fn grid_len(&self) -> usize {

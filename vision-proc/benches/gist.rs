@@ -1,7 +1,7 @@
 //! GIST speed: the fast path (1 and 2 threads) against the straightforward
 //! implementation (f32, precomputed filters and plans, one full-size inverse
 //! 2-D FFT per filter) in the same process, plus channel coding of 2048
-//! features. `cargo bench -p vision-proc --bench gist`. `GIST_SWEEP=1` also
+//! features; each against issue 3's target (met / MISSED). `cargo bench -p vision-proc --bench gist`. `GIST_SWEEP=1` also
 //! prints accuracy and time for a grid of fast-path options; `GIST_PROFILE=N`
 //! runs only the fast path for N frames (for `perf record`). It also times
 //! the fast path's floor: the filter stage's 1-D inverse FFTs alone, on one
@@ -21,6 +21,19 @@ use vision_proc::testimage;
 
 const ROWS: usize = 350;
 const COLS: usize = 500;
+/// Issue 3's targets: a frame on one thread, on two, and channel coding of
+/// one descriptor (ms).
+const TARGET_MS: [f64; 2] = [10.0, 6.0];
+const CODING_TARGET_MS: f64 = 0.1;
+
+fn verdict(ms: f64, target: f64) -> &'static str {
+    if ms <= target {
+        "met"
+    } else {
+        "MISSED"
+    }
+}
+
 /// Idle time before each frame in the real-time comparison (a 50 ms
 /// period less a frame's render and GIST).
 const IDLE_GAP_MS: u64 = 30;
@@ -175,8 +188,11 @@ fn main() {
         let ph = &mut phases[k];
         ph.sort_by_key(|a: &PhaseTimes| a.grey + a.prefilter + a.forward + a.filters);
         let p = ph[ph.len() / 2];
+        let target = TARGET_MS.get(threads - 1).map_or(String::new(), |&m| {
+            format!("   target <= {m} ms: {}", verdict(t * 1e3, m))
+        });
         println!(
-            "fast, {threads} thread(s):                                     {:8.3} ms   x{:.1} vs straightforward   rel L2 {:.2e}",
+            "fast, {threads} thread(s):                                     {:8.3} ms   x{:.1} vs straightforward   rel L2 {:.2e}{target}",
             t * 1e3,
             t_base / t,
             errs[k]
@@ -230,7 +246,12 @@ fn main() {
             *c = coder.encode(v);
         }
     });
-    println!("channel coding of {} features (K = 7):                  {:8.4} ms   target 0.1 ms", out.len(), t * 1e3);
+    println!(
+        "channel coding of {} features (K = 7):                  {:8.4} ms   target <= {CODING_TARGET_MS} ms: {}",
+        out.len(),
+        t * 1e3,
+        verdict(t * 1e3, CODING_TARGET_MS)
+    );
 
     if std::env::var_os("GIST_SWEEP").is_some() {
         let noise = testimage::noise(ROWS, COLS, 3);

@@ -7,7 +7,7 @@ use super::filters::{gain_table, Axis, FilterPlan, Scratch};
 use super::prefilter::Prefilter;
 use super::simd::{avx2_dispatch, columns_to_rows};
 use super::spec::{self, Geometry};
-use super::split::{lock, part_range, row_scratches, row_spectra, PaddedRows, RowScratch, Shared};
+use super::split::{lock, part_range, row_scratches, row_spectra, PaddedRows, RowPadding, RowScratch, Shared};
 use super::workers::{claim_filters, compute_filter, Bank, Frame, Pool, Worker};
 use super::{GistError, GistParams};
 use realfft::{RealFftPlanner, RealToComplex};
@@ -58,9 +58,10 @@ pub struct Gist {
     sums: Vec<u16>,
     logged: Vec<f32>,
     pre: Vec<f32>,
-    /// Padded-grid index -> image index (symmetric padding), per axis.
+    /// Padded-grid index -> image index (symmetric padding): rows as a
+    /// table, columns as runs.
     row_src: Vec<usize>,
-    col_src: Vec<usize>,
+    col_pad: RowPadding,
     /// Row spectra of the prefiltered image rows, `rows x (nc/2+1)`.
     distinct: Vec<Complex32>,
 }
@@ -151,7 +152,9 @@ impl Gist {
             logged: vec![0.0; rows * cols],
             pre: vec![0.0; rows * cols],
             row_src: (0..nr).map(|r| spec::reflect(r as isize - geo.top as isize, rows)).collect(),
-            col_src: (0..nc).map(|c| spec::reflect(c as isize - geo.left as isize, cols)).collect(),
+            col_pad: RowPadding::new(
+                &(0..nc).map(|c| spec::reflect(c as isize - geo.left as isize, cols)).collect::<Vec<_>>(),
+            ),
             distinct: vec![Complex32::default(); rows * (nc / 2 + 1)],
         };
         gist.set_threads(1);
@@ -345,7 +348,7 @@ impl Gist {
     }
 
     fn try_forward(&mut self) -> bool {
-        let Self { geo, frame, pre, distinct, row_src, col_src, r2c, col_fwd, parts: scratch, pool, row_tiles, .. } =
+        let Self { geo, frame, pre, distinct, row_src, col_pad, r2c, col_fwd, parts: scratch, pool, row_tiles, .. } =
             self;
         let Some(frame) = Arc::get_mut(frame) else {
             return true;
@@ -356,7 +359,7 @@ impl Gist {
         let (r2c, col_fwd, pre) = (&**r2c, &**col_fwd, &*pre);
         let mut ok = true;
         // Padded rows repeat image rows: one real FFT per image row.
-        ok &= row_spectra(pool, scratch, PaddedRows { image: pre, cols, col_src }, r2c, half, distinct);
+        ok &= row_spectra(pool, scratch, PaddedRows { image: pre, cols, padding: col_pad }, r2c, half, distinct);
         // Column FFTs on the half spectrum, TILE columns at a time; the
         // negative column frequencies by Hermitian symmetry.
         {

@@ -5,7 +5,7 @@
 //! or columns (`split.rs`).
 
 use super::spec::{self, Geometry};
-use super::split::{lock, part_range, row_spectra, PaddedRows, RowScratch, Shared};
+use super::split::{lock, part_range, row_spectra, PaddedRows, RowPadding, RowScratch, Shared};
 use super::workers::Pool;
 use super::GistParams;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
@@ -25,9 +25,9 @@ pub struct Prefilter {
     kmax: usize,
     /// `gains[c * n + r]`: Gaussian times `1 / n^2`, 0 outside the band.
     gains: Vec<f32>,
-    /// Padded-grid index -> image index, per axis.
+    /// Padded-grid index -> image index: rows as a table, columns as runs.
     row_src: Vec<usize>,
-    col_src: Vec<usize>,
+    col_pad: RowPadding,
     r2c: Arc<dyn RealToComplex<f32>>,
     c2r: Arc<dyn ComplexToReal<f32>>,
     col_fwd: Arc<dyn Fft<f32>>,
@@ -73,7 +73,7 @@ impl Prefilter {
             kmax,
             gains,
             row_src: map(geo.rows, geo.sn),
-            col_src: map(geo.cols, geo.sm),
+            col_pad: RowPadding::new(&map(geo.cols, geo.sm)),
             r2c,
             c2r,
             col_fwd,
@@ -107,11 +107,11 @@ impl Prefilter {
 
     fn try_run(&mut self, logged: &[f32], out: &mut [f32], pool: &mut Pool, scratch: &[Mutex<RowScratch>]) -> bool {
         let (n, k1, rows, cols) = (self.n, self.kmax + 1, self.rows, self.cols);
-        let Self { gains, row_src, col_src, r2c, c2r, col_fwd, col_inv, img, o, cols_t, distinct, .. } = self;
+        let Self { gains, row_src, col_pad, r2c, c2r, col_fwd, col_inv, img, o, cols_t, distinct, .. } = self;
         let (r2c, c2r) = (&**r2c, &**c2r);
         let mut ok = true;
         // Padded rows repeat image rows: one row FFT per image row.
-        ok &= row_spectra(pool, scratch, PaddedRows { image: logged, cols, col_src }, r2c, k1, distinct);
+        ok &= row_spectra(pool, scratch, PaddedRows { image: logged, cols, padding: col_pad }, r2c, k1, distinct);
         // The padded image, and its row spectra scattered into columns.
         {
             let (img, cols_s, distinct) = (Shared::new(img), Shared::new(cols_t), &*distinct);
@@ -121,9 +121,7 @@ impl Prefilter {
                     let src = &logged[sr * cols..(sr + 1) * cols];
                     // SAFETY: padded row `r` (and element `r` of every column) belongs to this part.
                     let row = unsafe { img.slice(r * n..(r + 1) * n) };
-                    for (v, &c) in row.iter_mut().zip(col_src.iter()) {
-                        *v = src[c];
-                    }
+                    col_pad.fill(src, row);
                     for (c, v) in distinct[sr * k1..(sr + 1) * k1].iter().enumerate() {
                         unsafe { cols_s.set(c * n + r, *v) };
                     }

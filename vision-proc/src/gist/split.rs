@@ -122,12 +122,62 @@ pub(super) fn lock(scratch: &Mutex<RowScratch>) -> MutexGuard<'_, RowScratch> {
     scratch.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// A padding map (padded index -> image index, e.g. symmetric padding) as
+/// runs of consecutive indices, so that a padded row is a few slice copies
+/// instead of one indexed load per element.
+pub(super) struct RowPadding {
+    /// `(padded start, image start, length, ascending)`; a descending run
+    /// reads `image start, image start - 1, ...`.
+    runs: Vec<(usize, usize, usize, bool)>,
+    len: usize,
+}
+
+impl RowPadding {
+    pub fn new(map: &[usize]) -> Self {
+        // Some(true) if `b` follows `a` upwards, Some(false) downwards.
+        let step = |a: usize, b: usize| match () {
+            _ if b == a + 1 => Some(true),
+            _ if a == b + 1 => Some(false),
+            _ => None,
+        };
+        let mut runs = Vec::new();
+        let mut d = 0;
+        while d < map.len() {
+            let dir = map.get(d + 1).and_then(|&t| step(map[d], t));
+            let mut len = 1;
+            if dir.is_some() {
+                while d + len < map.len() && step(map[d + len - 1], map[d + len]) == dir {
+                    len += 1;
+                }
+            }
+            runs.push((d, map[d], len, dir.unwrap_or(true)));
+            d += len;
+        }
+        Self { runs, len: map.len() }
+    }
+
+    /// The padded row of `src` into `dst` (the map's length).
+    pub fn fill(&self, src: &[f32], dst: &mut [f32]) {
+        let dst = &mut dst[..self.len];
+        for &(d, s, len, ascending) in &self.runs {
+            let out = &mut dst[d..d + len];
+            if ascending {
+                out.copy_from_slice(&src[s..s + len]);
+            } else {
+                for (v, &x) in out.iter_mut().zip(src[s + 1 - len..=s].iter().rev()) {
+                    *v = x;
+                }
+            }
+        }
+    }
+}
+
 /// An image's rows as an FFT sees them: each padded to the FFT length
-/// through `col_src` (padded index -> image column).
+/// through `padding`.
 pub(super) struct PaddedRows<'a> {
     pub image: &'a [f32],
     pub cols: usize,
-    pub col_src: &'a [usize],
+    pub padding: &'a RowPadding,
 }
 
 /// Real FFTs of every padded row, split over the pool: bins `0..keep` of
@@ -142,7 +192,7 @@ pub(super) fn row_spectra(
     keep: usize,
     out: &mut [Complex32],
 ) -> bool {
-    let PaddedRows { image, cols, col_src } = rows;
+    let PaddedRows { image, cols, padding } = rows;
     let n = r2c.len();
     let out = Shared::new(out);
     pool.run(&|part, parts| {
@@ -150,9 +200,7 @@ pub(super) fn row_spectra(
         for r in part_range(image.len() / cols, part, parts) {
             let src = &image[r * cols..(r + 1) * cols];
             let real = &mut s.real[..n];
-            for (v, &c) in real.iter_mut().zip(col_src) {
-                *v = src[c];
-            }
+            padding.fill(src, real);
             // SAFETY: row `r` belongs to this part.
             let dst = unsafe { out.slice(r * keep..(r + 1) * keep) };
             if keep == n / 2 + 1 {
@@ -164,4 +212,27 @@ pub(super) fn row_spectra(
             }
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RowPadding;
+    use crate::gist::spec::reflect;
+
+    #[test]
+    fn row_padding_copies_what_the_map_says() {
+        let src: Vec<f32> = (0..7).map(|i| i as f32 * 1.5 - 2.0).collect();
+        // Symmetric padding as the forward spectrum and the prefilter use it.
+        let maps: [Vec<usize>; 3] = [
+            (0..12).map(|c| reflect(c as isize - 3, 7)).collect(),
+            (0..16).map(|c| reflect(reflect(c as isize, 9) as isize - 1, 7)).collect(),
+            vec![0, 0, 0, 3, 2, 5, 6],
+        ];
+        for map in &maps {
+            let mut dst = vec![f32::NAN; map.len()];
+            RowPadding::new(map).fill(&src, &mut dst);
+            let want: Vec<f32> = map.iter().map(|&c| src[c]).collect();
+            assert_eq!(dst, want, "map {map:?}");
+        }
+    }
 }

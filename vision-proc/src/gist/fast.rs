@@ -5,7 +5,7 @@
 pub use super::filters::FastOptions;
 use super::filters::{gain_table, Axis, FilterPlan, Scratch};
 use super::prefilter::Prefilter;
-use super::simd::{avx2_dispatch, columns_to_rows};
+use super::simd::{avx2_dispatch, columns_to_rows, rows_to_columns};
 use super::spec::{self, Geometry};
 use super::split::{lock, part_range, row_scratches, row_spectra, PaddedRows, RowPadding, RowScratch, Shared};
 use super::workers::{claim_filters, compute_filter, Bank, Frame, Pool, Worker};
@@ -369,12 +369,8 @@ impl Gist {
                 let s = &mut *lock(&scratch[part]);
                 for tile in part_range(half.div_ceil(TILE), part, parts) {
                     let (c0, c1) = (tile * TILE, (tile * TILE + TILE).min(half));
-                    for (r, &sr) in row_src.iter().enumerate() {
-                        for c in c0..c1 {
-                            // SAFETY: columns `c0..c1` (and their mirrors) belong to this part.
-                            unsafe { spectrum.set(c * nr + r, distinct[sr * half + c]) };
-                        }
-                    }
+                    // SAFETY: columns `c0..c1` (and their mirrors) belong to this part.
+                    rows_to_columns(distinct, half, row_src, c0, c1, unsafe { spectrum.slice(c0 * nr..c1 * nr) });
                     for c in c0..c1 {
                         let col = unsafe { spectrum.slice(c * nr..(c + 1) * nr) };
                         col_fwd.process_with_scratch(col, &mut s.fft);

@@ -80,9 +80,43 @@ pub(super) fn columns_to_rows(src: &[Complex32], nr: usize, nc: usize, r0: usize
 }
 }
 
+avx2_dispatch! {
+/// Columns `c0..c1` of the rows `rows` (in that order) of the row-major
+/// `src` (`stride` per row) into the column-major `dst`
+/// (`dst[(c - c0) * rows.len() + i] = src[rows[i] * stride + c]`).
+pub(super) fn rows_to_columns(src: &[Complex32], stride: usize, rows: &[usize], c0: usize, c1: usize, dst: &mut [Complex32]) {
+    let n = rows.len();
+    let row = |i: usize| &src[rows[i] * stride + c0..rows[i] * stride + c1];
+    let mut i = 0;
+    while i + 4 <= n {
+        four_columns_to_rows(std::array::from_fn(|k| row(i + k)), c1 - c0, &mut dst[i..], n);
+        i += 4;
+    }
+    for i in i..n {
+        for (j, v) in row(i).iter().enumerate() {
+            dst[j * n + i] = *v;
+        }
+    }
+}
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rows_to_columns_gathers_the_listed_rows() {
+        let (rows, stride) = (5, 9);
+        let src: Vec<Complex32> = (0..rows * stride).map(|i| Complex32::new(i as f32, 1.0)).collect();
+        let pick = [4, 0, 0, 2, 3, 1, 4];
+        let mut dst = vec![Complex32::default(); pick.len() * 3];
+        rows_to_columns(&src, stride, &pick, 2, 5, &mut dst);
+        for (i, &r) in pick.iter().enumerate() {
+            for c in 2..5 {
+                assert_eq!(dst[(c - 2) * pick.len() + i], src[r * stride + c]);
+            }
+        }
+    }
 
     #[test]
     fn columns_to_rows_transposes() {

@@ -50,14 +50,54 @@ pub(super) fn dot(w: &[f32], x: &[f32]) -> f32 {
 
 /// Moves `rows` rows of four adjacent columns into row-major `dst`
 /// (`dst[j * stride + k] = cols[k][j]`): the 4 x 4 blocks of a transpose,
-/// which compile to vector shuffles and one 4-wide store per row.
+/// one 4-wide store per row. With AVX, each block is four 32-byte loads
+/// and eight shuffles (bit moves only: the values are copied exactly).
 #[inline(always)]
 pub(super) fn four_columns_to_rows(cols: [&[Complex32]; 4], rows: usize, dst: &mut [Complex32], stride: usize) {
     let cols = cols.map(|c| &c[..rows]);
-    for j in 0..rows {
+    let mut j = 0;
+    #[cfg(target_arch = "x86_64")]
+    if rows >= 4 && std::is_x86_feature_detected!("avx") {
+        j = rows / 4 * 4;
+        assert!(dst.len() >= (j - 1) * stride + 4, "transpose destination too short");
+        // SAFETY: AVX is present (checked); every column holds `rows >= j`
+        // values and `dst` holds row `j - 1` (checked).
+        unsafe { blocks_avx(cols, j, dst, stride) };
+    }
+    for j in j..rows {
         let d = &mut dst[j * stride..j * stride + 4];
         for k in 0..4 {
             d[k] = cols[k][j];
+        }
+    }
+}
+
+/// The 4 x 4 blocks of rows `0..rows` (a multiple of 4) for
+/// [`four_columns_to_rows`]; each complex value moves as one 64-bit lane.
+///
+/// # Safety
+/// The CPU has AVX; each column has at least `rows` values and `dst` at
+/// least `(rows - 1) * stride + 4`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn blocks_avx(cols: [&[Complex32]; 4], rows: usize, dst: &mut [Complex32], stride: usize) {
+    use std::arch::x86_64::{
+        _mm256_loadu_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd,
+    };
+    let out = dst.as_mut_ptr().cast::<f64>();
+    for j in (0..rows).step_by(4) {
+        // SAFETY (all below): in bounds by the caller's contract.
+        let [a, b, c, d] = cols.map(|col| unsafe { _mm256_loadu_pd(col.as_ptr().add(j).cast::<f64>()) });
+        let (ab_even, ab_odd) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+        let (cd_even, cd_odd) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+        let row = [
+            _mm256_permute2f128_pd::<0x20>(ab_even, cd_even),
+            _mm256_permute2f128_pd::<0x20>(ab_odd, cd_odd),
+            _mm256_permute2f128_pd::<0x31>(ab_even, cd_even),
+            _mm256_permute2f128_pd::<0x31>(ab_odd, cd_odd),
+        ];
+        for (i, r) in row.into_iter().enumerate() {
+            unsafe { _mm256_storeu_pd(out.add((j + i) * stride), r) };
         }
     }
 }
@@ -109,24 +149,26 @@ mod tests {
         let (rows, stride) = (5, 9);
         let src: Vec<Complex32> = (0..rows * stride).map(|i| Complex32::new(i as f32, 1.0)).collect();
         let pick = [4, 0, 0, 2, 3, 1, 4];
-        let mut dst = vec![Complex32::default(); pick.len() * 3];
-        rows_to_columns(&src, stride, &pick, 2, 5, &mut dst);
+        let (c0, c1) = (1, 8);
+        let mut dst = vec![Complex32::default(); pick.len() * (c1 - c0)];
+        rows_to_columns(&src, stride, &pick, c0, c1, &mut dst);
         for (i, &r) in pick.iter().enumerate() {
-            for c in 2..5 {
-                assert_eq!(dst[(c - 2) * pick.len() + i], src[r * stride + c]);
+            for c in c0..c1 {
+                assert_eq!(dst[(c - c0) * pick.len() + i], src[r * stride + c]);
             }
         }
     }
 
     #[test]
     fn columns_to_rows_transposes() {
-        let (nr, nc) = (7, 10);
+        // 10 rows: two 4 x 4 blocks and a remainder; 10 columns likewise.
+        let (nr, nc, r0, r1) = (13, 10, 1, 11);
         let src: Vec<Complex32> = (0..nr * nc).map(|i| Complex32::new(i as f32, -(i as f32))).collect();
-        let mut dst = vec![Complex32::default(); 3 * nc];
-        columns_to_rows(&src, nr, nc, 2, 5, &mut dst);
-        for r in 2..5 {
+        let mut dst = vec![Complex32::default(); (r1 - r0) * nc];
+        columns_to_rows(&src, nr, nc, r0, r1, &mut dst);
+        for r in r0..r1 {
             for c in 0..nc {
-                assert_eq!(dst[(r - 2) * nc + c], src[c * nr + r]);
+                assert_eq!(dst[(r - r0) * nc + c], src[c * nr + r]);
             }
         }
     }

@@ -133,7 +133,6 @@ impl AxisWeights {
 /// into `FilterPlan::runs` and `FilterPlan::clear`.
 #[derive(Debug, Clone)]
 struct LiveColumn {
-    col: usize,
     runs: std::ops::Range<usize>,
     clear: std::ops::Range<usize>,
 }
@@ -150,7 +149,7 @@ pub(super) struct FilterPlan {
     gains: Vec<f32>,
     /// Grid columns that receive bins (sorted, unique).
     live: Vec<usize>,
-    /// Per live column (same order): its runs and its `clear` ranges, so a
+    /// Per entry of `live`: its runs and its `clear` ranges, so a
     /// column is cleared, folded and transformed while it is in L1.
     /// `runs` is ordered by grid column, keeping the order of the runs
     /// within one column (so the sums of a folded cell are the same).
@@ -305,23 +304,16 @@ impl FilterPlan {
             }
             gaps
         };
-        let range_of = |start: &mut usize, n: usize| {
-            let r = *start..*start + n;
-            *start += n;
-            r
-        };
-        let (mut next_run, mut next_clear) = (0, 0);
-        let columns = live
-            .iter()
-            .map(|&c| {
-                let in_col = |a: usize| a / m1 == c;
-                LiveColumn {
-                    col: c,
-                    runs: range_of(&mut next_run, runs.iter().filter(|r| in_col(r.dst)).count()),
-                    clear: range_of(&mut next_clear, clear.iter().filter(|r| in_col(r.0)).count()),
-                }
-            })
-            .collect();
+        // Both lists are ordered by grid column: each column's share is the
+        // range up to the first entry of a later column.
+        let mut columns = Vec::with_capacity(live.len());
+        let (mut run_at, mut clear_at) = (0, 0);
+        for &c in &live {
+            let run_end = runs.partition_point(|r| r.dst / m1 <= c);
+            let clear_end = clear.partition_point(|r| r.0 / m1 <= c);
+            columns.push(LiveColumn { runs: run_at..run_end, clear: clear_at..clear_end });
+            (run_at, clear_at) = (run_end, clear_end);
+        }
         let dead = complement(&live, m2);
         let n_rows = (w1.hi - w1.lo + 1) as f64;
         let n_out = (w2.hi - w2.lo + 1) as f64;
@@ -418,7 +410,7 @@ pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], block
     let grid = &mut s.grid[..m1 * m2];
     // Per live column: clear, fold the filtered spectrum onto the sample
     // grid (column-major), first inverse pass.
-    for lc in &f.columns {
+    for (lc, &c) in f.columns.iter().zip(&f.live) {
         for &(a, b) in &f.clear[lc.clear.clone()] {
             grid[a..b].iter_mut().for_each(|v| *v = Complex32::default());
         }
@@ -437,7 +429,7 @@ pub(super) fn run_filter(f: &FilterPlan, k: usize, spectrum: &[Complex32], block
                 }
             }
         }
-        f.inv1.process_with_scratch(&mut grid[lc.col * m1..(lc.col + 1) * m1], &mut s.fft);
+        f.inv1.process_with_scratch(&mut grid[c * m1..(c + 1) * m1], &mut s.fft);
     }
     let (w1, w2) = (&f.w1, &f.w2);
     let (n_lo, n_len) = (w2.lo, w2.hi - w2.lo + 1);

@@ -102,21 +102,28 @@ unsafe fn blocks_avx(cols: [&[Complex32]; 4], rows: usize, dst: &mut [Complex32]
     }
 }
 
+/// `dst[j * stride + k] = line(k)[j]` for `k < lines`, `j < len`: the
+/// transpose of `lines` equal-length lines, four at a time through
+/// [`four_columns_to_rows`], the remainder one by one.
+#[inline(always)]
+fn transpose_lines<'a>(line: impl Fn(usize) -> &'a [Complex32], lines: usize, len: usize, dst: &mut [Complex32], stride: usize) {
+    let mut k = 0;
+    while k + 4 <= lines {
+        four_columns_to_rows(std::array::from_fn(|i| line(k + i)), len, &mut dst[k..], stride);
+        k += 4;
+    }
+    for k in k..lines {
+        for (j, v) in line(k)[..len].iter().enumerate() {
+            dst[j * stride + k] = *v;
+        }
+    }
+}
+
 avx2_dispatch! {
 /// Rows `r0..r1` of a column-major `nr x nc` matrix (`src[c * nr + r]`)
 /// into the row-major `dst` (`dst[(r - r0) * nc + c]`).
 pub(super) fn columns_to_rows(src: &[Complex32], nr: usize, nc: usize, r0: usize, r1: usize, dst: &mut [Complex32]) {
-    let col = |c: usize| &src[c * nr + r0..c * nr + r1];
-    let mut c = 0;
-    while c + 4 <= nc {
-        four_columns_to_rows(std::array::from_fn(|k| col(c + k)), r1 - r0, &mut dst[c..], nc);
-        c += 4;
-    }
-    for c in c..nc {
-        for (j, v) in col(c).iter().enumerate() {
-            dst[j * nc + c] = *v;
-        }
-    }
+    transpose_lines(|c| &src[c * nr + r0..c * nr + r1], nc, r1 - r0, dst, nc);
 }
 }
 
@@ -125,18 +132,7 @@ avx2_dispatch! {
 /// `src` (`stride` per row) into the column-major `dst`
 /// (`dst[(c - c0) * rows.len() + i] = src[rows[i] * stride + c]`).
 pub(super) fn rows_to_columns(src: &[Complex32], stride: usize, rows: &[usize], c0: usize, c1: usize, dst: &mut [Complex32]) {
-    let n = rows.len();
-    let row = |i: usize| &src[rows[i] * stride + c0..rows[i] * stride + c1];
-    let mut i = 0;
-    while i + 4 <= n {
-        four_columns_to_rows(std::array::from_fn(|k| row(i + k)), c1 - c0, &mut dst[i..], n);
-        i += 4;
-    }
-    for i in i..n {
-        for (j, v) in row(i).iter().enumerate() {
-            dst[j * n + i] = *v;
-        }
-    }
+    transpose_lines(|i| &src[rows[i] * stride + c0..rows[i] * stride + c1], rows.len(), c1 - c0, dst, rows.len());
 }
 }
 

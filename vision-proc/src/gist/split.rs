@@ -129,7 +129,6 @@ pub(super) struct RowPadding {
     /// `(padded start, image start, length, ascending)`; a descending run
     /// reads `image start, image start - 1, ...`.
     runs: Vec<(usize, usize, usize, bool)>,
-    len: usize,
 }
 
 impl RowPadding {
@@ -153,12 +152,11 @@ impl RowPadding {
             runs.push((d, map[d], len, dir.unwrap_or(true)));
             d += len;
         }
-        Self { runs, len: map.len() }
+        Self { runs }
     }
 
-    /// The padded row of `src` into `dst` (the map's length).
+    /// The padded row of `src` into `dst` (its first `map.len()` values).
     pub fn fill(&self, src: &[f32], dst: &mut [f32]) {
-        let dst = &mut dst[..self.len];
         for &(d, s, len, ascending) in &self.runs {
             let out = &mut dst[d..d + len];
             if ascending {

@@ -17,8 +17,9 @@ use super::RenderError;
 use super::sky_cells;
 use crate::scene::{GroundRect, SceneMesh, Vertex};
 
-/// sRGB: the rasteriser encodes on store, cheaper than a per-pixel `pow`.
-const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// UNORM, the shader encodes sRGB itself: llvmpipe's sRGB store is not the
+/// same bits on every CPU (shader.wgsl, `encode_srgb`).
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Per-frame uniforms; layout mirrors `Frame` in shader.wgsl.

@@ -1,6 +1,6 @@
 // Hood-camera shading: sun + sky light, procedural surface detail, wet-road
-// sky reflections, exponential fog. All colours are linear; the sRGB
-// colour target encodes them.
+// sky reflections, exponential fog. All colours are linear until `finish`
+// encodes them to sRGB for the UNORM colour target.
 //
 // llvmpipe runs fragment shaders as SIMD over pixel blocks and executes
 // every branch a block's pixels could take, so the fragment shaders are
@@ -142,10 +142,28 @@ fn vs_scene(v: VsIn) -> VsOut {
     return o;
 }
 
-// The colour target is sRGB: the rasteriser applies the transfer curve
-// (close to gamma 2.2) when it stores the pixel.
+// Linear to sRGB with square roots, products and sums only, which every
+// x86-64 CPU computes to the same bits. llvmpipe's own sRGB store uses an
+// approximate reciprocal square root (`rsqrtps`) whose bits differ between
+// CPU vendors, so an sRGB target made the frames, and so every learning
+// result, depend on the CPU (docs/rendering.md). Within 0.4 of a level of
+// the exact curve: a fit in c^(1/2), c^(1/4), c^(1/8), and the linear
+// segment below 0.0031308.
+fn encode_srgb(c: vec3<f32>) -> vec3<f32> {
+    let s1 = sqrt(c);
+    let s2 = sqrt(s1);
+    let s3 = sqrt(s2);
+    let fit = 0.585122381 * s1 + 0.783140355 * s2 - 0.368262736 * s3;
+    return select(fit, 12.92 * c, c <= vec3<f32>(0.0031308));
+}
+
+fn clamp_linear(c: vec3<f32>) -> vec3<f32> {
+    return clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+// The pixel as stored: clamped, sRGB-encoded.
 fn finish(c: vec3<f32>) -> vec4<f32> {
-    return vec4<f32>(clamp(c, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+    return vec4<f32>(clamp_linear(encode_srgb(clamp_linear(c))), 1.0);
 }
 
 // Sky gradient and haze without clouds or sun: what wet surfaces mirror.
@@ -248,11 +266,12 @@ fn vs_sky(@builtin(vertex_index) k: u32) -> SkyOut {
     let dir = normalize(h.xyz / h.w - frame.eye.xyz);
     var o: SkyOut;
     o.clip = vec4<f32>(xy, 0.0, 1.0);
-    o.color = finish(sky(dir));
+    // Linear per vertex, encoded per pixel (as the scene).
+    o.color = vec4<f32>(clamp_linear(sky(dir)), 1.0);
     return o;
 }
 
 @fragment
 fn fs_sky(i: SkyOut) -> @location(0) vec4<f32> {
-    return i.color;
+    return finish(i.color.rgb);
 }

@@ -3,7 +3,8 @@
 //! 2-D FFT per filter) in the same process, plus channel coding of 2048
 //! features; each against issue 3's target (met / MISSED). `cargo bench -p vision-proc --bench gist`. `GIST_SWEEP=1` also
 //! prints accuracy and time for a grid of fast-path options; `GIST_PROFILE=N`
-//! runs only the fast path for N frames (for `perf record`). It also times
+//! runs only the fast path for N frames (for `perf record`; `GIST_THREADS`
+//! threads, default 1) and prints its stage times. It also times
 //! the fast path's floor: the filter stage's 1-D inverse FFTs alone, on one
 //! thread and split over two (how far the cores scale on FFT work), one
 //! full-size 2-D FFT with the same kernel (this machine against gist.md's
@@ -132,12 +133,24 @@ fn main() {
     let frame = testimage::road_scene(ROWS, COLS, 0.3, 7);
     let mut out = vec![0f32; params.n_features()];
     if let Some(n) = std::env::var("GIST_PROFILE").ok().and_then(|v| v.parse::<usize>().ok()) {
-        // Only the fast path, for a profiler.
-        let mut gist = Gist::new(&params, ROWS, COLS).expect("plan");
+        // Only the fast path, for a profiler; `GIST_THREADS` threads (1).
+        let threads = std::env::var("GIST_THREADS").ok().and_then(|v| v.parse::<usize>().ok()).unwrap_or(1);
+        let mut gist = Gist::new(&params, ROWS, COLS).expect("plan").with_threads(threads);
+        let mut ph = Vec::with_capacity(n);
         let t = time(5, n, || {
             gist.compute_rgb(black_box(&frame), &mut out).ok();
+            ph.push(gist.last_phase_times());
         });
-        println!("fast, 1 thread, {n} frames: {:.3} ms", t * 1e3);
+        ph.sort_by_key(|a: &PhaseTimes| a.grey + a.prefilter + a.forward + a.filters);
+        let p = ph[ph.len() / 2];
+        println!(
+            "fast, {threads} thread(s), {n} frames: {:.3} ms; median frame: grey {:.3}  prefilter {:.3}  forward {:.3}  filters {:.3} ms",
+            t * 1e3,
+            p.grey.as_secs_f64() * 1e3,
+            p.prefilter.as_secs_f64() * 1e3,
+            p.forward.as_secs_f64() * 1e3,
+            p.filters.as_secs_f64() * 1e3
+        );
         return;
     }
     let want = reference::gist(&params, &frame, ROWS, COLS).expect("reference");

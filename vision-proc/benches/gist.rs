@@ -55,6 +55,19 @@ fn time<F: FnMut()>(warm: usize, iters: usize, mut f: F) -> f64 {
     t[t.len() / 2]
 }
 
+/// The stage times of the median frame (by total), as one line.
+fn median_phases(ph: &mut [PhaseTimes]) -> String {
+    ph.sort_by_key(|a| a.grey + a.prefilter + a.forward + a.filters);
+    let p = ph[ph.len() / 2];
+    format!(
+        "grey {:.3}  prefilter {:.3}  forward {:.3}  filters {:.3} ms",
+        ms(p.grey),
+        ms(p.prefilter),
+        ms(p.forward),
+        ms(p.filters)
+    )
+}
+
 fn median(t: &mut [f64]) -> f64 {
     t.sort_by(f64::total_cmp);
     t[t.len() / 2]
@@ -141,16 +154,9 @@ fn main() {
             gist.compute_rgb(black_box(&frame), &mut out).ok();
             ph.push(gist.last_phase_times());
         });
-        ph.sort_by_key(|a: &PhaseTimes| a.grey + a.prefilter + a.forward + a.filters);
-        let p = ph[ph.len() / 2];
-        println!(
-            "fast, {threads} thread(s), {n} frames: {:.3} ms; median frame: grey {:.3}  prefilter {:.3}  forward {:.3}  filters {:.3} ms",
-            t * 1e3,
-            p.grey.as_secs_f64() * 1e3,
-            p.prefilter.as_secs_f64() * 1e3,
-            p.forward.as_secs_f64() * 1e3,
-            p.filters.as_secs_f64() * 1e3
-        );
+        // The timed frames only, not the warm-up.
+        let timed = ph.len() - n;
+        println!("fast, {threads} thread(s), {n} frames: {:.3} ms; median frame: {}", t * 1e3, median_phases(&mut ph[timed..]));
         return;
     }
     let want = reference::gist(&params, &frame, ROWS, COLS).expect("reference");
@@ -198,9 +204,6 @@ fn main() {
     for (k, gist) in fast.iter().enumerate() {
         let threads = gist.threads();
         let t = median(&mut t_fast[k]);
-        let ph = &mut phases[k];
-        ph.sort_by_key(|a: &PhaseTimes| a.grey + a.prefilter + a.forward + a.filters);
-        let p = ph[ph.len() / 2];
         let target = TARGET_MS.get(threads - 1).map_or(String::new(), |&m| {
             format!("   target <= {m} ms: {}", verdict(t * 1e3, m))
         });
@@ -210,13 +213,7 @@ fn main() {
             t_base / t,
             errs[k]
         );
-        println!(
-            "  phases (median frame): grey {:.3}  prefilter {:.3}  forward {:.3}  filters {:.3} ms",
-            ms(p.grey),
-            ms(p.prefilter),
-            ms(p.forward),
-            ms(p.filters)
-        );
+        println!("  phases (median frame): {}", median_phases(&mut phases[k]));
     }
 
     // Real time gives the stage 20-odd ms of idle between frames: the same

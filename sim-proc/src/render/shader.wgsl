@@ -161,9 +161,10 @@ fn clamp_linear(c: vec3<f32>) -> vec3<f32> {
     return clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
 }
 
-// The pixel as stored: clamped, sRGB-encoded.
+// The pixel as stored: clamped, sRGB-encoded (the UNORM store saturates
+// the fit's rounding above 1).
 fn finish(c: vec3<f32>) -> vec4<f32> {
-    return vec4<f32>(clamp_linear(encode_srgb(clamp_linear(c))), 1.0);
+    return vec4<f32>(encode_srgb(clamp_linear(c)), 1.0);
 }
 
 // Sky gradient and haze without clouds or sun: what wet surfaces mirror.

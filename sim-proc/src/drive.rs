@@ -45,6 +45,51 @@ pub fn drive_segment(
     }
 }
 
+/// Percentiles of the auto-pilot's steering magnitude over a set of frames,
+/// the figures docs/sim.md sets beside the thesis' description.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SteeringStats {
+    pub frames: usize,
+    /// |steering| at the 50th, 90th, 99th percentile and the maximum.
+    pub p50: f32,
+    pub p90: f32,
+    pub p99: f32,
+    pub max: f32,
+    /// Share of frames with |steering| above 0.4 (siphon's t_high) and 0.9.
+    pub above_0_4: f64,
+    pub above_0_9: f64,
+}
+
+impl SteeringStats {
+    /// Statistics of `steering` (any order; NaNs are not expected).
+    pub fn of(steering: &[f32]) -> Self {
+        if steering.is_empty() {
+            return Self::default();
+        }
+        let mut a: Vec<f32> = steering.iter().map(|v| v.abs()).collect();
+        a.sort_by(f32::total_cmp);
+        let q = |p: f64| a[((p * (a.len() - 1) as f64).round() as usize).min(a.len() - 1)];
+        let share = |t: f32| a.iter().filter(|&&v| v > t).count() as f64 / a.len() as f64;
+        Self { frames: a.len(), p50: q(0.5), p90: q(0.9), p99: q(0.99), max: a[a.len() - 1], above_0_4: share(0.4), above_0_9: share(0.9) }
+    }
+}
+
+impl std::fmt::Display for SteeringStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} frames, |steering| p50 {:.3} p90 {:.3} p99 {:.3} max {:.3}, above 0.4 {:.1} %, above 0.9 {:.1} %",
+            self.frames,
+            self.p50,
+            self.p90,
+            self.p99,
+            self.max,
+            100.0 * self.above_0_4,
+            100.0 * self.above_0_9
+        )
+    }
+}
+
 /// CSV header of [`write_csv_row`].
 pub const CSV_HEADER: &str = "time,segment,x,y,yaw,speed,steering,events";
 

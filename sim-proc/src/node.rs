@@ -26,6 +26,10 @@ pub struct ServeArgs {
     #[arg(long, default_value = "clear")]
     pub weather: Weather,
     /// Speak this schema version instead of the built one (tests of the schema check).
+    /// Seed of a random offset of every segment's start pose (0: none;
+    /// docs/sim.md, "Start-pose jitter").
+    #[arg(long, default_value_t = 0)]
+    pub start_jitter: u64,
     #[arg(long, hide = true)]
     pub schema_version: Option<u32>,
 }
@@ -51,7 +55,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     let frames = link.endpoint.sender::<CameraFrame>(&Services::FRAME)?;
     let town = Arc::new(Town::from_spec(&args.town).map_err(err)?);
     let mut renderer = Renderer::new(FRAME_WIDTH as u32, FRAME_HEIGHT as u32, &town).map_err(err)?;
-    let config = WorldConfig::default();
+    let config = WorldConfig { start_jitter: args.start_jitter, ..WorldConfig::default() };
     link.segments = town.segments.len() as u32;
     let ws = link.endpoint.waitset()?;
     let _guard = link.attach(&ws, link.commands.listener())?;

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use learner_proc::strategy::StrategyConfig;
 use supervisor::experiment::config::{ExperimentConfig, TrainingSet};
+use supervisor::experiment::protocol::Split;
 use supervisor::experiment::{self, report::Report, suite, Launch};
 
 /// Options shared by the experiment commands.
@@ -151,12 +152,32 @@ pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()
     Ok(())
 }
 
-/// `supervisor suite`: the thesis grid, resumable.
-pub fn suite(args: &ExperimentArgs) -> anyhow::Result<()> {
-    let cfg = args.config()?;
-    let root = args.out.join("suite");
-    let results = suite::run_suite(&cfg, &root, &args.launch()).context("running the suite")?;
-    print!("{}", suite::table(&results));
+/// Options of `supervisor suite`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SuiteArgs {
+    /// Whose towns the frozen models drive: `test` (town2, town7 and the
+    /// generated test towns; into OUT/suite) or `validation` (the generated
+    /// validation towns; into OUT/suite-validation). docs/protocol.md.
+    #[arg(long, default_value = "test")]
+    split: Split,
+    /// Runs per method and training set: variation 0 is the plain run,
+    /// v > 0 changes the learner seed (noisy) or the start-pose jitter (others).
+    #[arg(long, default_value_t = 1)]
+    variations: u32,
+    #[command(flatten)]
+    args: ExperimentArgs,
+}
+
+/// `supervisor suite`: the thesis grid on one split, resumable.
+pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
+    let cfg = a.args.config()?;
+    anyhow::ensure!(a.args.test_towns.is_none(), "suite: the test towns are the split's (--split validation|test), not --test-towns");
+    let root = suite::suite_dir(&a.args.out, a.split);
+    let opts = suite::SuiteOptions { split: a.split, variations: a.variations };
+    let results = suite::run_suite(&cfg, &root, &a.args.launch(), opts).context("running the suite")?;
+    let failed = results.rows.iter().filter(|r| r.error.is_some()).count();
+    println!("{}", suite::markdown(&results));
     println!("suite: {}", root.join("suite.md").display());
+    anyhow::ensure!(failed == 0, "{failed} experiments failed; rerun the same command to retry them");
     Ok(())
 }

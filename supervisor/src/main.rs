@@ -37,8 +37,8 @@ enum Cmd {
         #[command(flatten)]
         args: experiment_cli::ExperimentArgs,
     },
-    /// The thesis grid: every strategy on town1, 4 x town1 and town4; resumable.
-    Suite(experiment_cli::ExperimentArgs),
+    /// The thesis grid: every strategy on town1, 4 x town1 and town4, tested on the validation or test towns; resumable.
+    Suite(experiment_cli::SuiteArgs),
     /// Records an auto-pilot drive (frames, GIST, steering, state) in MCAP, one pass per weather.
     Record(dataset_cli::RecordArgs),
     /// Feeds a recording back through vision and learner; prints the learner's steering error.

@@ -103,9 +103,33 @@ pub fn town_metrics(traces: &[SegmentTrace]) -> Option<TownMetrics> {
     })
 }
 
+/// A steering jump: consecutive frames whose steering differs by more than this.
+pub const JUMP: f32 = 0.1;
+
+/// Steering jumps per 100 frame-to-frame steps over `segments` (each a
+/// segment's steering, in frame order; steps never cross two segments);
+/// `None` when no segment has two frames.
+pub fn jumps_per_100<'a>(segments: impl IntoIterator<Item = &'a [f32]>) -> Option<f64> {
+    let (mut jumps, mut steps) = (0usize, 0usize);
+    for s in segments {
+        steps += s.len().saturating_sub(1);
+        jumps += s.windows(2).filter(|w| (w[1] - w[0]).abs() > JUMP).count();
+    }
+    (steps > 0).then(|| 100.0 * jumps as f64 / steps as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn jumps_count_large_steps_within_segments_only() {
+        let a = [0.0, 0.05, 0.3, 0.3];
+        let b = [-0.5, 0.5];
+        // Steps: 0.05, 0.25, 0.0 in a; 1.0 in b: 2 jumps of 4 steps.
+        assert_eq!(jumps_per_100([&a[..], &b[..]]), Some(50.0));
+        assert_eq!(jumps_per_100([&[0.2f32][..]]), None);
+    }
 
     fn straight(n: usize, y: f32) -> Vec<Point> {
         (0..n).map(|i| [i as f32, y]).collect()

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use super::{load_world_config, CliError};
-use crate::drive::{drive_segment, write_csv_row, CSV_HEADER};
+use crate::drive::{drive_segment, write_csv_row, SteeringStats, CSV_HEADER};
 use crate::town::Town;
 
 #[derive(Debug, clap::Args)]
@@ -40,9 +40,13 @@ pub fn run_drive(args: &DriveArgs) -> Result<(), CliError> {
     let mut csv = BufWriter::new(file);
     writeln!(csv, "{CSV_HEADER}").map_err(write_err)?;
     let mut completed = 0;
+    // The auto-pilot's commands, split by segment kind (straights apart).
+    let (mut turns, mut straights) = (Vec::new(), Vec::new());
     for &i in &segments {
         let mut io_err = None;
+        let straight = town.segments[i].kind.name() == "straight";
         let result = drive_segment(Arc::clone(&town), i, &config, |o| {
+            if straight { &mut straights } else { &mut turns }.push(o.state.steer);
             if io_err.is_none() {
                 io_err = write_csv_row(&mut csv, i, o).err();
             }
@@ -65,6 +69,8 @@ pub fn run_drive(args: &DriveArgs) -> Result<(), CliError> {
         }
     }
     csv.flush().map_err(write_err)?;
+    println!("steering in turns and s-bends: {}", SteeringStats::of(&turns));
+    println!("steering on straights: {}", SteeringStats::of(&straights));
     println!("completed {completed} of {} segments", segments.len());
     Ok(())
 }

@@ -10,6 +10,33 @@ pub struct PidGains {
     pub ki: f32,
 }
 
+/// How a PID's derivative and integral reach its gains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PidForm {
+    /// CARLA 0.9.8's `_pid_control`, which scales both by dt a second time
+    /// (`K_D * de / dt / dt`, `K_I * sum(e) * dt * dt`): with K_D 0.2 at
+    /// 20 Hz a heading error that jumps by 0.01 rad adds 0.8 of steering.
+    #[default]
+    Carla098,
+    /// `K_P e + K_D de/dt + K_I sum(e) dt`.
+    Textbook,
+}
+
+/// Where the lateral PID aims.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Planner {
+    /// CARLA 0.9.8's LocalPlanner: a queue of waypoints one second apart at
+    /// the target speed; the target is the next one not yet within 0.9 of
+    /// that spacing ([`crate::world::WaypointQueue`]).
+    #[default]
+    Waypoints,
+    /// The route point one second ahead of the car's projection (at least
+    /// `min_lookahead`), moving smoothly with the car.
+    Continuous,
+}
+
 /// Mass, size and tyre/suspension tuning of the car (a mid-size sedan).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -69,14 +96,31 @@ pub struct WorldConfig {
     pub substeps: u32,
     /// Cruise speed held by the longitudinal PID (km/h).
     pub target_speed_kmh: f32,
-    /// Lateral PID on the heading error to the look-ahead waypoint
-    /// (CARLA 0.9.8 LocalPlanner defaults).
+    /// Lateral PID on the heading error to the target waypoint: CARLA
+    /// 0.9.8's K_D 0.01 and K_I 1.4 in its form, with K_P 1.0 (CARLA's
+    /// scenario-runner NPC value) instead of its LocalPlanner's 1.95, which
+    /// cuts right-hand urban corners onto the curb (docs/sim.md).
     pub lateral: PidGains,
     /// Longitudinal PID on the speed error in km/h, output throttle/brake.
     pub longitudinal: PidGains,
-    /// Shortest look-ahead distance (metres); the look-ahead is otherwise
-    /// the distance covered in one second at the target speed.
+    /// Both PIDs' discrete form.
+    pub pid_form: PidForm,
+    /// How the lateral PID's target point is chosen.
+    pub planner: Planner,
+    /// Shortest look-ahead distance (metres) of the continuous planner; the
+    /// look-ahead is otherwise the distance covered in one second at the
+    /// target speed (also the waypoint spacing).
     pub min_lookahead: f32,
+    /// UE4's steering input rates (per second), which CARLA's cars apply
+    /// between the steering command and the wheels: rising magnitude 2.5,
+    /// falling 5.0 (`FVehicleInputRate` defaults).
+    pub steer_rise_rate: f32,
+    pub steer_fall_rate: f32,
+    /// Seed of a random start pose per segment (0: the segment's own start):
+    /// up to ±`START_JITTER_LATERAL_M` sideways and ±`START_JITTER_YAW_DEG`
+    /// in heading, drawn from (seed, segment), so training runs can differ
+    /// by chance alone.
+    pub start_jitter: u64,
     /// Distance from the route above which the car has left the road (metres).
     pub offroad_limit: f32,
     /// Time-out: `timeout_factor` x (route length / target speed) + `timeout_margin_s`.
@@ -93,9 +137,14 @@ impl Default for WorldConfig {
             dt: 0.05,
             substeps: 3,
             target_speed_kmh: 20.0,
-            lateral: PidGains { kp: 1.95, kd: 0.2, ki: 0.07 },
+            lateral: PidGains { kp: 1.0, kd: 0.01, ki: 1.4 },
             longitudinal: PidGains { kp: 1.0, kd: 0.0, ki: 1.0 },
+            pid_form: PidForm::Carla098,
+            planner: Planner::Waypoints,
             min_lookahead: 3.0,
+            steer_rise_rate: 2.5,
+            steer_fall_rate: 5.0,
+            start_jitter: 0,
             offroad_limit: 3.0,
             timeout_factor: 2.0,
             timeout_margin_s: 10.0,
@@ -104,6 +153,11 @@ impl Default for WorldConfig {
         }
     }
 }
+
+/// Largest sideways offset of a jittered start pose (metres).
+pub const START_JITTER_LATERAL_M: f32 = 0.5;
+/// Largest heading offset of a jittered start pose (degrees).
+pub const START_JITTER_YAW_DEG: f32 = 3.0;
 
 impl WorldConfig {
     /// Physics sub-step length (seconds).
@@ -127,6 +181,12 @@ impl WorldConfig {
         }
         if self.target_speed_kmh.is_nan() || self.target_speed_kmh <= 0.0 {
             return Err(format!("target_speed_kmh must be positive, got {}", self.target_speed_kmh));
+        }
+        if !(self.steer_rise_rate > 0.0 && self.steer_fall_rate > 0.0) {
+            return Err(format!(
+                "steering input rates must be positive, got rise {} and fall {}",
+                self.steer_rise_rate, self.steer_fall_rate
+            ));
         }
         if self.offroad_limit.is_nan() || self.offroad_limit <= 0.0 {
             return Err(format!("offroad_limit must be positive, got {}", self.offroad_limit));

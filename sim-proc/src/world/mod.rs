@@ -17,8 +17,8 @@ mod autopilot;
 mod config;
 mod physics;
 
-pub use autopilot::{heading_error, LateralController, LongitudinalController, Pid};
-pub use config::{PidGains, VehicleParams, WorldConfig};
+pub use autopilot::{heading_error, rate_limit, LateralController, LongitudinalController, Pid, WaypointQueue};
+pub use config::{PidForm, PidGains, Planner, VehicleParams, WorldConfig};
 pub use physics::Obstacle;
 
 use std::sync::Arc;
@@ -102,6 +102,18 @@ pub struct StepOutcome {
     pub done: bool,
 }
 
+/// The start pose of `segment` moved by the jitter of `seed` (0: unmoved).
+fn jittered_start(start: Pose2, seed: u64, segment: usize) -> Pose2 {
+    use rand::{Rng, SeedableRng};
+    if seed == 0 {
+        return start;
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ segment as u64);
+    let side = rng.random_range(-1.0..=1.0f32) * config::START_JITTER_LATERAL_M;
+    let yaw = rng.random_range(-1.0..=1.0f32) * config::START_JITTER_YAW_DEG.to_radians();
+    Pose2 { x: start.x - side * start.yaw.sin(), y: start.y + side * start.yaw.cos(), yaw: start.yaw + yaw }
+}
+
 /// One car on one segment of a town.
 pub struct World {
     town: Arc<Town>,
@@ -114,6 +126,10 @@ pub struct World {
     route_edge: usize,
     lateral: LateralController,
     longitudinal: LongitudinalController,
+    waypoints: WaypointQueue,
+    /// The wheels' normalised steering angle, following the command at the
+    /// input rates.
+    wheel_steer: f32,
     state: VehicleState,
     /// Auto-pilot steering for the current state.
     autopilot: f32,
@@ -135,12 +151,13 @@ impl World {
         let seg = town.segment(segment)?;
         let mut physics = physics::empty_world(config);
         physics::add_static_colliders(&mut physics, &town);
-        let car = physics::spawn_car(&mut physics, seg.start, &config.vehicle);
+        let start = jittered_start(seg.start, config.start_jitter, segment);
+        let car = physics::spawn_car(&mut physics, start, &config.vehicle);
         let route = Polyline::new(seg.route.clone());
         let route_length = route.length();
         let target = config.target_speed_kmh / 3.6;
+        let waypoints = WaypointQueue::new(&route, target);
         let timeout_s = f64::from(config.timeout_factor * route_length / target + config.timeout_margin_s);
-        let start = seg.start;
         let state = VehicleState {
             frame: 0,
             time: 0.0,
@@ -163,8 +180,10 @@ impl World {
             car,
             route,
             route_edge: 0,
-            lateral: LateralController::new(config.lateral, config.dt),
-            longitudinal: LongitudinalController::new(config.longitudinal, config.dt),
+            lateral: LateralController::new(config.lateral, config.dt, config.pid_form),
+            longitudinal: LongitudinalController::new(config.longitudinal, config.dt, config.pid_form),
+            waypoints,
+            wheel_steer: 0.0,
             state,
             autopilot: 0.0,
             throttle: 0.0,
@@ -218,7 +237,6 @@ impl World {
         }
         let steer = steer.clamp(-1.0, 1.0);
         let v = &self.config.vehicle;
-        let wheel_angle = steer * v.max_steer_deg.to_radians();
         let (drive, brake) = if self.throttle >= 0.0 {
             (self.throttle * v.max_engine_force, 0.0)
         } else {
@@ -227,6 +245,9 @@ impl World {
         let dt = self.config.substep_dt();
         let mut hit = None;
         for _ in 0..self.config.substeps.max(1) {
+            let (rise, fall) = (self.config.steer_rise_rate, self.config.steer_fall_rate);
+            self.wheel_steer = rate_limit(self.wheel_steer, steer, rise, fall, dt);
+            let wheel_angle = self.wheel_steer * v.max_steer_deg.to_radians();
             let c = self.car.substep(&mut self.physics, wheel_angle, drive, brake, dt);
             if let Some(o) = c.body_hit {
                 hit = Some(o);
@@ -294,9 +315,16 @@ impl World {
     /// Advances the auto-pilot and the cruise control for the current state.
     fn update_controllers(&mut self) {
         let s = &self.state;
-        let lookahead = (self.config.target_speed_kmh / 3.6).max(self.config.min_lookahead);
-        let target = self.route.point_at(s.progress + lookahead);
-        self.autopilot = self.lateral.steer([s.pose.x, s.pose.y], s.pose.yaw, target);
+        let pos = [s.pose.x, s.pose.y];
+        let target = match self.config.planner {
+            Planner::Waypoints => self.waypoints.target(),
+            Planner::Continuous => {
+                let lookahead = (self.config.target_speed_kmh / 3.6).max(self.config.min_lookahead);
+                self.route.point_at(s.progress + lookahead)
+            }
+        };
+        self.autopilot = self.lateral.steer(pos, s.pose.yaw, target);
+        self.waypoints.purge(pos);
         self.throttle = self.longitudinal.control(self.config.target_speed_kmh, s.speed * 3.6);
     }
 }

@@ -146,11 +146,23 @@ impl TrainingSet {
 pub struct TrainConfig {
     pub set: TrainingSet,
     pub weather: String,
+    /// Seed of the training drives' start-pose jitter (0: none; sim-proc
+    /// `--start-jitter`): a variation of a deterministic strategy by chance alone.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub start_jitter: u64,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 impl Default for TrainConfig {
     fn default() -> Self {
-        Self { set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1, segments: None }]), weather: "clear".into() }
+        Self {
+            set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1, segments: None }]),
+            weather: "clear".into(),
+            start_jitter: 0,
+        }
     }
 }
 
@@ -185,15 +197,13 @@ pub struct ExperimentConfig {
 
 impl Default for ExperimentConfig {
     fn default() -> Self {
-        // The main job: siphon learning with (t_low, t_high) = (0.05, 0.40); tau = t_low.
+        // The main job: siphon learning with (t_low, t_high) = (0.05, 0.40);
+        // tau = t_low. The model keeps learning.md's (the thesis') values:
+        // K = 7 output channels over [-1, 1], gamma 0.05, q 7, coherence
+        // kappa 8; the steering is in the thesis' units (docs/sim.md,
+        // "Steering in the thesis' units").
         let mut learner = LearnerConfig { strategy: StrategyConfig::siphon(0.05, 0.40), ..LearnerConfig::default() };
         learner.model.tau = 0.05;
-        // Tuned offline on auto-pilot drives of town1 (train) against town2
-        // and town7 (docs/experiments.md): our auto-pilot steers within
-        // about ±0.15, so 9 channels over ±0.2 and a sharper coherence weight.
-        learner.model.k_out = 9;
-        learner.model.steer_range = [-0.2, 0.2];
-        learner.model.prediction = learner_proc::params::PredictionRule::Coherence { kappa: 16.0 };
         learner.feature_range = crate::feature_range::default_range();
         learner.seed = 1;
         Self { name: None, train: TrainConfig::default(), test: TestConfig::default(), learner }

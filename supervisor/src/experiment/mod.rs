@@ -5,6 +5,7 @@
 pub mod config;
 pub mod drive;
 pub mod figures;
+pub mod protocol;
 pub mod report;
 pub mod suite;
 
@@ -80,17 +81,28 @@ pub struct TestResult {
     pub wall_s: f64,
 }
 
-fn run_spec(cfg: &ExperimentConfig, town: &str, weather: &str, learner_config: &Path, launch: &Launch, learner_args: Vec<String>) -> RunSpec {
+/// Where a pipeline drives: town, weather and start-pose jitter seed.
+struct Drive<'a> {
+    town: &'a str,
+    weather: &'a str,
+    start_jitter: u64,
+}
+
+fn run_spec(cfg: &ExperimentConfig, drive: Drive<'_>, learner_config: &Path, launch: &Launch, learner_args: Vec<String>) -> RunSpec {
     let mut spec = RunSpec {
         mode: Mode::Lockstep,
-        town: town.to_string(),
+        town: drive.town.to_string(),
         // Only a label here: learner-proc reads the strategy from `learner_config`.
         strategy: format!("{:?}", cfg.learner.strategy),
         learner_config: Some(learner_config.to_path_buf()),
         bin_dir: launch.bin_dir.clone(),
         ..RunSpec::default()
     };
-    spec.child_args.insert(Stage::Sim, vec![format!("--weather={weather}")]);
+    let mut sim = vec![format!("--weather={}", drive.weather)];
+    if drive.start_jitter != 0 {
+        sim.push(format!("--start-jitter={}", drive.start_jitter));
+    }
+    spec.child_args.insert(Stage::Sim, sim);
     spec.child_args.insert(Stage::Learner, learner_args);
     spec
 }
@@ -151,7 +163,8 @@ pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<Trai
         let state = dir.join("learner-state").join(format!("{i}-{}", pass.town.replace(':', "-")));
         let _ = std::fs::remove_dir_all(&state);
         args.push(format!("--state-dir={}", state.display()));
-        let spec = run_spec(cfg, &pass.town, &cfg.train.weather, &learner_toml, launch, args);
+        let drive = Drive { town: &pass.town, weather: &cfg.train.weather, start_jitter: cfg.train.start_jitter };
+        let spec = run_spec(cfg, drive, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
         let segments = pass.segment_list(pipeline.segments() as usize);
         if launch.progress {
@@ -187,7 +200,7 @@ pub fn test(cfg: &ExperimentConfig, model: &Path, dir: &Path, launch: &Launch) -
     let mut towns = Vec::new();
     for town in &cfg.test.towns {
         let args = vec![format!("--model={}", model.display()), "--frozen".to_string()];
-        let spec = run_spec(cfg, town, &cfg.test.weather, &learner_toml, launch, args);
+        let spec = run_spec(cfg, Drive { town, weather: &cfg.test.weather, start_jitter: 0 }, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
         let segments: Vec<usize> = (0..pipeline.segments() as usize).collect();
         if launch.progress {

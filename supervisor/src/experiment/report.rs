@@ -22,6 +22,12 @@ pub struct TownRow {
     pub misses: u64,
     /// Outcome per segment, in order (`completed`, `collision`, ...).
     pub outcomes: Vec<String>,
+    /// The model's steering jumps (> `metrics::JUMP` between frames) per
+    /// 100 frames, and the auto-pilot's commands' on the same frames.
+    #[serde(default)]
+    pub jumps_per_100: Option<f64>,
+    #[serde(default)]
+    pub autopilot_jumps_per_100: Option<f64>,
 }
 
 /// Summary numbers of the experiment.
@@ -80,6 +86,12 @@ fn outcome_name(o: crate::metrics::Outcome) -> String {
     serde_json::to_value(o).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
 }
 
+/// Steering jumps per 100 frames of one value of each sample, per segment.
+fn steering_jumps(drive: &super::drive::TownDrive, value: impl Fn(&super::drive::Sample) -> f32) -> Option<f64> {
+    let per_segment: Vec<Vec<f32>> = drive.segments.iter().map(|s| s.samples.iter().map(&value).collect()).collect();
+    crate::metrics::jumps_per_100(per_segment.iter().map(Vec::as_slice))
+}
+
 impl Report {
     pub fn new(cfg: &ExperimentConfig, train: Option<TrainResult>, test: TestResult) -> Self {
         let towns = test
@@ -95,6 +107,8 @@ impl Report {
                 frames: t.drive.segments.iter().map(|s| s.samples.len()).sum(),
                 misses: t.drive.run.misses,
                 outcomes: t.drive.segments.iter().map(|s| outcome_name(s.outcome)).collect(),
+                jumps_per_100: steering_jumps(&t.drive, |s| s.applied),
+                autopilot_jumps_per_100: steering_jumps(&t.drive, |s| s.autopilot),
             })
             .collect();
         let mut render_adapters: Vec<String> = Vec::new();
@@ -123,19 +137,20 @@ impl Report {
     pub fn table(&self) -> String {
         let s = &self.summary;
         let mut out = String::new();
-        let _ = writeln!(out, "| test town | completed | mu_delta (m) | ASLD | MRDG | frames | misses |");
-        let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+        let _ = writeln!(out, "| test town | completed | mu_delta (m) | ASLD | MRDG | jumps/100 | frames | misses |");
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
         let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
         for t in &s.towns {
             let _ = writeln!(
                 out,
-                "| {} | {} of {} | {} | {} | {} | {} | {} |",
+                "| {} | {} of {} | {} | {} | {} | {} | {} | {} |",
                 t.town,
                 t.completed,
                 t.segments,
                 f(t.mu_delta),
                 f(t.asld),
                 f(t.mrdg),
+                t.jumps_per_100.map_or("-".into(), |v| format!("{v:.1}")),
                 t.frames,
                 t.misses
             );

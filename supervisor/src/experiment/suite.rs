@@ -1,131 +1,422 @@
-//! The thesis grid: every strategy on every training set, tested on town2
-//! and town7, with one combined table, a plot, progress with ETA and resume
-//! (a finished experiment leaves `summary.json`; it is not run again).
+//! The thesis grid: every strategy on every training set, tested on one
+//! split of the protocol (validation or test towns), with variations by
+//! chance, the tables the thesis reports, a figure, progress with ETA and
+//! resume (a finished experiment leaves `summary.json`; it is not run again).
 
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::Arc;
 
 use learner_proc::strategy::{NoiseKind, SiphonLearning, StrategyConfig};
+use serde::{Deserialize, Serialize};
 
 use super::config::{ExperimentConfig, TrainingSet};
+use super::protocol::{refuse_test_towns, Split};
 use super::report::Summary;
 use super::{run, ExperimentError, Launch};
 use crate::plot::{Chart, Style};
 use crate::progress::Progress;
 
 /// A strategy of the grid with its training threshold.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Serialize)]
 pub struct Method {
     pub label: &'static str,
+    /// The family the method belongs to (auto-pilot, noisy, guided, siphon,
+    /// siphon-corrections), for "the best row of each family".
+    pub family: &'static str,
+    #[serde(skip)]
     pub strategy: StrategyConfig,
     pub tau: f32,
 }
 
-/// The methods of the thesis comparison (learning.md strategies table).
+impl Method {
+    /// Whether the strategy draws random numbers (its variations differ by
+    /// learner seed; the others by start-pose jitter).
+    pub fn is_random(&self) -> bool {
+        matches!(self.strategy, StrategyConfig::Noisy { .. })
+    }
+}
+
+/// The methods of the thesis comparison (learning.md strategies table), the
+/// thesis' own values, in its units.
 pub fn methods() -> Vec<Method> {
     use StrategyConfig::*;
     let noisy = |noise| Noisy { noise, hold: 1 };
     let siphon = StrategyConfig::siphon;
     let corrections = |t_low, t_high| Siphon { t_low, t_high, learning: SiphonLearning::Corrections };
+    let m = |label, family, strategy, tau| Method { label, family, strategy, tau };
     vec![
-        Method { label: "autopilot tau 0.1", strategy: Autopilot, tau: 0.1 },
-        Method { label: "autopilot tau 0.01", strategy: Autopilot, tau: 0.01 },
-        Method { label: "noisy U(-0.1,0.1)", strategy: noisy(NoiseKind::Uniform { r: 0.1 }), tau: 0.1 },
-        Method { label: "noisy U(-0.25,0.25)", strategy: noisy(NoiseKind::Uniform { r: 0.25 }), tau: 0.1 },
-        Method { label: "noisy N(0,0.251^2)", strategy: noisy(NoiseKind::Gaussian { sigma: 0.251 }), tau: 0.1 },
-        Method { label: "guided equal", strategy: GuidedEqual, tau: 0.1 },
-        Method { label: "guided logistic", strategy: GuidedLogistic { k: 20.0, e0: 0.2 }, tau: 0.1 },
-        Method { label: "siphon 0.01/0.15", strategy: siphon(0.01, 0.15), tau: 0.01 },
-        Method { label: "siphon 0.01/0.40", strategy: siphon(0.01, 0.40), tau: 0.01 },
-        Method { label: "siphon 0.05/0.15", strategy: siphon(0.05, 0.15), tau: 0.05 },
-        Method { label: "siphon 0.05/0.40", strategy: siphon(0.05, 0.40), tau: 0.05 },
+        m("autopilot tau 0.1", "autopilot", Autopilot, 0.1),
+        m("autopilot tau 0.01", "autopilot", Autopilot, 0.01),
+        m("noisy U(-0.1,0.1)", "noisy", noisy(NoiseKind::Uniform { r: 0.1 }), 0.1),
+        m("noisy U(-0.25,0.25)", "noisy", noisy(NoiseKind::Uniform { r: 0.25 }), 0.1),
+        m("noisy N(0,0.251^2)", "noisy", noisy(NoiseKind::Gaussian { sigma: 0.251 }), 0.1),
+        m("guided equal", "guided", GuidedEqual, 0.1),
+        m("guided logistic", "guided", GuidedLogistic { k: 20.0, e0: 0.2 }, 0.1),
+        m("siphon 0.01/0.15", "siphon", siphon(0.01, 0.15), 0.01),
+        m("siphon 0.01/0.40", "siphon", siphon(0.01, 0.40), 0.01),
+        m("siphon 0.05/0.15", "siphon", siphon(0.05, 0.15), 0.05),
+        m("siphon 0.05/0.40", "siphon", siphon(0.05, 0.40), 0.05),
         // Beyond the thesis: siphon that learns only from the take-overs.
-        Method { label: "siphon-corrections 0.01/0.15", strategy: corrections(0.01, 0.15), tau: 0.01 },
-        Method { label: "siphon-corrections 0.05/0.15", strategy: corrections(0.05, 0.15), tau: 0.05 },
+        m("siphon-corrections 0.01/0.15", "siphon-corrections", corrections(0.01, 0.15), 0.01),
+        m("siphon-corrections 0.05/0.15", "siphon-corrections", corrections(0.05, 0.15), 0.05),
     ]
 }
 
 /// The training sets of the thesis.
 pub const TRAINING_SETS: [&str; 3] = ["town1", "4xtown1", "town4"];
 
-/// One experiment configuration per (method, training set), from `base`.
-pub fn grid(base: &ExperimentConfig) -> Result<Vec<(Method, ExperimentConfig)>, ExperimentError> {
+/// What a suite runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SuiteOptions {
+    /// Whose towns the frozen models drive.
+    pub split: Split,
+    /// Runs per (method, training set); variation 0 is the plain run.
+    pub variations: u32,
+}
+
+impl Default for SuiteOptions {
+    fn default() -> Self {
+        Self { split: Split::Test, variations: 1 }
+    }
+}
+
+/// One experiment of the grid.
+#[derive(Debug, Clone)]
+pub struct Entry {
+    pub method: Method,
+    pub variation: u32,
+    pub config: ExperimentConfig,
+}
+
+/// The folder a split's suite writes under `out`.
+pub fn suite_dir(out: &Path, split: Split) -> std::path::PathBuf {
+    match split {
+        Split::Test => out.join("suite"),
+        _ => out.join(format!("suite-{split}")),
+    }
+}
+
+/// One experiment configuration per (variation, training set, method), from
+/// `base`, tested on the split's towns. Variation v > 0 changes the learner
+/// seed of a random strategy and the start-pose jitter of the others.
+pub fn grid(base: &ExperimentConfig, opts: SuiteOptions) -> Result<Vec<Entry>, ExperimentError> {
     let mut out = Vec::new();
-    for set in TRAINING_SETS {
-        for m in methods() {
-            let mut cfg = base.clone();
-            cfg.train.set = set.parse::<TrainingSet>()?;
-            cfg.learner.strategy = m.strategy;
-            cfg.learner.model.tau = m.tau;
-            cfg.name = None;
-            cfg.name = Some(cfg.default_name());
-            out.push((m, cfg));
+    for variation in 0..opts.variations.max(1) {
+        for set in TRAINING_SETS {
+            for method in methods() {
+                let mut cfg = base.clone();
+                cfg.train.set = set.parse::<TrainingSet>()?;
+                cfg.test.towns = opts.split.towns().iter().map(|t| t.to_string()).collect();
+                cfg.learner.strategy = method.strategy;
+                cfg.learner.model.tau = method.tau;
+                if variation > 0 {
+                    if method.is_random() {
+                        cfg.learner.seed = base.learner.seed + u64::from(variation);
+                    } else {
+                        cfg.train.start_jitter = u64::from(variation);
+                    }
+                }
+                cfg.name = None;
+                let name = cfg.default_name();
+                cfg.name = Some(if variation == 0 { name } else { format!("{name}_v{variation}") });
+                if opts.split == Split::Validation {
+                    let train: Vec<String> = cfg.train.set.passes().map(String::from).collect();
+                    let towns = train.iter().chain(&cfg.test.towns).map(String::as_str);
+                    refuse_test_towns("a validation suite", towns).map_err(|e| ExperimentError::Report(e.to_string()))?;
+                }
+                out.push(Entry { method, variation, config: cfg });
+            }
         }
     }
     Ok(out)
 }
 
-/// Runs the grid under `root`, skipping finished experiments; writes
-/// `suite.md` and `suite-completed.png` and returns the summaries.
-pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch) -> Result<Vec<(Method, Summary)>, ExperimentError> {
-    let grid = grid(base)?;
-    std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
-    let mut progress = Progress::new("suite", grid.len(), launch.progress);
-    let mut results = Vec::new();
-    for (i, (method, cfg)) in grid.into_iter().enumerate() {
-        let dir = super::run_dir(&cfg, root);
-        let summary_path = dir.join("summary.json");
-        let summary = match Summary::load(&summary_path) {
-            Ok(s) => {
-                progress.skip();
-                s
-            }
-            Err(_) => {
-                progress.log(i, &format!("{} on {}", method.label, cfg.train.set));
-                run(&cfg, &dir, launch)?.summary
-            }
-        };
-        results.push((method, summary));
+/// One experiment's place in the suite's results.
+#[derive(Debug, Clone, Serialize)]
+pub struct SuiteRow {
+    pub method: Method,
+    pub variation: u32,
+    pub name: String,
+    /// `None`: the experiment failed (its error is in `error`) or has not run.
+    pub summary: Option<Summary>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// The auto-pilot driving a test town itself (physics only): the reference
+/// for completion and steering jumps.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct AutopilotRow {
+    pub town: String,
+    pub completed: usize,
+    pub segments: usize,
+    pub jumps_per_100: Option<f64>,
+    pub frames: usize,
+}
+
+/// Drives every segment of `town` with the auto-pilot (in-process physics).
+pub fn autopilot_reference(town: &str) -> Result<AutopilotRow, ExperimentError> {
+    let t = Arc::new(
+        sim_proc::town::Town::from_spec(town)
+            .map_err(|e| super::config::ConfigError::Town { spec: town.into(), message: e.to_string() })?,
+    );
+    let config = sim_proc::world::WorldConfig::default();
+    let (mut completed, mut steering) = (0, Vec::new());
+    for i in 0..t.segments.len() {
+        let mut seg = Vec::new();
+        let r = sim_proc::drive::drive_segment(Arc::clone(&t), i, &config, |o| seg.push(o.state.steer))
+            .map_err(|e| ExperimentError::Report(format!("auto-pilot on {town}: {e}")))?;
+        completed += usize::from(r.completed());
+        steering.push(seg);
     }
-    progress.log(results.len(), "");
-    let md = table(&results);
-    let p = root.join("suite.md");
-    std::fs::write(&p, &md).map_err(super::io("writing", &p))?;
-    let p = root.join("suite-completed.png");
-    completed_chart(&results).save(&p).map_err(|e| ExperimentError::Report(format!("{}: {e}", p.display())))?;
+    Ok(AutopilotRow {
+        town: town.into(),
+        completed,
+        segments: t.segments.len(),
+        jumps_per_100: crate::metrics::jumps_per_100(steering.iter().map(Vec::as_slice)),
+        frames: steering.iter().map(Vec::len).sum(),
+    })
+}
+
+/// Where and from what a suite's results came.
+#[derive(Debug, Clone, Serialize)]
+pub struct Provenance {
+    pub commit: String,
+    pub date: String,
+    pub machine: String,
+}
+
+impl Provenance {
+    pub fn current() -> Self {
+        let cmd = |prog: &str, args: &[&str]| {
+            std::process::Command::new(prog)
+                .args(args)
+                .output()
+                .ok()
+                .filter(|o| o.status.success())
+                .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+                .unwrap_or_else(|| "unknown".into())
+        };
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|c| c.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()))
+            .unwrap_or_else(|| "unknown CPU".into());
+        let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+        Self {
+            commit: cmd("git", &["rev-parse", "--short", "HEAD"]),
+            date: cmd("date", &["-u", "+%Y-%m-%d %H:%M UTC"]),
+            machine: format!("{cpu}, {cores} cores"),
+        }
+    }
+}
+
+/// Everything a suite writes to `suite.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SuiteResults {
+    pub split: Split,
+    pub towns: Vec<String>,
+    pub provenance: Provenance,
+    pub autopilot: Vec<AutopilotRow>,
+    pub rows: Vec<SuiteRow>,
+}
+
+/// Runs the grid under `root`, skipping finished experiments and going on
+/// past a failed one (it is listed as failed and rerun by the next resume);
+/// rewrites `suite.md`, `suite.json` and `suite-completed.png` after every
+/// experiment, so a suite that spans sessions has its tables as it goes.
+pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: SuiteOptions) -> Result<SuiteResults, ExperimentError> {
+    let grid = grid(base, opts)?;
+    std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
+    let towns: Vec<String> = opts.split.towns().iter().map(|t| t.to_string()).collect();
+    let autopilot = towns.iter().map(|t| autopilot_reference(t)).collect::<Result<Vec<_>, _>>()?;
+    let mut results = SuiteResults { split: opts.split, towns, provenance: Provenance::current(), autopilot, rows: Vec::new() };
+    let mut progress = Progress::new("suite", grid.len(), launch.progress);
+    // Every row as it stands (finished or not yet), in grid order.
+    let load = |e: &Entry| Summary::load(&super::run_dir(&e.config, root).join("summary.json")).ok();
+    results.rows = grid
+        .iter()
+        .map(|e| SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary: load(e), error: None })
+        .collect();
+    for (i, e) in grid.iter().enumerate() {
+        if results.rows[i].summary.is_some() {
+            progress.skip();
+            continue;
+        }
+        progress.log(i, &format!("{} on {} (variation {})", e.method.label, e.config.train.set, e.variation));
+        let dir = super::run_dir(&e.config, root);
+        match run(&e.config, &dir, launch) {
+            Ok(report) => results.rows[i].summary = Some(report.summary),
+            Err(err) => {
+                let text = format!("{err:#}");
+                if launch.progress {
+                    eprintln!("suite: {} failed: {text}", results.rows[i].name);
+                }
+                let _ = std::fs::write(dir.join("failed.txt"), &text);
+                results.rows[i].error = Some(text);
+            }
+        }
+        write_outputs(&results, root)?;
+    }
+    progress.log(grid.len(), "");
+    write_outputs(&results, root)?;
     Ok(results)
 }
 
-/// The combined table: one row per (method, training set).
-pub fn table(results: &[(Method, Summary)]) -> String {
-    let mut md = String::from("| method | training set | trained frames | take-overs |");
-    let towns: Vec<String> = results.first().map(|(_, s)| s.towns.iter().map(|t| t.town.clone()).collect()).unwrap_or_default();
-    for t in &towns {
-        let _ = write!(md, " {t} completed | {t} mu_delta | {t} ASLD | {t} MRDG |");
-    }
-    md.push('\n');
-    md.push_str(&"|---".repeat(4 + 4 * towns.len()));
-    md.push_str("|\n");
-    for (m, s) in results {
-        let _ = write!(md, "| {} | {} | {} | {} |", m.label, s.training_set, s.trained_frames, s.takeovers);
-        for t in &s.towns {
-            let f = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.3}"));
-            let _ = write!(md, " {}/{} | {} | {} | {} |", t.completed, t.segments, f(t.mu_delta), f(t.asld), f(t.mrdg));
+/// `suite.md`, `suite.json` and `suite-completed.png` from `results`.
+pub fn write_outputs(results: &SuiteResults, root: &Path) -> Result<(), ExperimentError> {
+    let p = root.join("suite.md");
+    std::fs::write(&p, markdown(results)).map_err(super::io("writing", &p))?;
+    let p = root.join("suite.json");
+    let json = serde_json::to_string_pretty(results).map_err(|e| ExperimentError::Report(e.to_string()))?;
+    std::fs::write(&p, json).map_err(super::io("writing", &p))?;
+    let p = root.join("suite-completed.png");
+    completed_chart(results).save(&p).map_err(|e| ExperimentError::Report(format!("{}: {e}", p.display())))
+}
+
+fn f3(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:.3}"))
+}
+
+fn f1(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:.1}"))
+}
+
+/// Frames-weighted mean of the towns' jumps per 100 frames.
+fn mean_jumps(s: &Summary) -> Option<f64> {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for t in &s.towns {
+        if let Some(j) = t.jumps_per_100 {
+            sum += j * t.frames as f64;
+            n += t.frames;
         }
-        md.push('\n');
+    }
+    (n > 0).then(|| sum / n as f64)
+}
+
+fn completed_total(s: &Summary) -> (usize, usize) {
+    (s.towns.iter().map(|t| t.completed).sum(), s.towns.iter().map(|t| t.segments).sum())
+}
+
+/// The suite's report: provenance, the auto-pilot's reference, per training
+/// set a table of completed segments per test town (variation 0), the
+/// per-town metrics, and the variations as mean and range.
+pub fn markdown(r: &SuiteResults) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# The thesis grid on the {} towns\n", r.split);
+    let _ = writeln!(
+        md,
+        "Commit `{}`, {}, {}. Test towns: {}. Steering in the thesis' units ([-1, 1], docs/sim.md); \
+         a jump is a frame-to-frame change of the steering above {} (docs/protocol.md).\n",
+        r.provenance.commit,
+        r.provenance.date,
+        r.provenance.machine,
+        r.towns.join(", "),
+        crate::metrics::JUMP
+    );
+    let done = r.rows.iter().filter(|row| row.summary.is_some()).count();
+    let failed: Vec<&str> = r.rows.iter().filter(|row| row.error.is_some()).map(|row| row.name.as_str()).collect();
+    let _ = writeln!(md, "{done} of {} experiments finished.", r.rows.len());
+    if !failed.is_empty() {
+        let _ = writeln!(md, " Failed (rerun on resume): {}.", failed.join(", "));
+    }
+    let _ = writeln!(md, "\n## The auto-pilot driving itself\n\n| town | completed | jumps/100 | frames |\n|---|---|---|---|");
+    for a in &r.autopilot {
+        let _ = writeln!(md, "| {} | {} of {} | {} | {} |", a.town, a.completed, a.segments, f1(a.jumps_per_100), a.frames);
+    }
+    for set in TRAINING_SETS {
+        let _ = writeln!(md, "\n## Trained on {set}: completed segments\n");
+        let _ = write!(md, "| method | trained frames | take-overs |");
+        for t in &r.towns {
+            let _ = write!(md, " {t} |");
+        }
+        let _ = writeln!(md, " all | jumps/100 |");
+        let _ = writeln!(md, "{}|", "|---".repeat(5 + r.towns.len()));
+        for row in r.rows.iter().filter(|row| row.variation == 0 && set_of(row) == Some(set)) {
+            let Some(s) = &row.summary else {
+                let state = if row.error.is_some() { "failed" } else { "not run yet" };
+                let _ = writeln!(md, "| {} | {state} |", row.method.label);
+                continue;
+            };
+            let _ = write!(md, "| {} | {} | {} |", row.method.label, s.trained_frames, s.takeovers);
+            for t in &s.towns {
+                let _ = write!(md, " {}/{} |", t.completed, t.segments);
+            }
+            let (c, n) = completed_total(s);
+            let _ = writeln!(md, " {c}/{n} | {} |", f1(mean_jumps(s)));
+        }
+    }
+    let _ = writeln!(md, "\n## Metrics per test town (variation 0)\n");
+    let _ = writeln!(md, "| method | training set | test town | completed | mu_delta (m) | ASLD | MRDG | jumps/100 |\n|---|---|---|---|---|---|---|---|");
+    for row in r.rows.iter().filter(|row| row.variation == 0) {
+        let Some(s) = &row.summary else { continue };
+        for t in &s.towns {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {}/{} | {} | {} | {} | {} |",
+                row.method.label,
+                s.training_set,
+                t.town,
+                t.completed,
+                t.segments,
+                f3(t.mu_delta),
+                f3(t.asld),
+                f3(t.mrdg),
+                f1(t.jumps_per_100)
+            );
+        }
+    }
+    if r.rows.iter().any(|row| row.variation > 0) {
+        let _ = writeln!(md, "\n## Variations: completed test segments (all towns), mean and range\n");
+        let _ = writeln!(md, "| method | training set | runs | completed mean | min | max | trained frames mean | jumps/100 mean |\n|---|---|---|---|---|---|---|---|");
+        for set in TRAINING_SETS {
+            for m in methods() {
+                let runs: Vec<&Summary> = r
+                    .rows
+                    .iter()
+                    .filter(|row| row.method.label == m.label && set_of(row) == Some(set))
+                    .filter_map(|row| row.summary.as_ref())
+                    .collect();
+                if runs.len() < 2 {
+                    continue;
+                }
+                let completed: Vec<usize> = runs.iter().map(|s| completed_total(s).0).collect();
+                let n = runs.len() as f64;
+                let mean = completed.iter().sum::<usize>() as f64 / n;
+                let trained = runs.iter().map(|s| s.trained_frames as f64).sum::<f64>() / n;
+                let jumps = runs.iter().filter_map(|s| mean_jumps(s)).sum::<f64>() / n;
+                let total = completed_total(runs[0]).1;
+                let _ = writeln!(
+                    md,
+                    "| {} | {set} | {} | {mean:.1}/{total} | {} | {} | {trained:.0} | {jumps:.1} |",
+                    m.label,
+                    runs.len(),
+                    completed.iter().min().unwrap_or(&0),
+                    completed.iter().max().unwrap_or(&0)
+                );
+            }
+        }
     }
     md
 }
 
-/// Completed test segments (all test towns together) per experiment.
-pub fn completed_chart(results: &[(Method, Summary)]) -> Chart {
-    let mut chart = Chart::new("completed test segments per method (x: experiment index, see suite.md)", "experiment", "completed");
+/// The training set of a row (from its summary, else from its name).
+fn set_of(row: &SuiteRow) -> Option<&'static str> {
+    let name = row.summary.as_ref().map_or(row.name.as_str(), |s| s.training_set.as_str());
+    TRAINING_SETS.iter().copied().find(|set| name == *set || name.split('_').nth(1) == Some(*set))
+}
+
+/// Completed test segments (all test towns together) per method, one bar
+/// series per training set (variation 0).
+pub fn completed_chart(r: &SuiteResults) -> Chart {
+    let mut chart = Chart::new("completed test segments per method (x: method index, see suite.md)", "method", "completed");
     for set in TRAINING_SETS {
-        let pts: Vec<[f64; 2]> = results
+        let pts: Vec<[f64; 2]> = r
+            .rows
             .iter()
+            .filter(|row| row.variation == 0 && set_of(row) == Some(set))
             .enumerate()
-            .filter(|(_, (_, s))| s.training_set == set)
-            .map(|(i, (_, s))| [i as f64, s.towns.iter().map(|t| t.completed).sum::<usize>() as f64])
+            .filter_map(|(i, row)| row.summary.as_ref().map(|s| [i as f64, completed_total(s).0 as f64]))
             .collect();
         chart = chart.with(set, pts, Style::Bars);
     }
@@ -141,54 +432,109 @@ mod tests {
 
     #[test]
     fn the_grid_gives_every_experiment_its_own_folder() {
-        let grid = grid(&ExperimentConfig::default()).unwrap();
-        assert_eq!(grid.len(), methods().len() * TRAINING_SETS.len());
-        let names: HashSet<_> = grid.iter().map(|(_, c)| c.name.clone().unwrap()).collect();
+        let opts = SuiteOptions { split: Split::Test, variations: 3 };
+        let grid = grid(&ExperimentConfig::default(), opts).unwrap();
+        assert_eq!(grid.len(), 3 * methods().len() * TRAINING_SETS.len());
+        let names: HashSet<_> = grid.iter().map(|e| e.config.name.clone().unwrap()).collect();
         assert_eq!(names.len(), grid.len(), "two experiments share a run folder");
+        // Variations differ by seed (random strategies) or start-pose jitter.
+        let v1: Vec<&Entry> = grid.iter().filter(|e| e.variation == 1).collect();
+        assert!(v1.iter().all(|e| e.config.learner.seed != 1 || e.config.train.start_jitter != 0));
+        assert!(grid.iter().all(|e| e.config.test.towns.len() == Split::Test.towns().len()));
+    }
+
+    #[test]
+    fn a_validation_suite_never_sees_a_test_town() {
+        let grid = grid(&ExperimentConfig::default(), SuiteOptions { split: Split::Validation, variations: 1 }).unwrap();
+        for e in &grid {
+            for t in &e.config.test.towns {
+                assert_eq!(super::super::protocol::split_of(t), Some(Split::Validation), "{t}");
+            }
+        }
+    }
+
+    fn summary(name: &str, set: &str, completed: usize, towns: &[&str]) -> Summary {
+        let town = |t: &str| TownRow {
+            town: t.into(),
+            completed,
+            segments: 10,
+            mu_delta: Some(0.3),
+            asld: Some(0.5),
+            mrdg: Some(0.1),
+            frames: 100,
+            misses: 0,
+            outcomes: vec!["completed".into(); 10],
+            jumps_per_100: Some(2.0),
+            autopilot_jumps_per_100: Some(1.0),
+        };
+        Summary {
+            name: name.into(),
+            strategy: "x".into(),
+            training_set: set.into(),
+            train_frames: 1000,
+            trained_frames: 7,
+            takeovers: 0,
+            train_misses: 0,
+            towns: towns.iter().map(|t| town(t)).collect(),
+            wall_s: 1.0,
+            render_adapters: Vec::new(),
+        }
     }
 
     /// Every experiment already has its summary (an interrupted suite that
     /// had in fact finished): nothing is launched (the binaries' directory
-    /// does not exist), and the table and plot are written from the summaries.
+    /// does not exist), and the tables and figure are written from the summaries.
     #[test]
     fn a_resumed_suite_runs_nothing_that_finished() {
         let root = tempfile::tempdir().unwrap();
         let base = ExperimentConfig::default();
-        let grid = grid(&base).unwrap();
-        for (i, (m, cfg)) in grid.iter().enumerate() {
-            let dir = crate::experiment::run_dir(cfg, root.path());
+        let opts = SuiteOptions { split: Split::Test, variations: 2 };
+        let grid = grid(&base, opts).unwrap();
+        for (i, e) in grid.iter().enumerate() {
+            let dir = crate::experiment::run_dir(&e.config, root.path());
             std::fs::create_dir_all(&dir).unwrap();
-            let town = |t: &str| TownRow {
-                town: t.into(),
-                completed: i % 11,
-                segments: 10,
-                mu_delta: Some(0.3),
-                asld: Some(0.5),
-                mrdg: Some(0.1),
-                frames: 100,
-                misses: 0,
-                outcomes: vec!["completed".into(); 10],
-            };
-            let s = Summary {
-                name: cfg.name.clone().unwrap(),
-                strategy: m.label.into(),
-                training_set: cfg.train.set.to_string(),
-                train_frames: 1000,
-                trained_frames: i as u64,
-                takeovers: 0,
-                train_misses: 0,
-                towns: vec![town("town2"), town("town7")],
-                wall_s: 1.0,
-                render_adapters: Vec::new(),
-            };
+            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), i % 11, Split::Test.towns());
             std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
         }
         let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false };
-        let results = run_suite(&base, root.path(), &launch).unwrap();
-        assert_eq!(results.len(), grid.len());
+        let results = run_suite(&base, root.path(), &launch, opts).unwrap();
+        assert_eq!(results.rows.len(), grid.len());
+        assert!(results.rows.iter().all(|r| r.summary.is_some() && r.error.is_none()));
         let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
-        assert_eq!(md.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| method")).count(), grid.len());
+        // One completed-segments row per method and training set, for variation 0.
+        let rows = md.lines().filter(|l| l.starts_with("| ") && l.ends_with("|") && l.contains(" | 7 | 0 |")).count();
+        assert_eq!(rows, methods().len() * TRAINING_SETS.len(), "{md}");
         assert!(md.contains("siphon-corrections 0.05/0.15"), "{md}");
+        assert!(md.contains("## Variations"), "{md}");
+        assert!(md.contains("## The auto-pilot driving itself"), "{md}");
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root.path().join("suite.json")).unwrap()).unwrap();
+        assert_eq!(json["rows"].as_array().unwrap().len(), grid.len());
+        assert_eq!(json["autopilot"].as_array().unwrap().len(), Split::Test.towns().len());
         assert!(root.path().join("suite-completed.png").metadata().unwrap().len() > 0);
+    }
+
+    /// An experiment that cannot start (no binaries) is listed as failed,
+    /// the suite goes on, and the tables say so; nothing is marked done.
+    #[test]
+    fn a_failed_experiment_is_listed_not_counted() {
+        let root = tempfile::tempdir().unwrap();
+        let base = ExperimentConfig::default();
+        let opts = SuiteOptions { split: Split::Test, variations: 1 };
+        let grid = grid(&base, opts).unwrap();
+        // All but the first have finished.
+        for e in &grid[1..] {
+            let dir = crate::experiment::run_dir(&e.config, root.path());
+            std::fs::create_dir_all(&dir).unwrap();
+            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), 3, Split::Test.towns());
+            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
+        }
+        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false };
+        let results = run_suite(&base, root.path(), &launch, opts).unwrap();
+        assert!(results.rows[0].summary.is_none() && results.rows[0].error.is_some());
+        let first = crate::experiment::run_dir(&grid[0].config, root.path());
+        assert!(first.join("failed.txt").exists() && !first.join("summary.json").exists());
+        let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
+        assert!(md.contains(&format!("{} of {} experiments finished", grid.len() - 1, grid.len())), "{md}");
+        assert!(md.contains("| autopilot tau 0.1 | failed |"), "{md}");
     }
 }

@@ -39,6 +39,8 @@ pub enum TuneError {
     Io { what: &'static str, path: String, source: std::io::Error },
     #[error("report: {0}")]
     Report(String),
+    #[error("{path}: {source}")]
+    Protocol { path: String, source: crate::experiment::protocol::ProtocolError },
 }
 
 /// The frames to train and test on.
@@ -240,6 +242,9 @@ fn load(paths: &[std::path::PathBuf]) -> Result<(Vec<Sample>, Vec<String>), Tune
     let mut names = Vec::new();
     for p in paths {
         let rec = crate::dataset::read(p, false)?;
+        // Tuning is a choice: it never sees a test town (docs/protocol.md).
+        crate::experiment::protocol::refuse_test_towns("tune", [rec.meta.town.as_str()])
+            .map_err(|source| TuneError::Protocol { path: p.display().to_string(), source })?;
         let mut name = format!("{} ({} frames of {}, {} Hz, {})", p.display(), rec.frames.len(), rec.meta.town, rec.meta.hz(), rec.meta.weathers.join("+"));
         if let Some(d) = &rec.damage {
             name.push_str(&format!("; damaged: {d}"));

@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 use learner_proc::{PredictionRule, QHebbModel};
 
 #[derive(Parser)]
-#[command(name = "learner-proc", about = "qHebb steering learner and exploration strategies")]
+#[command(name = "learner-proc", version, about = "qHebb steering learner and exploration strategies")]
 struct Cli {
     #[command(subcommand)]
     command: Command,

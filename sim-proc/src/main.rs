@@ -4,7 +4,7 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
-#[command(name = "sim-proc", about = "Simulated towns, car physics, auto-pilot and hood camera")]
+#[command(name = "sim-proc", version, about = "Simulated towns, car physics, auto-pilot and hood camera")]
 struct Cli {
     #[command(subcommand)]
     command: Command,

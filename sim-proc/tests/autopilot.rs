@@ -54,6 +54,42 @@ fn autopilot_holds_the_target_speed() {
     }
 }
 
+/// The auto-pilot's commands are in the thesis' units (docs/sim.md,
+/// "Steering in the thesis' units"): bursts beyond siphon's t_high 0.4 and
+/// near the maximum in turns, nothing on straights.
+#[test]
+fn autopilot_steering_reaches_the_thesis_thresholds_in_turns_only() {
+    let town = Arc::new(Town::from_spec("town1").unwrap());
+    let (mut turns, mut straights) = (Vec::new(), Vec::new());
+    for (i, seg) in town.segments.iter().enumerate() {
+        let straight = seg.kind == sim_proc::town::SegmentKind::Straight;
+        drive_segment(Arc::clone(&town), i, &WorldConfig::default(), |o| {
+            if straight { &mut straights } else { &mut turns }.push(o.state.steer)
+        })
+        .unwrap();
+    }
+    let t = sim_proc::drive::SteeringStats::of(&turns);
+    let s = sim_proc::drive::SteeringStats::of(&straights);
+    assert!(t.above_0_4 > 0.01 && t.max > 0.9, "turns: {t}");
+    assert!(t.p50 < 0.1, "turns are mostly small commands between the bursts: {t}");
+    assert!(s.max < 0.05, "straights: {s}");
+}
+
+#[test]
+fn start_jitter_moves_the_start_pose_by_seed_within_its_bounds() {
+    let town = Town::from_spec("town2").unwrap();
+    let at = |seed| World::new(&town, 3, &WorldConfig { start_jitter: seed, ..WorldConfig::default() }).unwrap().state().pose;
+    let plain = at(0);
+    assert_eq!(plain, town.segments[3].start);
+    assert_eq!(at(5), at(5), "the same seed gives the same pose");
+    assert_ne!(at(5), at(6));
+    for seed in 1..20 {
+        let p = at(seed);
+        let d = ((p.x - plain.x).powi(2) + (p.y - plain.y).powi(2)).sqrt();
+        assert!(d <= 0.5 + 1e-4 && (p.yaw - plain.yaw).abs() <= 3f32.to_radians() + 1e-5, "seed {seed}: {p:?}");
+    }
+}
+
 /// A fixed, non-trivial steering sequence.
 fn wiggle(frame: usize) -> f32 {
     0.3 * ((frame as f32) * 0.21).sin()

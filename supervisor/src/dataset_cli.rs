@@ -14,6 +14,7 @@ use supervisor::tune::{self, TuneJob, TuneSpec};
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct RecordArgs {
+    /// Town: town1, town2, town4, town7, urban:SEED or rural:SEED.
     #[arg(long, default_value = "town1")]
     town: String,
     /// Weathers, comma separated: one pass over the town per weather.
@@ -34,6 +35,7 @@ pub struct RecordArgs {
     /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
+    /// No progress lines on stderr.
     #[arg(long)]
     quiet: bool,
 }
@@ -94,6 +96,7 @@ pub struct ReplayArgs {
     /// Write the result as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
 }

@@ -127,7 +127,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
 pub fn train(args: &ExperimentArgs) -> anyhow::Result<()> {
     let cfg = args.config()?;
     let dir = experiment::run_dir(&cfg, &args.out);
-    experiment::prepare_dir(&cfg, &dir)?;
+    let _lock = experiment::prepare_dir(&cfg, &dir)?;
     let t = experiment::train(&cfg, &dir, &args.launch()).context("training")?;
     println!(
         "trained on {}: {} frames driven, {} trained, {} take-overs, {} deadline misses",
@@ -145,7 +145,7 @@ pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()
         cfg.name = Some(format!("test-{stem}"));
     }
     let dir = experiment::run_dir(&cfg, &args.out);
-    experiment::prepare_dir(&cfg, &dir)?;
+    let _lock = experiment::prepare_dir(&cfg, &dir)?;
     let result = experiment::test(&cfg, model, &dir, &args.launch()).context("testing")?;
     let report = experiment::write_report(&cfg, None, result, &dir)?;
     print_results(&report, &dir);

@@ -14,7 +14,7 @@ mod experiment_cli;
 mod ops_cli;
 
 #[derive(Parser)]
-#[command(name = "supervisor", about = "Launches and watches the car stack's processes")]
+#[command(name = "supervisor", version, about = "Launches and watches the car stack's processes")]
 struct Cli {
     #[command(subcommand)]
     command: Cmd,
@@ -53,12 +53,16 @@ enum Cmd {
 
 #[derive(clap::Args)]
 struct DriveArgs {
+    /// lockstep: every frame waits for its control; realtime: a 20 Hz clock, late controls replaced by the auto-pilot's.
     #[arg(long, value_enum, default_value = "lockstep")]
     mode: Mode,
+    /// Town: town1, town2, town4, town7, urban:SEED or rural:SEED.
     #[arg(long, default_value = "town1")]
     town: String,
+    /// Frames to drive (segments in order, restarted as they end).
     #[arg(long, default_value_t = 200)]
     frames: u64,
+    /// Learner strategy: autopilot | noisy-uniform:R[,HOLD] | noisy-gauss:SIGMA[,HOLD] | guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH | siphon-corrections:T_LOW,T_HIGH.
     #[arg(long, default_value = "autopilot")]
     strategy: String,
     /// Learner configuration (TOML) for learner-proc.

@@ -13,8 +13,10 @@ use supervisor::RunSpec;
 /// What both commands run.
 #[derive(clap::Args)]
 pub struct PipelineArgs {
+    /// Town: town1, town2, town4, town7, urban:SEED or rural:SEED.
     #[arg(long, default_value = "town1")]
     town: String,
+    /// Learner strategy (spec as in `supervisor drive --help`).
     #[arg(long, default_value = "autopilot")]
     strategy: String,
     /// Learner configuration (TOML) for learner-proc.

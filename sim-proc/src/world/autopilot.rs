@@ -216,13 +216,19 @@ mod tests {
         let route = Polyline::new((0..=40).map(|i| [i as f32, 0.0]).collect());
         let mut q = WaypointQueue::new(&route, 5.0);
         assert_eq!(q.target(), [5.0, 0.0]);
+        q.purge([0.4, 0.0]);
+        assert_eq!(q.target(), [5.0, 0.0], "4.6 m away is not yet within 0.9 x 5 m");
         q.purge([0.6, 0.0]);
-        assert_eq!(q.target(), [5.0, 0.0], "4.4 m away is not yet within 4.5 m");
-        q.purge([1.0, 0.0]);
+        assert_eq!(q.target(), [10.0, 0.0]);
+        // Only the next five waypoints are looked at (CARLA's buffer): a
+        // car far ahead of its queue catches up step by step.
+        q.purge([40.0, 0.0]);
         assert_eq!(q.target(), [10.0, 0.0]);
         // Past the end the queue goes on straight ahead.
-        q.purge([44.0, 0.0]);
-        assert!(q.target()[0] > 44.0);
+        for x in 1..=44 {
+            q.purge([x as f32, 0.0]);
+        }
+        assert!(q.target()[0] > 44.0, "{:?}", q.target());
     }
 
     #[test]

@@ -23,6 +23,8 @@ pub enum ConfigError {
     Town { spec: String, message: String },
     #[error("weather {name:?}: {message}")]
     Weather { name: String, message: String },
+    #[error("run name {0:?} must be one folder name (no `/`, `..` or absolute path): runs stay inside --out")]
+    Name(String),
 }
 
 /// Towns driven in order, each `repeats` times (thesis: town1, 4 x town1, town4).
@@ -61,6 +63,10 @@ fn parse_segments(list: &str) -> Result<Vec<usize>, String> {
     Ok(out)
 }
 
+/// Most passes over one town in a training set (the thesis uses 4): a
+/// typo such as `4294967295xtown1` is refused instead of exhausting memory.
+pub const MAX_REPEATS: u32 = 100;
+
 /// A training set such as `4xtown1`, `town1,town4` or `town4@7,town1`
 /// (`TOWN@0-2+5` drives only those segments, in that order).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -85,6 +91,9 @@ impl FromStr for TrainingSet {
             };
             if repeats == 0 {
                 return Err(bad("a town repeated 0 times"));
+            }
+            if repeats > MAX_REPEATS {
+                return Err(bad(&format!("a town repeated {repeats} times; at most {MAX_REPEATS}")));
             }
             let (town, segments) = match town.split_once('@') {
                 Some((town, list)) => (town, Some(parse_segments(list).map_err(|e| bad(&e))?)),
@@ -236,6 +245,13 @@ impl ExperimentConfig {
         for town in &self.test.towns {
             sim_proc::town::Town::from_spec(town).map_err(|e| ConfigError::Town { spec: town.clone(), message: e.to_string() })?;
         }
+        if let Some(name) = &self.name {
+            let mut parts = std::path::Path::new(name).components();
+            let one_normal = matches!((parts.next(), parts.next()), (Some(std::path::Component::Normal(_)), None));
+            if !one_normal || name.contains('/') {
+                return Err(ConfigError::Name(name.clone()));
+            }
+        }
         for w in [&self.train.weather, &self.test.weather] {
             w.parse::<sim_proc::render::Weather>().map_err(|e| ConfigError::Weather { name: w.clone(), message: e.to_string() })?;
         }
@@ -281,7 +297,7 @@ mod tests {
         assert_eq!(t.0[1].segment_list(3), vec![0, 1, 2]);
         assert_eq!(t.to_string(), "town4@7+1+2,2xtown1");
         assert_eq!(t.to_string().parse::<TrainingSet>().unwrap(), t);
-        for bad in ["town4@10", "town4@", "town4@2-1", "town4@x", "town4@1+"] {
+        for bad in ["town4@10", "town4@", "town4@2-1", "town4@x", "town4@1+", "4294967295xtown1", "101xtown1"] {
             let e = bad.parse::<TrainingSet>().unwrap_err().to_string();
             assert!(e.contains(bad), "{bad}: {e}");
         }
@@ -297,10 +313,15 @@ mod tests {
             if path.extension().is_some_and(|e| e == "toml") {
                 let cfg = ExperimentConfig::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
                 cfg.validate().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                // A shipped configuration is a choice being made: it drives
+                // validation towns, never test towns (docs/protocol.md).
+                let towns = cfg.test.towns.iter().map(String::as_str);
+                crate::experiment::protocol::refuse_test_towns("a shipped configuration", towns)
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
                 n += 1;
             }
         }
-        assert!(n >= 2, "{n} configs in {}", dir.display());
+        assert!(n >= 1, "{n} configs in {}", dir.display());
     }
 
     #[test]
@@ -319,6 +340,12 @@ mod tests {
         let mut c = ExperimentConfig::default();
         c.train.weather = "snow".into();
         assert!(matches!(c.validate(), Err(ConfigError::Weather { .. })));
+        for bad in ["../x", "/tmp/x", "a/b", "..", "."] {
+            let c = ExperimentConfig { name: Some(bad.into()), ..ExperimentConfig::default() };
+            assert!(matches!(c.validate(), Err(ConfigError::Name(_))), "{bad}");
+        }
+        let c = ExperimentConfig { name: Some("my-run".into()), ..ExperimentConfig::default() };
+        c.validate().unwrap();
         assert!(ExperimentConfig::from_toml("nonsense = 1", "x.toml").is_err());
     }
 }

@@ -5,6 +5,7 @@
 pub mod config;
 pub mod drive;
 pub mod figures;
+pub mod lock;
 pub mod protocol;
 pub mod report;
 pub mod suite;
@@ -41,6 +42,8 @@ pub enum ExperimentError {
     Model { path: String, message: String },
     #[error("report: {0}")]
     Report(String),
+    #[error("run folder {path} is in use by another run (pid {pid}); wait for it or pick another --name")]
+    Locked { path: String, pid: String },
 }
 
 fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> ExperimentError + 'a {
@@ -151,11 +154,15 @@ pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<Trai
     let learner_toml = write_learner_config(cfg, dir)?;
     let model = dir.join("model.qhebb");
     let _ = std::fs::remove_file(&model);
+    // Between towns the model lives under another name, so a training
+    // killed in its second town leaves no `model.qhebb` that looks trained.
+    let partial = dir.join("model.partial.qhebb");
+    let _ = std::fs::remove_file(&partial);
     let mut towns = Vec::new();
     for (i, pass) in cfg.train.set.0.iter().enumerate() {
         let mut args = Vec::new();
-        if model.exists() {
-            args.push(format!("--model={}", model.display()));
+        if partial.exists() {
+            args.push(format!("--model={}", partial.display()));
         }
         // A learner restarted mid-training recovers every acknowledged
         // update from its write-ahead log (docs/durability.md); one state
@@ -172,10 +179,11 @@ pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<Trai
         }
         let mut progress = progress_printer(launch.progress, format!("train {}", pass.town));
         let drives = drive_segments(&mut pipeline, &pass.town, &segments, pass.repeats, MAX_FRAMES_PER_SEGMENT, &mut progress)?;
-        save_model(&pipeline, &model)?;
+        save_model(&pipeline, &partial)?;
         let run = pipeline.finish();
         towns.push(TownDrive { town: pass.town.clone(), segments: drives, run });
     }
+    std::fs::rename(&partial, &model).map_err(io("renaming the trained model to", &model))?;
     let samples = || towns.iter().flat_map(|t| t.segments.iter()).flat_map(|s| s.samples.iter());
     Ok(TrainResult {
         frames: samples().count() as u64,
@@ -222,16 +230,39 @@ pub fn run_dir(cfg: &ExperimentConfig, root: &Path) -> PathBuf {
     root.join(cfg.name.clone().unwrap_or_else(|| cfg.default_name()))
 }
 
-/// Creates the run folder and writes the configuration into it.
-pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path) -> Result<(), ExperimentError> {
+/// Files a finished run leaves; a new run over the folder removes them
+/// first, so nothing of an earlier run looks like this run's result.
+pub const RESULT_FILES: [&str; 3] = ["summary.json", "report.md", "report.json"];
+
+/// Creates the run folder, takes its lock (held until the returned guard
+/// drops), removes an earlier run's results and writes the configuration.
+pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path) -> Result<lock::RunLock, ExperimentError> {
     std::fs::create_dir_all(dir).map_err(io("creating", dir))?;
+    let guard = lock::RunLock::acquire(dir)?;
+    // The marker of a finished run goes first.
+    for f in RESULT_FILES.iter().chain(["failed.txt"].iter()) {
+        let p = dir.join(f);
+        match std::fs::remove_file(&p) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io("removing", &p)(e)),
+            _ => {}
+        }
+    }
     let path = dir.join("run.toml");
-    std::fs::write(&path, cfg.to_toml()).map_err(io("writing", &path))
+    write_atomic(&path, cfg.to_toml().as_bytes())?;
+    Ok(guard)
+}
+
+/// Writes `path` through a temporary file and a rename, so a reader (or a
+/// kill) sees the old file or the whole new one, never a part.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
+    let tmp = path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("")));
+    std::fs::write(&tmp, bytes).map_err(io("writing", &tmp))?;
+    std::fs::rename(&tmp, path).map_err(io("renaming into", path))
 }
 
 /// Trains, tests, and writes the report into `dir`.
 pub fn run(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<report::Report, ExperimentError> {
-    prepare_dir(cfg, dir)?;
+    let _lock = prepare_dir(cfg, dir)?;
     let train = train(cfg, dir, launch)?;
     let test = test(cfg, &train.model, dir, launch)?;
     write_report(cfg, Some(train), test, dir)
@@ -246,7 +277,32 @@ pub fn write_report(
     dir: &Path,
 ) -> Result<report::Report, ExperimentError> {
     let report = report::Report::new(cfg, train, test);
-    report.write(dir)?;
+    // Figures first: `summary.json`, the marker of a finished run, is last.
     figures::write_all(&report, cfg, dir)?;
+    report.write(dir)?;
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rerun over a finished folder removes the old results before it
+    /// starts, so an interrupted rerun never looks finished.
+    #[test]
+    fn a_new_run_removes_the_old_results_first() {
+        let dir = tempfile::tempdir().unwrap();
+        for f in RESULT_FILES.iter().chain(["failed.txt", "keep.png"].iter()) {
+            std::fs::write(dir.path().join(f), "old").unwrap();
+        }
+        let cfg = ExperimentConfig::default();
+        let lock = prepare_dir(&cfg, dir.path()).unwrap();
+        for f in RESULT_FILES.iter().chain(["failed.txt"].iter()) {
+            assert!(!dir.path().join(f).exists(), "{f} survived");
+        }
+        let written = ExperimentConfig::load(&dir.path().join("run.toml")).unwrap();
+        assert_eq!(written, cfg);
+        assert!(matches!(prepare_dir(&cfg, dir.path()), Err(ExperimentError::Locked { .. })));
+        drop(lock);
+    }
 }

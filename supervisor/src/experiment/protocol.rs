@@ -117,13 +117,14 @@ mod tests {
         assert_eq!(split_of("urban:999"), None);
     }
 
-    /// The generated towns of the protocol exist (the generator accepts
-    /// their seeds and gives each at least the minimum of segments).
+    /// The generated towns of the protocol exist, and the auto-pilot
+    /// completes every segment of them (a test a model fails is the model's).
     #[test]
-    fn every_protocol_town_builds() {
+    fn every_protocol_town_builds_and_the_autopilot_completes_it() {
         for t in VALIDATION_TOWNS.iter().chain(&TEST_TOWNS) {
-            let town = sim_proc::town::Town::from_spec(t).unwrap_or_else(|e| panic!("{t}: {e}"));
-            assert!(town.segments.len() >= 8, "{t}");
+            let row = crate::experiment::suite::autopilot_reference(t).unwrap_or_else(|e| panic!("{t}: {e}"));
+            assert!(row.segments >= 8, "{t}");
+            assert_eq!(row.completed, row.segments, "{t}");
         }
     }
 }

@@ -213,16 +213,14 @@ impl Report {
         md
     }
 
-    /// Writes report.json, summary.json and report.md into `dir`.
+    /// Writes report.json, report.md and, last, summary.json (the marker
+    /// of a finished run) into `dir`, each by temporary file and rename.
     pub fn write(&self, dir: &Path) -> Result<(), ExperimentError> {
         let json = serde_json::to_string_pretty(self).map_err(|e| ExperimentError::Report(e.to_string()))?;
-        let p = dir.join("report.json");
-        std::fs::write(&p, json).map_err(super::io("writing", &p))?;
+        super::write_atomic(&dir.join("report.json"), json.as_bytes())?;
+        super::write_atomic(&dir.join("report.md"), self.markdown().as_bytes())?;
         let json = serde_json::to_string_pretty(&self.summary).map_err(|e| ExperimentError::Report(e.to_string()))?;
-        let p = dir.join("summary.json");
-        std::fs::write(&p, json).map_err(super::io("writing", &p))?;
-        let p = dir.join("report.md");
-        std::fs::write(&p, self.markdown()).map_err(super::io("writing", &p))
+        super::write_atomic(&dir.join("summary.json"), json.as_bytes())
     }
 
 }

@@ -164,6 +164,11 @@ pub struct SuiteArgs {
     /// v > 0 changes the learner seed (noisy) or the start-pose jitter (others).
     #[arg(long, default_value_t = 1)]
     variations: u32,
+    /// Run nothing: rewrite suite.md, suite.json and the figure from the
+    /// experiments that finished, and print the tables (safe while the
+    /// suite itself runs).
+    #[arg(long)]
+    status: bool,
     #[command(flatten)]
     args: ExperimentArgs,
 }
@@ -173,11 +178,11 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
     let cfg = a.args.config()?;
     anyhow::ensure!(a.args.test_towns.is_none(), "suite: the test towns are the split's (--split validation|test), not --test-towns");
     let root = suite::suite_dir(&a.args.out, a.split);
-    let opts = suite::SuiteOptions { split: a.split, variations: a.variations };
+    let opts = suite::SuiteOptions { split: a.split, variations: a.variations, status_only: a.status };
     let results = suite::run_suite(&cfg, &root, &a.args.launch(), opts).context("running the suite")?;
     let failed = results.rows.iter().filter(|r| r.error.is_some()).count();
     println!("{}", suite::markdown(&results));
     println!("suite: {}", root.join("suite.md").display());
-    anyhow::ensure!(failed == 0, "{failed} experiments failed; rerun the same command to retry them");
+    anyhow::ensure!(a.status || failed == 0, "{failed} experiments failed; rerun the same command to retry them");
     Ok(())
 }

@@ -117,13 +117,21 @@ impl Chart {
         }
         let (l, r, t, b) = (MARGIN_L as f32, (MARGIN_L + pw) as f32, MARGIN_T as f32, (MARGIN_T + ph) as f32);
         c.polyline(&[[l, t], [l, b], [r, b]], 1.0, INK);
+        // Bars are 0.8 of the closest spacing of any two bars' x, so bar
+        // series side by side (x offset per series) do not overlap.
+        let mut bar_x: Vec<f64> =
+            self.series.iter().filter(|s| s.style == Style::Bars).flat_map(|s| s.points.iter().map(|p| p[0])).filter(|x| x.is_finite()).collect();
+        bar_x.sort_by(f64::total_cmp);
+        bar_x.dedup();
+        let gap = bar_x.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+        let bar_w = if gap.is_finite() { (gap / (x1 - x0) * pw as f64 * 0.8) as f32 } else { pw as f32 * 0.8 };
         for s in &self.series {
             let pts: Vec<[f32; 2]> = s.points.iter().filter(|p| p[0].is_finite() && p[1].is_finite()).map(|p| [sx(p[0]), sy(p[1])]).collect();
             match s.style {
                 Style::Line => c.polyline(&pts, 1.5, s.color),
                 Style::Points => pts.iter().for_each(|p| c.disc(p[0], p[1], 2.0, s.color)),
                 Style::Bars => {
-                    let bw = (pw as f32 / pts.len().max(1) as f32 * 0.8).max(1.0);
+                    let bw = bar_w.max(1.0);
                     let base = sy(0.0f64.clamp(y0, y1));
                     for p in &pts {
                         let (top, bot) = (p[1].min(base), p[1].max(base));

@@ -73,11 +73,14 @@ pub struct SuiteOptions {
     pub split: Split,
     /// Runs per (method, training set); variation 0 is the plain run.
     pub variations: u32,
+    /// Run nothing: rewrite the tables and figure from the experiments
+    /// that finished (another suite may still be running them).
+    pub status_only: bool,
 }
 
 impl Default for SuiteOptions {
     fn default() -> Self {
-        Self { split: Split::Test, variations: 1 }
+        Self { split: Split::Test, variations: 1, status_only: false }
     }
 }
 
@@ -180,7 +183,7 @@ pub fn autopilot_reference(town: &str) -> Result<AutopilotRow, ExperimentError> 
 }
 
 /// Where and from what a suite's results came.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Provenance {
     pub commit: String,
     pub date: String,
@@ -230,15 +233,29 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: Su
     std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
     let towns: Vec<String> = opts.split.towns().iter().map(|t| t.to_string()).collect();
     let autopilot = towns.iter().map(|t| autopilot_reference(t)).collect::<Result<Vec<_>, _>>()?;
-    let mut results = SuiteResults { split: opts.split, towns, provenance: Provenance::current(), autopilot, rows: Vec::new() };
+    // A status report keeps the provenance of the suite that ran the experiments.
+    let earlier = std::fs::read_to_string(root.join("suite.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| serde_json::from_value::<Provenance>(v["provenance"].clone()).ok());
+    let provenance = match earlier {
+        Some(p) if opts.status_only => p,
+        _ => Provenance::current(),
+    };
+    let mut results = SuiteResults { split: opts.split, towns, provenance, autopilot, rows: Vec::new() };
     let mut progress = Progress::new("suite", grid.len(), launch.progress);
     // Every row as it stands (finished or not yet), in grid order.
-    let load = |e: &Entry| Summary::load(&super::run_dir(&e.config, root).join("summary.json")).ok();
-    results.rows = grid
-        .iter()
-        .map(|e| SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary: load(e), error: None })
-        .collect();
+    let load = |e: &Entry| {
+        let dir = super::run_dir(&e.config, root);
+        let summary = Summary::load(&dir.join("summary.json")).ok();
+        let error = summary.is_none().then(|| std::fs::read_to_string(dir.join("failed.txt")).ok()).flatten();
+        SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary, error }
+    };
+    results.rows = grid.iter().map(load).collect();
     for (i, e) in grid.iter().enumerate() {
+        if opts.status_only {
+            break;
+        }
         if results.rows[i].summary.is_some() {
             progress.skip();
             continue;
@@ -246,7 +263,10 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: Su
         progress.log(i, &format!("{} on {} (variation {})", e.method.label, e.config.train.set, e.variation));
         let dir = super::run_dir(&e.config, root);
         match run(&e.config, &dir, launch) {
-            Ok(report) => results.rows[i].summary = Some(report.summary),
+            Ok(report) => {
+                results.rows[i].summary = Some(report.summary);
+                results.rows[i].error = None;
+            }
             Err(err) => {
                 let text = format!("{err:#}");
                 if launch.progress {
@@ -265,11 +285,9 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: Su
 
 /// `suite.md`, `suite.json` and `suite-completed.png` from `results`.
 pub fn write_outputs(results: &SuiteResults, root: &Path) -> Result<(), ExperimentError> {
-    let p = root.join("suite.md");
-    std::fs::write(&p, markdown(results)).map_err(super::io("writing", &p))?;
-    let p = root.join("suite.json");
+    super::write_atomic(&root.join("suite.md"), markdown(results).as_bytes())?;
     let json = serde_json::to_string_pretty(results).map_err(|e| ExperimentError::Report(e.to_string()))?;
-    std::fs::write(&p, json).map_err(super::io("writing", &p))?;
+    super::write_atomic(&root.join("suite.json"), json.as_bytes())?;
     let p = root.join("suite-completed.png");
     completed_chart(results).save(&p).map_err(|e| ExperimentError::Report(format!("{}: {e}", p.display())))
 }
@@ -410,13 +428,15 @@ fn set_of(row: &SuiteRow) -> Option<&'static str> {
 /// series per training set (variation 0).
 pub fn completed_chart(r: &SuiteResults) -> Chart {
     let mut chart = Chart::new("completed test segments per method (x: method index, see suite.md)", "method", "completed");
-    for set in TRAINING_SETS {
+    for (k, set) in TRAINING_SETS.into_iter().enumerate() {
+        // The three training sets side by side around each method's index.
+        let dx = (k as f64 - 1.0) * 0.28;
         let pts: Vec<[f64; 2]> = r
             .rows
             .iter()
             .filter(|row| row.variation == 0 && set_of(row) == Some(set))
             .enumerate()
-            .filter_map(|(i, row)| row.summary.as_ref().map(|s| [i as f64, completed_total(s).0 as f64]))
+            .filter_map(|(i, row)| row.summary.as_ref().map(|s| [i as f64 + dx, completed_total(s).0 as f64]))
             .collect();
         chart = chart.with(set, pts, Style::Bars);
     }
@@ -432,7 +452,7 @@ mod tests {
 
     #[test]
     fn the_grid_gives_every_experiment_its_own_folder() {
-        let opts = SuiteOptions { split: Split::Test, variations: 3 };
+        let opts = SuiteOptions { split: Split::Test, variations: 3, status_only: false };
         let grid = grid(&ExperimentConfig::default(), opts).unwrap();
         assert_eq!(grid.len(), 3 * methods().len() * TRAINING_SETS.len());
         let names: HashSet<_> = grid.iter().map(|e| e.config.name.clone().unwrap()).collect();
@@ -445,7 +465,7 @@ mod tests {
 
     #[test]
     fn a_validation_suite_never_sees_a_test_town() {
-        let grid = grid(&ExperimentConfig::default(), SuiteOptions { split: Split::Validation, variations: 1 }).unwrap();
+        let grid = grid(&ExperimentConfig::default(), SuiteOptions { split: Split::Validation, ..SuiteOptions::default() }).unwrap();
         for e in &grid {
             for t in &e.config.test.towns {
                 assert_eq!(super::super::protocol::split_of(t), Some(Split::Validation), "{t}");
@@ -488,7 +508,7 @@ mod tests {
     fn a_resumed_suite_runs_nothing_that_finished() {
         let root = tempfile::tempdir().unwrap();
         let base = ExperimentConfig::default();
-        let opts = SuiteOptions { split: Split::Test, variations: 2 };
+        let opts = SuiteOptions { split: Split::Test, variations: 2, status_only: false };
         let grid = grid(&base, opts).unwrap();
         for (i, e) in grid.iter().enumerate() {
             let dir = crate::experiment::run_dir(&e.config, root.path());
@@ -519,7 +539,7 @@ mod tests {
     fn a_failed_experiment_is_listed_not_counted() {
         let root = tempfile::tempdir().unwrap();
         let base = ExperimentConfig::default();
-        let opts = SuiteOptions { split: Split::Test, variations: 1 };
+        let opts = SuiteOptions::default();
         let grid = grid(&base, opts).unwrap();
         // All but the first have finished.
         for e in &grid[1..] {
@@ -536,5 +556,13 @@ mod tests {
         let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
         assert!(md.contains(&format!("{} of {} experiments finished", grid.len() - 1, grid.len())), "{md}");
         assert!(md.contains("| autopilot tau 0.1 | failed |"), "{md}");
+        // A status report runs nothing and lists the failure from its folder.
+        let status = run_suite(&base, root.path(), &launch, SuiteOptions { status_only: true, ..opts }).unwrap();
+        assert!(status.rows[0].summary.is_none() && status.rows[0].error.is_some());
+        std::fs::remove_file(first.join("failed.txt")).unwrap();
+        let status = run_suite(&base, root.path(), &launch, SuiteOptions { status_only: true, ..opts }).unwrap();
+        assert!(status.rows[0].error.is_none() && !first.join("failed.txt").exists());
+        let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
+        assert!(md.contains("| autopilot tau 0.1 | not run yet |"), "{md}");
     }
 }

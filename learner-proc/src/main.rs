@@ -49,7 +49,7 @@ fn inspect(path: &Path) -> anyhow::Result<()> {
 }
 
 fn main() -> anyhow::Result<()> {
-    tracing_subscriber::fmt().with_env_filter(tracing_subscriber::EnvFilter::from_default_env()).init();
+    shm_schemas::logging::init("info");
     match Cli::parse().command {
         Command::Inspect { model } => inspect(&model),
         Command::Serve(a) => {

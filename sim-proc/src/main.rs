@@ -24,10 +24,7 @@ enum Command {
 }
 
 fn main() -> anyhow::Result<()> {
-    tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
-        .with_writer(std::io::stderr)
-        .init();
+    shm_schemas::logging::init("warn");
     let cli = Cli::parse();
     match &cli.command {
         Command::Map(a) => sim_proc::cli::run_map(a)?,

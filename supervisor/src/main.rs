@@ -98,12 +98,7 @@ fn parse_child_arg(s: &str) -> Result<(Stage, String), String> {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    shm_schemas::logging::init("info");
     let cli = Cli::parse();
     let experiment = match &cli.command {
         Cmd::Run(a) => Some(experiment_cli::run(a)),

@@ -1,7 +1,7 @@
 //! The progress bar of the long commands (tune, suite): redrawn in place
 //! on stderr, or printed as a line per step, with the time left.
 
-use std::io::Write as _;
+use std::io::{IsTerminal as _, Write as _};
 use std::time::Instant;
 
 pub struct Progress {
@@ -65,7 +65,13 @@ impl Progress {
         }
         self.last = Some(done);
         let mut err = std::io::stderr().lock();
-        let _ = write!(err, "\r{}", self.now(done));
+        // Redrawn in place on a terminal; into a file or pipe, a line per
+        // whole 5 % (no carriage returns in logs).
+        if err.is_terminal() {
+            let _ = write!(err, "\r{}", self.now(done));
+        } else if (done * 20).checked_div(self.total) != (done.saturating_sub(1) * 20).checked_div(self.total) || done == self.total {
+            let _ = writeln!(err, "{}", self.now(done));
+        }
         let _ = err.flush();
     }
 
@@ -73,7 +79,7 @@ impl Progress {
     pub fn finish(&mut self, done: usize) {
         self.last = None;
         self.show(done);
-        if self.enabled {
+        if self.enabled && std::io::stderr().is_terminal() {
             eprintln!();
         }
     }

@@ -40,7 +40,7 @@ enum Command {
 }
 
 fn main() -> Result<()> {
-    tracing_subscriber::fmt().with_writer(std::io::stderr).init();
+    shm_schemas::logging::init("info");
     let cli = Cli::parse();
     let params = match &cli.params {
         Some(path) => {

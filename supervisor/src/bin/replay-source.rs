@@ -19,10 +19,7 @@ enum Cmd {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()))
-        .with_writer(std::io::stderr)
-        .init();
+    shm_schemas::logging::init("info");
     let Cli { command: Cmd::Serve(args) } = Cli::parse();
     match supervisor::dataset::replay::serve_source(&args) {
         Ok(()) => ExitCode::SUCCESS,

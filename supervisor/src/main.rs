@@ -72,13 +72,13 @@ struct DriveArgs {
     #[arg(long)]
     json: Option<PathBuf>,
     /// Real-time cycle period (ms); 50 = 20 Hz. Longer periods let slow builds keep up.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..))]
     period_ms: u64,
     /// Lockstep deadline of one frame's control (ms).
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
     deadline_ms: u64,
     /// A stage with input but no output for this long is killed and restarted (ms).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
     hang_ms: u64,
     /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]

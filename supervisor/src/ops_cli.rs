@@ -45,10 +45,10 @@ impl PipelineArgs {
 #[derive(clap::Args)]
 pub struct SoakArgs {
     /// How long to soak (minutes).
-    #[arg(long, conflicts_with = "seconds", required_unless_present = "seconds")]
+    #[arg(long, conflicts_with = "seconds", required_unless_present = "seconds", value_parser = positive)]
     minutes: Option<f64>,
     /// How long to soak (seconds; for short runs).
-    #[arg(long)]
+    #[arg(long, value_parser = positive)]
     seconds: Option<f64>,
     /// Inject faults (SIGKILL, SIGSTOP/SIGCONT of random children) with this seed.
     #[arg(long)]
@@ -99,10 +99,10 @@ pub fn soak(a: &SoakArgs) -> anyhow::Result<ExitCode> {
 #[derive(clap::Args)]
 pub struct ProfileArgs {
     /// How long to run (seconds).
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = positive)]
     seconds: f64,
     /// Cycle period (ms); 50 = 20 Hz.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..))]
     period_ms: u64,
     /// Give the learner a write-ahead log (in OUT/learner-state), to measure its cost.
     #[arg(long)]
@@ -124,4 +124,13 @@ pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
     print!("{}", report.table());
     println!("report: {} (trace.json opens in ui.perfetto.dev)", a.pipeline.out.join("profile.json").display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// A finite number above 0 (durations): 0, negatives and NaN are refused.
+fn positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("{v} is not a finite number above 0")),
+        Err(e) => Err(format!("{s:?}: {e}")),
+    }
 }

@@ -17,7 +17,7 @@ pub struct RenderArgs {
     #[arg(long, default_value = "clear")]
     pub weather: Weather,
     /// Metres to move ahead along the route before taking the frame.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = finite_non_negative)]
     pub ahead: f32,
     /// Output PNG path.
     #[arg(long)]
@@ -77,4 +77,13 @@ pub fn run_render(args: &RenderArgs) -> Result<(), RenderCmdError> {
         info.backend
     );
     Ok(())
+}
+
+/// A finite distance of 0 or more: negatives and NaN are refused.
+fn finite_non_negative(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(v) => Err(format!("{v} is not a finite distance of 0 m or more")),
+        Err(e) => Err(format!("{s:?}: {e}")),
+    }
 }

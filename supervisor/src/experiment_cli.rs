@@ -169,6 +169,14 @@ pub struct SuiteArgs {
     /// suite itself runs).
     #[arg(long)]
     status: bool,
+    /// Run only the grid's experiment of this index (0-based; one task of
+    /// a job array, e.g. Slurm's $SLURM_ARRAY_TASK_ID); `--status` then
+    /// collects the tables. `--tasks` prints how many there are.
+    #[arg(long, conflicts_with = "status")]
+    task: Option<usize>,
+    /// Print the number of experiments in the grid and exit.
+    #[arg(long)]
+    tasks: bool,
     #[command(flatten)]
     args: ExperimentArgs,
 }
@@ -178,7 +186,11 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
     let cfg = a.args.config()?;
     anyhow::ensure!(a.args.test_towns.is_none(), "suite: the test towns are the split's (--split validation|test), not --test-towns");
     let root = suite::suite_dir(&a.args.out, a.split);
-    let opts = suite::SuiteOptions { split: a.split, variations: a.variations, status_only: a.status };
+    let opts = suite::SuiteOptions { split: a.split, variations: a.variations, status_only: a.status, task: a.task };
+    if a.tasks {
+        println!("{}", suite::grid(&cfg, opts)?.len());
+        return Ok(());
+    }
     let results = suite::run_suite(&cfg, &root, &a.args.launch(), opts).context("running the suite")?;
     let failed = results.rows.iter().filter(|r| r.error.is_some()).count();
     println!("{}", suite::markdown(&results));

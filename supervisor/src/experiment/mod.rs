@@ -255,7 +255,10 @@ pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path) -> Result<lock::RunLock, 
 /// Writes `path` through a temporary file and a rename, so a reader (or a
 /// kill) sees the old file or the whole new one, never a part.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
-    let tmp = path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("")));
+    // One temporary name per process: two writers (tasks of one suite)
+    // never write into each other's file.
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let tmp = path.with_extension(format!("{ext}.{}.tmp", std::process::id()));
     std::fs::write(&tmp, bytes).map_err(io("writing", &tmp))?;
     std::fs::rename(&tmp, path).map_err(io("renaming into", path))
 }

@@ -76,11 +76,14 @@ pub struct SuiteOptions {
     /// Run nothing: rewrite the tables and figure from the experiments
     /// that finished (another suite may still be running them).
     pub status_only: bool,
+    /// Run only the grid's experiment of this index (0-based, in grid
+    /// order), for one task of a scheduler's array; `--status` collects.
+    pub task: Option<usize>,
 }
 
 impl Default for SuiteOptions {
     fn default() -> Self {
-        Self { split: Split::Test, variations: 1, status_only: false }
+        Self { split: Split::Test, variations: 1, status_only: false, task: None }
     }
 }
 
@@ -230,6 +233,9 @@ pub struct SuiteResults {
 /// experiment, so a suite that spans sessions has its tables as it goes.
 pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: SuiteOptions) -> Result<SuiteResults, ExperimentError> {
     let grid = grid(base, opts)?;
+    if let Some(t) = opts.task.filter(|&t| t >= grid.len()) {
+        return Err(ExperimentError::Report(format!("task {t} is outside the grid's {} experiments (0..={})", grid.len(), grid.len() - 1)));
+    }
     std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
     let towns: Vec<String> = opts.split.towns().iter().map(|t| t.to_string()).collect();
     let autopilot = towns.iter().map(|t| autopilot_reference(t)).collect::<Result<Vec<_>, _>>()?;
@@ -255,6 +261,9 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: Su
     for (i, e) in grid.iter().enumerate() {
         if opts.status_only {
             break;
+        }
+        if opts.task.is_some_and(|t| t != i) {
+            continue;
         }
         if results.rows[i].summary.is_some() {
             progress.skip();
@@ -452,7 +461,7 @@ mod tests {
 
     #[test]
     fn the_grid_gives_every_experiment_its_own_folder() {
-        let opts = SuiteOptions { split: Split::Test, variations: 3, status_only: false };
+        let opts = SuiteOptions { split: Split::Test, variations: 3, ..SuiteOptions::default() };
         let grid = grid(&ExperimentConfig::default(), opts).unwrap();
         assert_eq!(grid.len(), 3 * methods().len() * TRAINING_SETS.len());
         let names: HashSet<_> = grid.iter().map(|e| e.config.name.clone().unwrap()).collect();
@@ -508,7 +517,7 @@ mod tests {
     fn a_resumed_suite_runs_nothing_that_finished() {
         let root = tempfile::tempdir().unwrap();
         let base = ExperimentConfig::default();
-        let opts = SuiteOptions { split: Split::Test, variations: 2, status_only: false };
+        let opts = SuiteOptions { split: Split::Test, variations: 2, ..SuiteOptions::default() };
         let grid = grid(&base, opts).unwrap();
         for (i, e) in grid.iter().enumerate() {
             let dir = crate::experiment::run_dir(&e.config, root.path());
@@ -556,6 +565,12 @@ mod tests {
         let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
         assert!(md.contains(&format!("{} of {} experiments finished", grid.len() - 1, grid.len())), "{md}");
         assert!(md.contains("| autopilot tau 0.1 | failed |"), "{md}");
+        // One task of an array runs its own experiment only; past the grid, an error.
+        let task = SuiteOptions { task: Some(1), ..opts };
+        let r = run_suite(&base, root.path(), &launch, task).unwrap();
+        assert!(r.rows[0].summary.is_none() && r.rows[0].error.is_some() && r.rows[1].summary.is_some());
+        let past = SuiteOptions { task: Some(grid.len()), ..opts };
+        assert!(run_suite(&base, root.path(), &launch, past).unwrap_err().to_string().contains("outside the grid"));
         // A status report runs nothing and lists the failure from its folder.
         let status = run_suite(&base, root.path(), &launch, SuiteOptions { status_only: true, ..opts }).unwrap();
         assert!(status.rows[0].summary.is_none() && status.rows[0].error.is_some());

@@ -177,6 +177,11 @@ pub struct SuiteArgs {
     /// Print the number of experiments in the grid and exit.
     #[arg(long)]
     tasks: bool,
+    /// Only these methods get the variations beyond the plain run: families
+    /// (autopilot, noisy, guided, siphon, siphon-corrections) or method
+    /// labels as in suite.md, comma separated (default: all).
+    #[arg(long, value_delimiter = ',')]
+    vary: Option<Vec<String>>,
     #[command(flatten)]
     args: ExperimentArgs,
 }
@@ -186,12 +191,12 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
     let cfg = a.args.config()?;
     anyhow::ensure!(a.args.test_towns.is_none(), "suite: the test towns are the split's (--split validation|test), not --test-towns");
     let root = suite::suite_dir(&a.args.out, a.split);
-    let opts = suite::SuiteOptions { split: a.split, variations: a.variations, status_only: a.status, task: a.task };
+    let opts = suite::SuiteOptions { split: a.split, variations: a.variations, status_only: a.status, task: a.task, vary: a.vary.clone() };
     if a.tasks {
-        println!("{}", suite::grid(&cfg, opts)?.len());
+        println!("{}", suite::grid(&cfg, &opts)?.len());
         return Ok(());
     }
-    let results = suite::run_suite(&cfg, &root, &a.args.launch(), opts).context("running the suite")?;
+    let results = suite::run_suite(&cfg, &root, &a.args.launch(), &opts).context("running the suite")?;
     let failed = results.rows.iter().filter(|r| r.error.is_some()).count();
     println!("{}", suite::markdown(&results));
     println!("suite: {}", root.join("suite.md").display());

@@ -67,7 +67,7 @@ pub fn methods() -> Vec<Method> {
 pub const TRAINING_SETS: [&str; 3] = ["town1", "4xtown1", "town4"];
 
 /// What a suite runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SuiteOptions {
     /// Whose towns the frozen models drive.
     pub split: Split,
@@ -79,11 +79,21 @@ pub struct SuiteOptions {
     /// Run only the grid's experiment of this index (0-based, in grid
     /// order), for one task of a scheduler's array; `--status` collects.
     pub task: Option<usize>,
+    /// The methods that get variations v > 0, by family (`siphon`,
+    /// `noisy`, ...) or label; `None`: all of them.
+    pub vary: Option<Vec<String>>,
+}
+
+impl SuiteOptions {
+    /// Whether `m` is run in variations beyond the plain run.
+    fn varies(&self, m: &Method) -> bool {
+        self.vary.as_ref().is_none_or(|v| v.iter().any(|x| x == m.family || x == m.label))
+    }
 }
 
 impl Default for SuiteOptions {
     fn default() -> Self {
-        Self { split: Split::Test, variations: 1, status_only: false, task: None }
+        Self { split: Split::Test, variations: 1, status_only: false, task: None, vary: None }
     }
 }
 
@@ -106,11 +116,14 @@ pub fn suite_dir(out: &Path, split: Split) -> std::path::PathBuf {
 /// One experiment configuration per (variation, training set, method), from
 /// `base`, tested on the split's towns. Variation v > 0 changes the learner
 /// seed of a random strategy and the start-pose jitter of the others.
-pub fn grid(base: &ExperimentConfig, opts: SuiteOptions) -> Result<Vec<Entry>, ExperimentError> {
+pub fn grid(base: &ExperimentConfig, opts: &SuiteOptions) -> Result<Vec<Entry>, ExperimentError> {
     let mut out = Vec::new();
     for variation in 0..opts.variations.max(1) {
         for set in TRAINING_SETS {
             for method in methods() {
+                if variation > 0 && !opts.varies(&method) {
+                    continue;
+                }
                 let mut cfg = base.clone();
                 cfg.train.set = set.parse::<TrainingSet>()?;
                 cfg.test.towns = opts.split.towns().iter().map(|t| t.to_string()).collect();
@@ -231,7 +244,7 @@ pub struct SuiteResults {
 /// past a failed one (it is listed as failed and rerun by the next resume);
 /// rewrites `suite.md`, `suite.json` and `suite-completed.png` after every
 /// experiment, so a suite that spans sessions has its tables as it goes.
-pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: SuiteOptions) -> Result<SuiteResults, ExperimentError> {
+pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &SuiteOptions) -> Result<SuiteResults, ExperimentError> {
     let grid = grid(base, opts)?;
     if let Some(t) = opts.task.filter(|&t| t >= grid.len()) {
         return Err(ExperimentError::Report(format!("task {t} is outside the grid's {} experiments (0..={})", grid.len(), grid.len() - 1)));
@@ -462,7 +475,7 @@ mod tests {
     #[test]
     fn the_grid_gives_every_experiment_its_own_folder() {
         let opts = SuiteOptions { split: Split::Test, variations: 3, ..SuiteOptions::default() };
-        let grid = grid(&ExperimentConfig::default(), opts).unwrap();
+        let grid = grid(&ExperimentConfig::default(), &opts).unwrap();
         assert_eq!(grid.len(), 3 * methods().len() * TRAINING_SETS.len());
         let names: HashSet<_> = grid.iter().map(|e| e.config.name.clone().unwrap()).collect();
         assert_eq!(names.len(), grid.len(), "two experiments share a run folder");
@@ -470,11 +483,17 @@ mod tests {
         let v1: Vec<&Entry> = grid.iter().filter(|e| e.variation == 1).collect();
         assert!(v1.iter().all(|e| e.config.learner.seed != 1 || e.config.train.start_jitter != 0));
         assert!(grid.iter().all(|e| e.config.test.towns.len() == Split::Test.towns().len()));
+        // Variations for some methods only: the plain grid, then those.
+        let some = SuiteOptions { vary: Some(vec!["siphon".into(), "guided equal".into()]), ..opts };
+        let grid = super::grid(&ExperimentConfig::default(), &some).unwrap();
+        let varied = |e: &&Entry| e.variation > 0;
+        assert_eq!(grid.iter().filter(varied).count(), 2 * 3 * 5, "four siphon methods and guided equal, 3 sets, 2 variations");
+        assert!(grid.iter().filter(varied).all(|e| e.method.family == "siphon" || e.method.label == "guided equal"));
     }
 
     #[test]
     fn a_validation_suite_never_sees_a_test_town() {
-        let grid = grid(&ExperimentConfig::default(), SuiteOptions { split: Split::Validation, ..SuiteOptions::default() }).unwrap();
+        let grid = grid(&ExperimentConfig::default(), &SuiteOptions { split: Split::Validation, ..SuiteOptions::default() }).unwrap();
         for e in &grid {
             for t in &e.config.test.towns {
                 assert_eq!(super::super::protocol::split_of(t), Some(Split::Validation), "{t}");
@@ -518,7 +537,7 @@ mod tests {
         let root = tempfile::tempdir().unwrap();
         let base = ExperimentConfig::default();
         let opts = SuiteOptions { split: Split::Test, variations: 2, ..SuiteOptions::default() };
-        let grid = grid(&base, opts).unwrap();
+        let grid = grid(&base, &opts).unwrap();
         for (i, e) in grid.iter().enumerate() {
             let dir = crate::experiment::run_dir(&e.config, root.path());
             std::fs::create_dir_all(&dir).unwrap();
@@ -526,7 +545,7 @@ mod tests {
             std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
         }
         let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false };
-        let results = run_suite(&base, root.path(), &launch, opts).unwrap();
+        let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
         assert_eq!(results.rows.len(), grid.len());
         assert!(results.rows.iter().all(|r| r.summary.is_some() && r.error.is_none()));
         let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
@@ -549,7 +568,7 @@ mod tests {
         let root = tempfile::tempdir().unwrap();
         let base = ExperimentConfig::default();
         let opts = SuiteOptions::default();
-        let grid = grid(&base, opts).unwrap();
+        let grid = grid(&base, &opts).unwrap();
         // All but the first have finished.
         for e in &grid[1..] {
             let dir = crate::experiment::run_dir(&e.config, root.path());
@@ -558,7 +577,7 @@ mod tests {
             std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
         }
         let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false };
-        let results = run_suite(&base, root.path(), &launch, opts).unwrap();
+        let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
         assert!(results.rows[0].summary.is_none() && results.rows[0].error.is_some());
         let first = crate::experiment::run_dir(&grid[0].config, root.path());
         assert!(first.join("failed.txt").exists() && !first.join("summary.json").exists());
@@ -566,16 +585,16 @@ mod tests {
         assert!(md.contains(&format!("{} of {} experiments finished", grid.len() - 1, grid.len())), "{md}");
         assert!(md.contains("| autopilot tau 0.1 | failed |"), "{md}");
         // One task of an array runs its own experiment only; past the grid, an error.
-        let task = SuiteOptions { task: Some(1), ..opts };
-        let r = run_suite(&base, root.path(), &launch, task).unwrap();
+        let task = SuiteOptions { task: Some(1), ..opts.clone() };
+        let r = run_suite(&base, root.path(), &launch, &task).unwrap();
         assert!(r.rows[0].summary.is_none() && r.rows[0].error.is_some() && r.rows[1].summary.is_some());
-        let past = SuiteOptions { task: Some(grid.len()), ..opts };
-        assert!(run_suite(&base, root.path(), &launch, past).unwrap_err().to_string().contains("outside the grid"));
+        let past = SuiteOptions { task: Some(grid.len()), ..opts.clone() };
+        assert!(run_suite(&base, root.path(), &launch, &past).unwrap_err().to_string().contains("outside the grid"));
         // A status report runs nothing and lists the failure from its folder.
-        let status = run_suite(&base, root.path(), &launch, SuiteOptions { status_only: true, ..opts }).unwrap();
+        let status = run_suite(&base, root.path(), &launch, &SuiteOptions { status_only: true, ..opts.clone() }).unwrap();
         assert!(status.rows[0].summary.is_none() && status.rows[0].error.is_some());
         std::fs::remove_file(first.join("failed.txt")).unwrap();
-        let status = run_suite(&base, root.path(), &launch, SuiteOptions { status_only: true, ..opts }).unwrap();
+        let status = run_suite(&base, root.path(), &launch, &SuiteOptions { status_only: true, ..opts.clone() }).unwrap();
         assert!(status.rows[0].error.is_none() && !first.join("failed.txt").exists());
         let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
         assert!(md.contains("| autopilot tau 0.1 | not run yet |"), "{md}");

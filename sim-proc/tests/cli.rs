@@ -60,7 +60,7 @@ fn bad_inputs_fail_with_the_valid_values() {
 fn render_refuses_a_distance_that_is_not_a_finite_non_negative_number() {
     let dir = tempfile::tempdir().unwrap();
     for bad in ["nan", "-1", "inf"] {
-        let r = sim_proc().args(["render", "--town", "town2", "--ahead", bad, "--out"]).arg(dir.path().join("f.png")).output().unwrap();
+        let r = sim_proc().args(["render", "--town", "town2", &format!("--ahead={bad}"), "--out"]).arg(dir.path().join("f.png")).output().unwrap();
         assert!(!r.status.success(), "--ahead {bad} accepted");
         let err = String::from_utf8_lossy(&r.stderr);
         assert!(err.contains("--ahead"), "{bad}: {err}");

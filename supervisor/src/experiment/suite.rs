@@ -289,6 +289,12 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
                 results.rows[i].summary = Some(report.summary);
                 results.rows[i].error = None;
             }
+            // Ctrl-C or SIGTERM stops the suite, not just this experiment
+            // (which is rerun by the next resume; nothing marks it failed).
+            Err(err @ ExperimentError::Runtime(crate::RuntimeError::Interrupted)) => {
+                write_outputs(&results, root)?;
+                return Err(err);
+            }
             Err(err) => {
                 let text = format!("{err:#}");
                 if launch.progress {

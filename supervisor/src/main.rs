@@ -97,6 +97,18 @@ fn parse_child_arg(s: &str) -> Result<(Stage, String), String> {
     Ok((stage, arg.to_string()))
 }
 
+/// Prints the error and picks docs/runtime.md's exit code from its causes:
+/// 130 interrupted (SIGINT, SIGTERM), 3 schema mismatch, 1 anything else.
+fn fail(e: &anyhow::Error) -> ExitCode {
+    eprintln!("supervisor: error: {e:#}");
+    let runtime = e.chain().find_map(|c| c.downcast_ref::<RuntimeError>());
+    match runtime {
+        Some(RuntimeError::Interrupted) => ExitCode::from(130),
+        Some(RuntimeError::SchemaMismatch { .. }) => ExitCode::from(3),
+        _ => ExitCode::from(1),
+    }
+}
+
 fn main() -> ExitCode {
     shm_schemas::logging::init("info");
     let cli = Cli::parse();
@@ -113,28 +125,13 @@ fn main() -> ExitCode {
     if let Some(result) = experiment {
         return match result {
             Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("supervisor: error: {e:#}");
-                ExitCode::from(1)
-            }
+            Err(e) => fail(&e),
         };
     }
     match cli.command {
-        Cmd::Soak(a) => ops_cli::soak(&a).unwrap_or_else(|e| {
-            eprintln!("supervisor: error: {e:#}");
-            ExitCode::from(1)
-        }),
-        Cmd::Profile(a) => ops_cli::profile(&a).unwrap_or_else(|e| {
-            eprintln!("supervisor: error: {e:#}");
-            ExitCode::from(1)
-        }),
-        Cmd::Drive(args) => match drive(args) {
-            Ok(code) => code,
-            Err(e) => {
-                eprintln!("supervisor: error: {e:#}");
-                ExitCode::from(1)
-            }
-        },
+        Cmd::Soak(a) => ops_cli::soak(&a).unwrap_or_else(|e| fail(&e)),
+        Cmd::Profile(a) => ops_cli::profile(&a).unwrap_or_else(|e| fail(&e)),
+        Cmd::Drive(args) => drive(args).unwrap_or_else(|e| fail(&e)),
         Cmd::Run(_) | Cmd::Train(_) | Cmd::Test { .. } | Cmd::Suite(_) | Cmd::Record(_) | Cmd::Replay(_) | Cmd::Tune(_) => unreachable!("handled above"),
     }
 }

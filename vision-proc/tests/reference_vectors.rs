@@ -1,5 +1,5 @@
 //! The GIST implementations against the reference vectors of
-//! `shared/data/gist-reference/` (every `NAME.png` with its `NAME.gist.txt`).
+//! `vision-proc/tests/data/gist-reference/` (every `NAME.png` with its `NAME.gist.txt`).
 
 use std::path::PathBuf;
 use vision_proc::gist::straightforward::Straightforward;
@@ -15,7 +15,7 @@ fn reference_dir() -> PathBuf {
         // carries that checkout's compile-time path.
         None => std::env::var_os("CARGO_MANIFEST_DIR")
             .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
-            .join("../../shared/data/gist-reference"),
+            .join("tests/data/gist-reference"),
     }
 }
 

@@ -44,7 +44,7 @@ pub fn run_drive(args: &DriveArgs) -> Result<(), CliError> {
     let (mut turns, mut straights) = (Vec::new(), Vec::new());
     for &i in &segments {
         let mut io_err = None;
-        let straight = town.segments[i].kind.name() == "straight";
+        let straight = town.segments[i].kind == crate::town::SegmentKind::Straight;
         let result = drive_segment(Arc::clone(&town), i, &config, |o| {
             if straight { &mut straights } else { &mut turns }.push(o.state.steer);
             if io_err.is_none() {

@@ -43,10 +43,19 @@ pub enum ConfigError {
 impl LearnerConfig {
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
         let c: Self = toml::from_str(text).map_err(|e| ConfigError::Toml(e.to_string()))?;
-        c.model.validate()?;
-        c.strategy.validate()?;
-        c.decoder.validate()?;
+        c.validate()?;
         Ok(c)
+    }
+
+    /// Everything a learner built from this configuration would refuse:
+    /// model, strategy, decoder and the feature coding range, checked
+    /// without allocating the model (a caller checks before it starts).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.model.validate()?;
+        self.strategy.validate()?;
+        self.decoder.validate()?;
+        InputCoder::new(self.model.k_in, self.model.features, &self.feature_range)?;
+        Ok(())
     }
 }
 

@@ -24,7 +24,17 @@ pub enum ParamError {
     Toml(String),
     #[error("decoder blend ratio must be in (0, 1], got {0}")]
     BlendRatio(f32),
+    #[error("{what} = {value} is above the limit of {max}")]
+    TooLarge { what: &'static str, value: u128, max: u128 },
 }
+
+/// The most channels per axis (the thesis uses at most 21).
+pub const MAX_CHANNELS: usize = 1024;
+/// The most input features (GIST gives 2048).
+pub const MAX_FEATURES: usize = 1 << 16;
+/// The most linkage-matrix entries, `k_out * k_in * features`: 2^28 f64
+/// entries are 2 GiB, where the thesis' model has 100 352.
+pub const MAX_ENTRIES: u128 = 1 << 28;
 
 /// How the linkage matrix turns an input into an output channel vector.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -121,6 +131,20 @@ impl ModelParams {
         }
         if self.features == 0 {
             return Err(ParamError::NoFeatures);
+        }
+        // Before anything is allocated: a config or a file can ask for terabytes.
+        let bound = |what, value: usize, max: usize| {
+            if value > max {
+                return Err(ParamError::TooLarge { what, value: value as u128, max: max as u128 });
+            }
+            Ok(())
+        };
+        bound("output channels k_out", self.k_out, MAX_CHANNELS)?;
+        bound("input channels k_in", self.k_in, MAX_CHANNELS)?;
+        bound("features", self.features, MAX_FEATURES)?;
+        let entries = self.k_out as u128 * self.k_in as u128 * self.features as u128;
+        if entries > MAX_ENTRIES {
+            return Err(ParamError::TooLarge { what: "linkage matrix entries k_out * k_in * features", value: entries, max: MAX_ENTRIES });
         }
         if !(self.tau.is_finite() && self.tau >= 0.0) {
             return Err(ParamError::Tau(self.tau));

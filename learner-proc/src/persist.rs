@@ -18,7 +18,8 @@ use crate::params::{ModelParams, ParamError, PredictionRule};
 
 pub const MAGIC: [u8; 8] = *b"QHEBBLM\0";
 pub const VERSION: u32 = 3;
-const HEADER: usize = 8 + 4 + 4 * 3 + 8 + 8 + 4 + 4 * 2 + 1 + 8 + 8 * 3 + 8 + 8;
+/// Bytes before the matrix entries.
+pub const HEADER: usize = 8 + 4 + 4 * 3 + 8 + 8 + 4 + 4 * 2 + 1 + 8 + 8 * 3 + 8 + 8;
 
 /// Why a model file cannot be written or read.
 #[derive(Debug, thiserror::Error)]
@@ -186,9 +187,23 @@ pub fn save(model: &QHebbModel, path: &Path) -> Result<(), PersistError> {
     result.map_err(io)
 }
 
-/// Reads and checks a model file.
+/// The largest file a model of `params::MAX_ENTRIES` entries makes.
+pub const MAX_FILE: u64 = HEADER as u64 + 8 * crate::params::MAX_ENTRIES as u64 + 4;
+
+/// Reads and checks a model file. Only a regular file of at most
+/// `MAX_FILE` bytes is read: `/dev/zero` or a huge file is refused instead
+/// of filling the memory.
 pub fn load(path: &Path) -> Result<QHebbModel, PersistError> {
-    let bytes = std::fs::read(path).map_err(|source| PersistError::Io { path: path.to_path_buf(), source })?;
+    let io = |source| PersistError::Io { path: path.to_path_buf(), source };
+    let content = |what: String| PersistError::Content { path: path.to_path_buf(), what };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(content("not a regular file".into()));
+    }
+    if meta.len() > MAX_FILE {
+        return Err(content(format!("{} bytes, larger than any model ({MAX_FILE})", meta.len())));
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
     from_bytes(&bytes, path)
 }
 

@@ -208,6 +208,37 @@ fn corrupt_truncated_and_foreign_files_are_refused() {
     assert!(matches!(QHebbModel::load(&dir.path().join("missing")), Err(PersistError::Io { .. })));
 }
 
+/// Sizes a file announces are bounded before anything is allocated: 2^31
+/// channels with an empty matrix and a valid checksum (`k_out * inputs`
+/// would wrap), a device that never ends, oversized parameters in a config.
+#[test]
+fn oversized_models_and_devices_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (model, _) = trained_model(PredictionRule::default(), 30);
+    let mut crafted = persist::to_bytes(&model)[..persist::HEADER].to_vec();
+    crafted[12..16].copy_from_slice(&(1u32 << 31).to_le_bytes());
+    crafted[16..20].copy_from_slice(&(1u32 << 31).to_le_bytes());
+    crafted[persist::HEADER - 8..].copy_from_slice(&0u64.to_le_bytes());
+    let crc = crc32fast::hash(&crafted);
+    crafted.extend_from_slice(&crc.to_le_bytes());
+    let path = dir.path().join("huge.qhebb");
+    std::fs::write(&path, &crafted).unwrap();
+    let err = QHebbModel::load(&path).unwrap_err();
+    assert!(matches!(&err, PersistError::Params { source: learner_proc::ParamError::TooLarge { .. }, .. }), "{err}");
+    assert!(err.to_string().contains("above the limit"), "{err}");
+    let err = QHebbModel::load(std::path::Path::new("/dev/zero")).unwrap_err();
+    assert!(err.to_string().contains("not a regular file"), "{err}");
+    for p in [
+        ModelParams { k_out: 100_000_000, ..ModelParams::default() },
+        ModelParams { k_in: 1_000_000, ..ModelParams::default() },
+        ModelParams { features: 4_000_000_000, ..ModelParams::default() },
+        ModelParams { k_out: 1024, k_in: 1024, features: 2048, ..ModelParams::default() },
+    ] {
+        assert!(matches!(p.validate(), Err(learner_proc::ParamError::TooLarge { .. })), "{p:?}");
+    }
+    assert!(ModelParams { k_out: 21, ..ModelParams::default() }.validate().is_ok());
+}
+
 #[test]
 fn inspect_prints_parameters_and_statistics() {
     let dir = tempfile::tempdir().unwrap();

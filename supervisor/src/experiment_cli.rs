@@ -182,6 +182,14 @@ pub struct SuiteArgs {
     /// labels as in suite.md, comma separated (default: all).
     #[arg(long, value_delimiter = ',')]
     vary: Option<Vec<String>>,
+    /// Run only these methods: families or labels, comma separated (default:
+    /// all 13), e.g. the siphon rows of a configuration chosen on validation.
+    #[arg(long, value_delimiter = ',')]
+    methods: Option<Vec<String>>,
+    /// Run only these of the grid's training sets (town1, 4xtown1, town4),
+    /// comma separated (default: all three).
+    #[arg(long, value_delimiter = ',')]
+    sets: Option<Vec<String>>,
     #[command(flatten)]
     args: ExperimentArgs,
 }
@@ -190,8 +198,21 @@ pub struct SuiteArgs {
 pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
     let cfg = a.args.config()?;
     anyhow::ensure!(a.args.test_towns.is_none(), "suite: the test towns are the split's (--split validation|test), not --test-towns");
+    anyhow::ensure!(a.args.train_set.is_none(), "suite: the training sets are the grid's (--sets), not --train-set");
+    anyhow::ensure!(
+        a.args.strategy.is_none() && a.args.tau.is_none(),
+        "suite: the strategies and thresholds are the grid's methods (--methods), not --strategy/--tau"
+    );
     let root = suite::suite_dir(&a.args.out, a.split);
-    let opts = suite::SuiteOptions { split: a.split, variations: a.variations, status_only: a.status, task: a.task, vary: a.vary.clone() };
+    let opts = suite::SuiteOptions {
+        split: a.split,
+        variations: a.variations,
+        status_only: a.status,
+        task: a.task,
+        vary: a.vary.clone(),
+        methods: a.methods.clone(),
+        sets: a.sets.clone(),
+    };
     if a.tasks {
         println!("{}", suite::grid(&cfg, &opts)?.len());
         return Ok(());

@@ -240,8 +240,7 @@ impl ExperimentConfig {
 
     /// Checks every part; errors name what is wrong and list what is valid.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.learner.model.validate().map_err(learner_proc::learner::ConfigError::from)?;
-        self.learner.strategy.validate().map_err(learner_proc::learner::ConfigError::from)?;
+        self.learner.validate()?;
         for town in &self.test.towns {
             sim_proc::town::Town::from_spec(town).map_err(|e| ConfigError::Town { spec: town.clone(), message: e.to_string() })?;
         }
@@ -346,6 +345,16 @@ mod tests {
         }
         let c = ExperimentConfig { name: Some("my-run".into()), ..ExperimentConfig::default() };
         c.validate().unwrap();
+        // The learner's own checks, before a folder or a process exists.
+        let mut c = ExperimentConfig::default();
+        c.learner.feature_range = learner_proc::FeatureRange::Shared([0.14, 0.0]);
+        assert!(matches!(c.validate(), Err(ConfigError::Learner(_))));
+        let mut c = ExperimentConfig::default();
+        c.learner.decoder = learner_proc::params::Decoder::Blend { ratio: 0.0 };
+        assert!(matches!(c.validate(), Err(ConfigError::Learner(_))));
+        let mut c = ExperimentConfig::default();
+        c.learner.model.k_out = 100_000_000;
+        assert!(matches!(c.validate(), Err(ConfigError::Learner(_))));
         assert!(ExperimentConfig::from_toml("nonsense = 1", "x.toml").is_err());
     }
 }

@@ -82,18 +82,45 @@ pub struct SuiteOptions {
     /// The methods that get variations v > 0, by family (`siphon`,
     /// `noisy`, ...) or label; `None`: all of them.
     pub vary: Option<Vec<String>>,
+    /// Only these methods (families or labels); `None`: the whole grid.
+    /// A part of the grid, e.g. the siphon rows of a chosen configuration.
+    pub methods: Option<Vec<String>>,
+    /// Only these training sets; `None`: all of `TRAINING_SETS`.
+    pub sets: Option<Vec<String>>,
+}
+
+/// Whether `m` is named in `list` by family or label (`None` names all).
+fn names(list: &Option<Vec<String>>, m: &Method) -> bool {
+    list.as_ref().is_none_or(|v| v.iter().any(|x| x == m.family || x == m.label))
 }
 
 impl SuiteOptions {
     /// Whether `m` is run in variations beyond the plain run.
     fn varies(&self, m: &Method) -> bool {
-        self.vary.as_ref().is_none_or(|v| v.iter().any(|x| x == m.family || x == m.label))
+        names(&self.vary, m)
+    }
+
+    /// Names in `--methods`/`--vary` that match no method, and sets in
+    /// `--train-sets` that are not the thesis': a typo would run nothing.
+    fn check(&self) -> Result<(), ExperimentError> {
+        let all = methods();
+        for x in self.methods.iter().chain(&self.vary).flatten() {
+            if !all.iter().any(|m| x == m.family || x == m.label) {
+                return Err(ExperimentError::Report(format!("no method or family `{x}` in the grid (suite.md lists the labels)")));
+            }
+        }
+        for x in self.sets.iter().flatten() {
+            if !TRAINING_SETS.contains(&x.as_str()) {
+                return Err(ExperimentError::Report(format!("`{x}` is not a training set of the grid ({})", TRAINING_SETS.join(", "))));
+            }
+        }
+        Ok(())
     }
 }
 
 impl Default for SuiteOptions {
     fn default() -> Self {
-        Self { split: Split::Test, variations: 1, status_only: false, task: None, vary: None }
+        Self { split: Split::Test, variations: 1, status_only: false, task: None, vary: None, methods: None, sets: None }
     }
 }
 
@@ -117,10 +144,11 @@ pub fn suite_dir(out: &Path, split: Split) -> std::path::PathBuf {
 /// `base`, tested on the split's towns. Variation v > 0 changes the learner
 /// seed of a random strategy and the start-pose jitter of the others.
 pub fn grid(base: &ExperimentConfig, opts: &SuiteOptions) -> Result<Vec<Entry>, ExperimentError> {
+    opts.check()?;
     let mut out = Vec::new();
     for variation in 0..opts.variations.max(1) {
-        for set in TRAINING_SETS {
-            for method in methods() {
+        for set in TRAINING_SETS.into_iter().filter(|s| opts.sets.as_ref().is_none_or(|v| v.iter().any(|x| x == s))) {
+            for method in methods().into_iter().filter(|m| names(&opts.methods, m)) {
                 if variation > 0 && !opts.varies(&method) {
                     continue;
                 }
@@ -235,6 +263,8 @@ impl Provenance {
 pub struct SuiteResults {
     pub split: Split,
     pub towns: Vec<String>,
+    /// The model every row shares (output coding, learning rate, decoder).
+    pub model: String,
     pub provenance: Provenance,
     pub autopilot: Vec<AutopilotRow>,
     pub rows: Vec<SuiteRow>,
@@ -261,7 +291,8 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
         Some(p) if opts.status_only => p,
         _ => Provenance::current(),
     };
-    let mut results = SuiteResults { split: opts.split, towns, provenance, autopilot, rows: Vec::new() };
+    let model = model_line(base);
+    let mut results = SuiteResults { split: opts.split, towns, model, provenance, autopilot, rows: Vec::new() };
     let mut progress = Progress::new("suite", grid.len(), launch.progress);
     // Every row as it stands (finished or not yet), in grid order.
     let load = |e: &Entry| {
@@ -309,6 +340,15 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
     progress.log(grid.len(), "");
     write_outputs(&results, root)?;
     Ok(results)
+}
+
+/// The shared model settings, as the tables' header gives them.
+fn model_line(base: &ExperimentConfig) -> String {
+    let m = &base.learner.model;
+    format!(
+        "K {} output channels over [{}, {}], {} input channels x {} features, gamma {}, q {}, decoder {:?}",
+        m.k_out, m.steer_range[0], m.steer_range[1], m.k_in, m.features, m.gamma, m.q, m.prediction
+    )
 }
 
 /// `suite.md`, `suite.json` and `suite-completed.png` from `results`.
@@ -360,6 +400,7 @@ pub fn markdown(r: &SuiteResults) -> String {
         r.towns.join(", "),
         crate::metrics::JUMP
     );
+    let _ = writeln!(md, "Model: {}.\n", r.model);
     let done = r.rows.iter().filter(|row| row.summary.is_some()).count();
     let failed: Vec<&str> = r.rows.iter().filter(|row| row.error.is_some()).map(|row| row.name.as_str()).collect();
     let _ = writeln!(md, "{done} of {} experiments finished.", r.rows.len());
@@ -370,7 +411,7 @@ pub fn markdown(r: &SuiteResults) -> String {
     for a in &r.autopilot {
         let _ = writeln!(md, "| {} | {} of {} | {} | {} |", a.town, a.completed, a.segments, f1(a.jumps_per_100), a.frames);
     }
-    for set in TRAINING_SETS {
+    for set in TRAINING_SETS.into_iter().filter(|&set| r.rows.iter().any(|row| set_of(row) == Some(set))) {
         let _ = writeln!(md, "\n## Trained on {set}: completed segments\n");
         let _ = write!(md, "| method | trained frames | take-overs |");
         for t in &r.towns {
@@ -495,6 +536,29 @@ mod tests {
         let varied = |e: &&Entry| e.variation > 0;
         assert_eq!(grid.iter().filter(varied).count(), 2 * 3 * 5, "four siphon methods and guided equal, 3 sets, 2 variations");
         assert!(grid.iter().filter(varied).all(|e| e.method.family == "siphon" || e.method.label == "guided equal"));
+    }
+
+    #[test]
+    fn a_part_of_the_grid_runs_only_the_named_methods_and_sets() {
+        let opts = SuiteOptions {
+            methods: Some(vec!["siphon".into(), "guided equal".into()]),
+            sets: Some(vec!["town1".into()]),
+            variations: 3,
+            vary: Some(vec!["siphon 0.05/0.40".into()]),
+            ..SuiteOptions::default()
+        };
+        let grid = grid(&ExperimentConfig::default(), &opts).unwrap();
+        assert_eq!(grid.len(), 5 + 2, "four siphon methods and guided equal on town1, then two variations of one");
+        assert!(grid.iter().all(|e| e.config.train.set.to_string() == "town1"));
+        assert!(grid.iter().all(|e| e.method.family == "siphon" || e.method.label == "guided equal"));
+        // A misspelt name or set is refused, not silently an empty grid.
+        for bad in [
+            SuiteOptions { methods: Some(vec!["siphn".into()]), ..SuiteOptions::default() },
+            SuiteOptions { vary: Some(vec!["siphon 0.5/0.4".into()]), ..SuiteOptions::default() },
+            SuiteOptions { sets: Some(vec!["town2".into()]), ..SuiteOptions::default() },
+        ] {
+            assert!(super::grid(&ExperimentConfig::default(), &bad).is_err(), "{bad:?}");
+        }
     }
 
     #[test]

@@ -99,7 +99,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     let ws = link.endpoint.waitset()?;
     let _g = [link.attach(&ws, link.commands.listener())?, link.attach(&ws, features.listener())?];
     link.report(StageState::Ready, "")?;
-    while link.next_turn(&ws, |cmd| command(&mut learner, &mut durable, &config, cmd))? {
+    while link.next_turn(&ws, |cmd| on_command(&link, &mut learner, &mut durable, &config, cmd))? {
         features.drain_events();
         while let Some(f) = features.receive()? {
             let f = match f {
@@ -188,18 +188,37 @@ fn publish(
     Ok(())
 }
 
-fn command(learner: &mut Learner, durable: &mut Option<Durable>, config: &LearnerConfig, cmd: &Command) -> Result<(), NodeError> {
+/// Applies one command. A model that cannot be written (a read-only
+/// folder, a full disk) is said to the supervisor, and the learner and its
+/// state go on; any other error ends the node.
+fn on_command(link: &NodeLink, learner: &mut Learner, durable: &mut Option<Durable>, config: &LearnerConfig, cmd: &Command) -> Result<(), NodeError> {
+    match command(learner, durable, config, cmd)? {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            tracing::error!("{e}");
+            link.report(StageState::Running, &format!("{}{e}", shm_schemas::SAVE_FAILED))
+        }
+    }
+}
+
+/// `Ok(Err(_))`: the save command failed.
+fn command(
+    learner: &mut Learner,
+    durable: &mut Option<Durable>,
+    config: &LearnerConfig,
+    cmd: &Command,
+) -> Result<Result<(), crate::PersistError>, NodeError> {
     let path = PathBuf::from(text(&cmd.text));
     match CommandKind::from_u32(cmd.kind) {
-        Some(CommandKind::SaveModel) => return learner.model().save(&path).map_err(err),
+        Some(CommandKind::SaveModel) => return Ok(learner.model().save(&path)),
         Some(CommandKind::LoadModel) => *learner = build(config, Some(&path))?,
         Some(CommandKind::ResetModel) => *learner = build(config, None)?,
         Some(CommandKind::SetLearning) if cmd.value == 0 => learner.freeze(),
-        _ => return Ok(()),
+        _ => return Ok(Ok(())),
     }
     // A rebuilt or frozen learner is checkpointed before the next frame.
     if let Some(d) = durable {
         d.rebuilt(learner).map_err(err)?;
     }
-    Ok(())
+    Ok(Ok(()))
 }

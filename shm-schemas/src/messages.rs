@@ -22,6 +22,9 @@ pub const FRAME_BYTES: usize = FRAME_WIDTH * FRAME_HEIGHT * 3;
 pub const GIST_LEN: usize = 2048;
 /// Length of the free-text fields (status messages, model paths).
 pub const TEXT_LEN: usize = 256;
+/// How a `Running` status text begins when a `SaveModel` command failed;
+/// the cause follows. The child goes on; the supervisor reports the cause.
+pub const SAVE_FAILED: &str = "save failed: ";
 
 /// What a message is; stored in [`Header::kind`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -28,4 +28,6 @@ pub enum RuntimeError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("invalid run specification: {0}")]
     Spec(String),
+    #[error("the learner did not save its model to {path}: {cause}")]
+    ModelNotSaved { path: PathBuf, cause: String },
 }

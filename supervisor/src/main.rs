@@ -137,18 +137,6 @@ fn main() -> ExitCode {
 }
 
 /// Sends SaveModel to the learner and waits for the file (written by rename).
-fn save_model(pipeline: &Pipeline, path: &std::path::Path) -> anyhow::Result<()> {
-    let _ = std::fs::remove_file(path);
-    let abs = std::path::absolute(path).with_context(|| format!("{}", path.display()))?;
-    pipeline.command(shm_schemas::CommandKind::SaveModel, Stage::Learner.bit(), 0, &abs.display().to_string())?;
-    let t0 = std::time::Instant::now();
-    while !abs.is_file() {
-        anyhow::ensure!(t0.elapsed() < Duration::from_secs(10), "the learner did not save {} within 10 s", abs.display());
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    Ok(())
-}
-
 fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     let mut spec = RunSpec {
         mode: a.mode,
@@ -189,14 +177,17 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     if let Err(e) = &outcome {
         eprintln!("supervisor: {e}");
     }
-    if let (Ok(()), Some(path)) = (&outcome, &a.save_model) {
-        save_model(&pipeline, path)?;
-    }
+    // A failed save is reported after the run's report is written.
+    let saved = match (&outcome, &a.save_model) {
+        (Ok(()), Some(path)) => pipeline.save_model(path, Duration::from_secs(10)),
+        _ => Ok(()),
+    };
     let report = pipeline.finish();
     println!("{report}");
     if let Some(path) = a.json {
         let text = serde_json::to_string_pretty(&report)?;
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
     }
+    saved?;
     Ok(code)
 }

@@ -3,6 +3,7 @@
 //! restarts. See runtime.md for the protocol.
 
 use std::collections::BTreeMap;
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -114,6 +115,8 @@ struct Slot {
     segments: u32,
     /// Text of the stage's last Ready status (sim-proc: its render adapter).
     ready_text: String,
+    /// Why the last `SaveModel` command failed, as the learner said.
+    save_error: Option<String>,
 }
 
 struct Pending {
@@ -207,6 +210,7 @@ impl Pipeline {
                 hang_kills: 0,
                 segments: 0,
                 ready_text: String::new(),
+                save_error: None,
             });
         }
         let endpoint = Endpoint::new(&run, "supervisor", version)?;
@@ -342,73 +346,105 @@ impl Pipeline {
         let mut pending: Option<Pending> = None;
         let mut carry = Carry { apply: false, control: 0.0, source: source::LEARNER, segment: 0 };
         let mut next_tick = Instant::now();
-        let mut stop = false;
-        loop {
-            let now = Instant::now();
-            core.housekeeping(ports, now, true)?;
-            let controls = core.intake(ports, now)?;
-            for c in controls {
-                match &pending {
-                    Some(p) if p.frame_id == c.header.frame_id => {
-                        pending = None;
-                        let flow = core.accept(&c, &mut carry, observer);
+        // The loop's errors (interruption, a dead child) still count the time
+        // it ran: a failed run's report says how long it lasted.
+        let mut run = || -> Result<(), RuntimeError> {
+            let mut stop = false;
+            loop {
+                let now = Instant::now();
+                core.housekeeping(ports, now, true)?;
+                let controls = core.intake(ports, now)?;
+                for c in controls {
+                    match &pending {
+                        Some(p) if p.frame_id == c.header.frame_id => {
+                            pending = None;
+                            let flow = core.accept(&c, &mut carry, observer);
+                            stop |= core.apply_flow(flow, &mut carry);
+                        }
+                        _ => core.late(&c),
+                    }
+                }
+                let now = Instant::now();
+                // Deadline of the pending frame.
+                let due = match mode {
+                    Mode::Lockstep => pending.as_ref().is_some_and(|p| now >= p.deadline),
+                    Mode::Realtime => pending.is_some() && now >= next_tick,
+                };
+                if due {
+                    if let Some(p) = pending.take() {
+                        let flow = core.miss(&p, &mut carry, observer);
                         stop |= core.apply_flow(flow, &mut carry);
                     }
-                    _ => core.late(&c),
                 }
-            }
-            let now = Instant::now();
-            // Deadline of the pending frame.
-            let due = match mode {
-                Mode::Lockstep => pending.as_ref().is_some_and(|p| now >= p.deadline),
-                Mode::Realtime => pending.is_some() && now >= next_tick,
-            };
-            if due {
-                if let Some(p) = pending.take() {
-                    let flow = core.miss(&p, &mut carry, observer);
-                    stop |= core.apply_flow(flow, &mut carry);
+                if pending.is_none() && (next >= end || stop) {
+                    break;
                 }
-            }
-            if pending.is_none() && (next >= end || stop) {
-                break;
-            }
-            // Send the next step.
-            let held = core.redelivery.hold.is_some_and(|(_, until)| now < until);
-            let send_now = match mode {
-                Mode::Lockstep => pending.is_none() && !held && core.slots.iter().all(|s| s.ready),
-                Mode::Realtime => now >= next_tick,
-            };
-            if send_now && next < end && !stop {
-                let sent_ns = core.send_step(ports, next, &carry)?;
-                let deadline = match mode {
-                    Mode::Lockstep => now + core.spec.lockstep_deadline,
-                    Mode::Realtime => next_tick + period,
+                // Send the next step.
+                let held = core.redelivery.hold.is_some_and(|(_, until)| now < until);
+                let send_now = match mode {
+                    Mode::Lockstep => pending.is_none() && !held && core.slots.iter().all(|s| s.ready),
+                    Mode::Realtime => now >= next_tick,
                 };
-                let deadline_ns = sent_ns + deadline.saturating_duration_since(now).as_nanos() as u64;
-                pending = Some(Pending { frame_id: next, sent_ns, deadline, deadline_ns });
-                carry.apply = true;
-                next += 1;
-                if mode == Mode::Realtime {
-                    next_tick += period;
-                    // Never try to catch up a backlog of ticks: skip them.
-                    if next_tick + period < now {
-                        next_tick = now + period;
+                if send_now && next < end && !stop {
+                    let sent_ns = core.send_step(ports, next, &carry)?;
+                    let deadline = match mode {
+                        Mode::Lockstep => now + core.spec.lockstep_deadline,
+                        Mode::Realtime => next_tick + period,
+                    };
+                    let deadline_ns = sent_ns + deadline.saturating_duration_since(now).as_nanos() as u64;
+                    pending = Some(Pending { frame_id: next, sent_ns, deadline, deadline_ns });
+                    carry.apply = true;
+                    next += 1;
+                    if mode == Mode::Realtime {
+                        next_tick += period;
+                        // Never try to catch up a backlog of ticks: skip them.
+                        if next_tick + period < now {
+                            next_tick = now + period;
+                        }
                     }
                 }
+                // Sleep until the next event, deadline, tick or housekeeping.
+                let mut wake = Instant::now() + HOUSEKEEPING;
+                if let Some(p) = &pending {
+                    wake = wake.min(p.deadline);
+                }
+                if mode == Mode::Realtime {
+                    wake = wake.min(next_tick);
+                }
+                wait(&ws, wake.saturating_duration_since(Instant::now()))?;
             }
-            // Sleep until the next event, deadline, tick or housekeeping.
-            let mut wake = Instant::now() + HOUSEKEEPING;
-            if let Some(p) = &pending {
-                wake = wake.min(p.deadline);
-            }
-            if mode == Mode::Realtime {
-                wake = wake.min(next_tick);
-            }
-            wait(&ws, wake.saturating_duration_since(Instant::now()))?;
-        }
+            Ok(())
+        };
+        let result = run();
         let wall = t0.elapsed().as_secs_f64();
         core.report.wall_s += wall;
         core.report.frames_per_s = core.report.frames_accounted as f64 / core.report.wall_s.max(1e-9);
+        result
+    }
+
+    /// Has the learner write its model to `path` (absolute or relative to
+    /// the supervisor's folder) and waits until the file is there: the
+    /// learner writes a temporary file and renames it. A learner that
+    /// cannot write says why, and the error carries its cause.
+    pub fn save_model(&mut self, path: &Path, limit: Duration) -> Result<(), RuntimeError> {
+        let path = std::path::absolute(path).map_err(|source| RuntimeError::Io { path: path.to_path_buf(), source })?;
+        let _ = std::fs::remove_file(&path);
+        self.core.slot(Stage::Learner).save_error = None;
+        self.command(CommandKind::SaveModel, Stage::Learner.bit(), 0, &path.display().to_string())?;
+        let ports = self.ports.as_ref().expect("ports live until finish");
+        let core = &mut self.core;
+        let t0 = Instant::now();
+        while !path.is_file() {
+            core.intake(ports, Instant::now())?;
+            core.housekeeping(ports, Instant::now(), true)?;
+            if let Some(cause) = core.slot(Stage::Learner).save_error.take() {
+                return Err(RuntimeError::ModelNotSaved { path, cause });
+            }
+            if t0.elapsed() > limit {
+                return Err(RuntimeError::ModelNotSaved { path, cause: format!("no file and no answer within {} s", limit.as_secs()) });
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
         Ok(())
     }
 
@@ -642,6 +678,11 @@ impl Core {
             }
             Some(StageState::Failed) => {
                 tracing::error!(%stage, "failed: {}", shm_schemas::text(&s.text));
+            }
+            Some(StageState::Running) => {
+                if let Some(cause) = shm_schemas::text(&s.text).strip_prefix(shm_schemas::SAVE_FAILED) {
+                    slot.save_error = Some(cause.to_string());
+                }
             }
             _ => {}
         }

@@ -17,6 +17,10 @@ fn sigint_leaves_no_shm() {
     let r = run.report();
     assert_eq!(r["run_id"], run_id.as_str());
     assert_eq!(r["interrupted"], true);
+    // The time the interrupted run lasted is counted (it ran 1.5 s at least).
+    let wall = r["wall_s"].as_f64().expect("wall_s");
+    assert!(wall >= 1.0, "wall_s {wall}: {}", run.stderr);
+    assert!(r["frames_per_s"].as_f64().expect("frames_per_s") > 0.0, "{r}");
     assert_eq!(r["cleanup"]["killed_at_stop"].as_array().expect("killed_at_stop").len(), 0, "{}", run.stderr);
     assert_no_shm_left(r);
     for (stage, pid) in pids {

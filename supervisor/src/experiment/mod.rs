@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
-use shm_schemas::{CommandKind, Stage};
+use shm_schemas::Stage;
 
 use crate::config::{Mode, RunSpec};
 use crate::metrics::{town_metrics, TownMetrics};
@@ -36,8 +36,6 @@ pub enum ExperimentError {
     Runtime(#[from] RuntimeError),
     #[error("{what} {path}: {source}")]
     Io { what: &'static str, path: String, source: std::io::Error },
-    #[error("learner did not write the model {path} within {waited_s} s")]
-    ModelNotSaved { path: String, waited_s: u64 },
     #[error("model file {path}: {message}")]
     Model { path: String, message: String },
     #[error("report: {0}")]
@@ -118,22 +116,6 @@ fn write_learner_config(cfg: &ExperimentConfig, dir: &Path) -> Result<PathBuf, E
     Ok(path)
 }
 
-/// Asks the learner to save its model to `path` and waits until the file is
-/// there (the learner writes a temporary file and renames it).
-fn save_model(pipeline: &Pipeline, path: &Path) -> Result<(), ExperimentError> {
-    let _ = std::fs::remove_file(path);
-    pipeline.command(CommandKind::SaveModel, Stage::Learner.bit(), 0, &path.display().to_string())?;
-    let t0 = Instant::now();
-    let limit = Duration::from_secs(30);
-    while !path.exists() {
-        if t0.elapsed() > limit {
-            return Err(ExperimentError::ModelNotSaved { path: path.display().to_string(), waited_s: limit.as_secs() });
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    Ok(())
-}
-
 fn progress_printer(enabled: bool, label: String) -> impl FnMut(&Sample) {
     let mut n = 0u64;
     let mut trained = 0u64;
@@ -179,7 +161,7 @@ pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<Trai
         }
         let mut progress = progress_printer(launch.progress, format!("train {}", pass.town));
         let drives = drive_segments(&mut pipeline, &pass.town, &segments, pass.repeats, MAX_FRAMES_PER_SEGMENT, &mut progress)?;
-        save_model(&pipeline, &partial)?;
+        pipeline.save_model(&partial, Duration::from_secs(30))?;
         let run = pipeline.finish();
         towns.push(TownDrive { town: pass.town.clone(), segments: drives, run });
     }

@@ -48,9 +48,13 @@ fn inspect(path: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
     shm_schemas::logging::init("info");
-    match Cli::parse().command {
+    shm_schemas::logging::exit_on_error("learner-proc", run(Cli::parse()))
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
         Command::Inspect { model } => inspect(&model),
         Command::Serve(a) => {
             if let Err(e) = learner_proc::node::serve(&a) {

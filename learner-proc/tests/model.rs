@@ -255,4 +255,17 @@ fn inspect_prints_parameters_and_statistics() {
     std::fs::write(&path, b"garbage").unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_learner-proc")).arg("inspect").arg(&path).output().unwrap();
     assert!(!out.status.success());
+    // An ordinary error: one line, its cause once, no backtrace even when asked for.
+    let missing = dir.path().join("missing.qhebb");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_learner-proc"))
+        .arg("inspect")
+        .arg(&missing)
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.starts_with("learner-proc: error: "), "{err}");
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+    assert!(!err.contains("backtrace") && !err.contains("Caused by"), "{err}");
 }

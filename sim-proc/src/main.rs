@@ -23,9 +23,12 @@ enum Command {
     Serve(sim_proc::node::ServeArgs),
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
     shm_schemas::logging::init("warn");
-    let cli = Cli::parse();
+    shm_schemas::logging::exit_on_error("sim-proc", run(&Cli::parse()))
+}
+
+fn run(cli: &Cli) -> anyhow::Result<()> {
     match &cli.command {
         Command::Map(a) => sim_proc::cli::run_map(a)?,
         Command::Drive(a) => sim_proc::cli::run_drive(a)?,

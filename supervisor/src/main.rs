@@ -100,7 +100,7 @@ fn parse_child_arg(s: &str) -> Result<(Stage, String), String> {
 /// Prints the error and picks docs/runtime.md's exit code from its causes:
 /// 130 interrupted (SIGINT, SIGTERM), 3 schema mismatch, 1 anything else.
 fn fail(e: &anyhow::Error) -> ExitCode {
-    eprintln!("supervisor: error: {e:#}");
+    eprintln!("supervisor: error: {}", shm_schemas::logging::chain(e.as_ref()));
     let runtime = e.chain().find_map(|c| c.downcast_ref::<RuntimeError>());
     match runtime {
         Some(RuntimeError::Interrupted) => ExitCode::from(130),

@@ -39,9 +39,12 @@ enum Command {
     },
 }
 
-fn main() -> Result<()> {
+fn main() -> std::process::ExitCode {
     shm_schemas::logging::init("info");
-    let cli = Cli::parse();
+    shm_schemas::logging::exit_on_error("vision-proc", run(Cli::parse()))
+}
+
+fn run(cli: Cli) -> Result<()> {
     let params = match &cli.params {
         Some(path) => {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;

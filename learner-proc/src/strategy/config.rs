@@ -222,6 +222,22 @@ impl FromStr for StrategyConfig {
     }
 }
 
+/// The command-line spec (`siphon:0.05,0.4`), what reports print: it
+/// parses back to the same configuration.
+impl std::fmt::Display for StrategyConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let hold = |h: u32| if h == 1 { String::new() } else { format!(",{h}") };
+        match *self {
+            StrategyConfig::Autopilot => write!(f, "autopilot"),
+            StrategyConfig::Noisy { noise: NoiseKind::Uniform { r }, hold: h } => write!(f, "noisy-uniform:{r}{}", hold(h)),
+            StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma }, hold: h } => write!(f, "noisy-gauss:{sigma}{}", hold(h)),
+            StrategyConfig::GuidedEqual => write!(f, "guided-equal"),
+            StrategyConfig::GuidedLogistic { k, e0 } => write!(f, "guided-logistic:{k},{e0}"),
+            StrategyConfig::Siphon { t_low, t_high, learning } => write!(f, "{}:{t_low},{t_high}", learning.spec_name()),
+        }
+    }
+}
+
 /// Builds the strategy; `tau` is the training threshold of every strategy
 /// but siphon (which trains above `t_low`), `seed` drives the noise draws.
 pub fn build(config: &StrategyConfig, tau: f32, seed: u64) -> Result<Box<dyn Strategy>, StrategyError> {
@@ -259,7 +275,11 @@ mod tests {
         ];
         for (spec, want) in cases {
             assert_eq!(spec.parse::<StrategyConfig>().unwrap(), want, "{spec}");
+            // What reports print parses back to the same strategy.
+            assert_eq!(want.to_string().parse::<StrategyConfig>().unwrap(), want, "{want}");
         }
+        assert_eq!(StrategyConfig::siphon(0.05, 0.4).to_string(), "siphon:0.05,0.4");
+        assert_eq!(StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma: 0.251 }, hold: 5 }.to_string(), "noisy-gauss:0.251,5");
     }
 
     #[test]

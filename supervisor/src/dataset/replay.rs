@@ -135,7 +135,7 @@ pub fn replay(spec: &ReplaySpec) -> Result<ReplayResult, DatasetError> {
     let mut run = RunSpec {
         mode: Mode::Lockstep,
         town: rec.meta.town.clone(),
-        strategy: format!("{:?}", spec.learner.strategy),
+        strategy: spec.learner.strategy.to_string(),
         learner_config: Some(learner_toml),
         bin_dir: spec.bin_dir.clone(),
         ..RunSpec::default()

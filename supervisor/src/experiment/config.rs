@@ -219,6 +219,30 @@ impl Default for ExperimentConfig {
     }
 }
 
+/// TOML of `value` with its f32 numbers written as given: serde hands an
+/// f32 to the TOML writer as f64, so 0.05 would read 0.05000000074505806.
+/// A float that is exactly an f32 is written as that f32's shortest
+/// decimal, which reads back to the same f32 (f64 fields are left as they
+/// are: they are rarely exactly an f32, and then the value is unchanged).
+pub fn to_toml<T: Serialize>(value: &T) -> Result<String, toml::ser::Error> {
+    fn tidy(v: &mut toml::Value) {
+        match v {
+            toml::Value::Float(f) => {
+                let single = *f as f32;
+                if f64::from(single) == *f {
+                    *f = single.to_string().parse().unwrap_or(*f);
+                }
+            }
+            toml::Value::Array(a) => a.iter_mut().for_each(tidy),
+            toml::Value::Table(t) => t.iter_mut().for_each(|(_, v)| tidy(v)),
+            _ => {}
+        }
+    }
+    let mut v = toml::Value::try_from(value)?;
+    tidy(&mut v);
+    toml::to_string_pretty(&v)
+}
+
 impl ExperimentConfig {
     /// Parses and validates a TOML configuration (`path` names it in errors).
     pub fn from_toml(text: &str, path: &str) -> Result<Self, ConfigError> {
@@ -233,9 +257,9 @@ impl ExperimentConfig {
         Self::from_toml(&text, &path.display().to_string())
     }
 
-    /// The configuration as TOML (what `run.toml` holds).
+    /// The configuration as TOML (what `run.toml` holds), numbers as given.
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# could not serialise: {e}\n"))
+        to_toml(self).unwrap_or_else(|e| format!("# could not serialise: {e}\n"))
     }
 
     /// Checks every part; errors name what is wrong and list what is valid.
@@ -326,9 +350,19 @@ mod tests {
     #[test]
     fn default_round_trips_through_toml() {
         let c = ExperimentConfig::default();
-        let back = ExperimentConfig::from_toml(&c.to_toml(), "run.toml").unwrap();
+        let text = c.to_toml();
+        let back = ExperimentConfig::from_toml(&text, "run.toml").unwrap();
         assert_eq!(c, back);
         assert_eq!(c.default_name(), "siphon-0.05-0.40_town1");
+        // Numbers as given, f32 and f64 alike, and still bit-exact on the way back.
+        assert!(text.contains("t_low = 0.05\n") && text.contains("gamma = 0.05\n"), "{text}");
+        assert!(!text.contains("0000000"), "{text}");
+        let mut odd = ExperimentConfig::default();
+        odd.learner.model.gamma = 0.1 + 0.2; // an f64 that no f32 equals
+        odd.learner.model.tau = 1.0 / 3.0;
+        let back = ExperimentConfig::from_toml(&odd.to_toml(), "run.toml").unwrap();
+        assert_eq!(back.learner.model.gamma.to_bits(), odd.learner.model.gamma.to_bits());
+        assert_eq!(back.learner.model.tau.to_bits(), odd.learner.model.tau.to_bits());
     }
 
     #[test]

@@ -94,7 +94,7 @@ fn run_spec(cfg: &ExperimentConfig, drive: Drive<'_>, learner_config: &Path, lau
         mode: Mode::Lockstep,
         town: drive.town.to_string(),
         // Only a label here: learner-proc reads the strategy from `learner_config`.
-        strategy: format!("{:?}", cfg.learner.strategy),
+        strategy: cfg.learner.strategy.to_string(),
         learner_config: Some(learner_config.to_path_buf()),
         bin_dir: launch.bin_dir.clone(),
         ..RunSpec::default()
@@ -111,7 +111,7 @@ fn run_spec(cfg: &ExperimentConfig, drive: Drive<'_>, learner_config: &Path, lau
 /// Writes the learner's configuration where learner-proc reads it.
 fn write_learner_config(cfg: &ExperimentConfig, dir: &Path) -> Result<PathBuf, ExperimentError> {
     let path = dir.join("learner.toml");
-    let text = toml::to_string_pretty(&cfg.learner).map_err(|e| ExperimentError::Report(e.to_string()))?;
+    let text = config::to_toml(&cfg.learner).map_err(|e| ExperimentError::Report(e.to_string()))?;
     std::fs::write(&path, text).map_err(io("writing", &path))?;
     Ok(path)
 }

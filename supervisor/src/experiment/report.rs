@@ -120,7 +120,7 @@ impl Report {
         }
         let summary = Summary {
             name: cfg.name.clone().unwrap_or_else(|| cfg.default_name()),
-            strategy: format!("{:?}", cfg.learner.strategy),
+            strategy: cfg.learner.strategy.to_string(),
             training_set: cfg.train.set.to_string(),
             train_frames: train.as_ref().map_or(0, |t| t.frames),
             trained_frames: train.as_ref().map_or(0, |t| t.trained),

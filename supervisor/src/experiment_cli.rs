@@ -51,6 +51,10 @@ pub struct ExperimentArgs {
     /// No progress lines on stderr.
     #[arg(long)]
     quiet: bool,
+    /// Replace an earlier run in the run folder (without it, a folder that
+    /// holds a run.toml is refused; `suite` reruns only unfinished runs).
+    #[arg(long)]
+    force: bool,
 }
 
 impl ExperimentArgs {
@@ -95,7 +99,7 @@ impl ExperimentArgs {
     }
 
     fn launch(&self) -> Launch {
-        Launch { bin_dir: self.bin_dir.clone(), progress: !self.quiet }
+        Launch { bin_dir: self.bin_dir.clone(), progress: !self.quiet, replace: self.force }
     }
 }
 
@@ -127,7 +131,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
 pub fn train(args: &ExperimentArgs) -> anyhow::Result<()> {
     let cfg = args.config()?;
     let dir = experiment::run_dir(&cfg, &args.out);
-    let _lock = experiment::prepare_dir(&cfg, &dir)?;
+    let _lock = experiment::prepare_dir(&cfg, &dir, args.force)?;
     let t = experiment::train(&cfg, &dir, &args.launch()).context("training")?;
     println!(
         "trained on {}: {} frames driven, {} trained, {} take-overs, {} deadline misses",
@@ -145,8 +149,19 @@ pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()
         cfg.name = Some(format!("test-{stem}"));
     }
     let dir = experiment::run_dir(&cfg, &args.out);
-    let _lock = experiment::prepare_dir(&cfg, &dir)?;
-    let result = experiment::test(&cfg, model, &dir, &args.launch()).context("testing")?;
+    let existed = dir.exists();
+    let lock = experiment::prepare_dir(&cfg, &dir, args.force)?;
+    let result = match experiment::test(&cfg, model, &dir, &args.launch()) {
+        Ok(r) => r,
+        Err(e) => {
+            // A test that could not run leaves no folder it made.
+            if !existed {
+                drop(lock);
+                let _ = std::fs::remove_dir_all(&dir);
+            }
+            return Err(e).context("testing");
+        }
+    };
     let report = experiment::write_report(&cfg, None, result, &dir)?;
     print_results(&report, &dir);
     Ok(())

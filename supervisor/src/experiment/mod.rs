@@ -42,6 +42,8 @@ pub enum ExperimentError {
     Report(String),
     #[error("run folder {path} is in use by another run (pid {pid}); wait for it or pick another --name")]
     Locked { path: String, pid: String },
+    #[error("run folder {path} holds an earlier run (its run.toml); pass --force to replace it, or pick another --name")]
+    Exists { path: String },
 }
 
 fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> ExperimentError + 'a {
@@ -54,6 +56,9 @@ pub struct Launch {
     pub bin_dir: Option<PathBuf>,
     /// Print progress on stderr.
     pub progress: bool,
+    /// Replace an earlier run in the run folder (`--force`; a suite
+    /// decides itself what to rerun). Without it such a folder is refused.
+    pub replace: bool,
 }
 
 /// The training half's result.
@@ -218,9 +223,12 @@ pub const RESULT_FILES: [&str; 3] = ["summary.json", "report.md", "report.json"]
 
 /// Creates the run folder, takes its lock (held until the returned guard
 /// drops), removes an earlier run's results and writes the configuration.
-pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path) -> Result<lock::RunLock, ExperimentError> {
+pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path, replace: bool) -> Result<lock::RunLock, ExperimentError> {
     std::fs::create_dir_all(dir).map_err(io("creating", dir))?;
     let guard = lock::RunLock::acquire(dir)?;
+    if !replace && dir.join("run.toml").exists() {
+        return Err(ExperimentError::Exists { path: dir.display().to_string() });
+    }
     // The marker of a finished run goes first.
     for f in RESULT_FILES.iter().chain(["failed.txt"].iter()) {
         let p = dir.join(f);
@@ -247,7 +255,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
 
 /// Trains, tests, and writes the report into `dir`.
 pub fn run(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<report::Report, ExperimentError> {
-    let _lock = prepare_dir(cfg, dir)?;
+    let _lock = prepare_dir(cfg, dir, launch.replace)?;
     let train = train(cfg, dir, launch)?;
     let test = test(cfg, &train.model, dir, launch)?;
     write_report(cfg, Some(train), test, dir)
@@ -281,13 +289,19 @@ mod tests {
             std::fs::write(dir.path().join(f), "old").unwrap();
         }
         let cfg = ExperimentConfig::default();
-        let lock = prepare_dir(&cfg, dir.path()).unwrap();
+        // An earlier run's folder is refused unless replacing is asked for.
+        std::fs::write(dir.path().join("run.toml"), "old").unwrap();
+        assert!(matches!(prepare_dir(&cfg, dir.path(), false), Err(ExperimentError::Exists { .. })));
+        assert!(dir.path().join("summary.json").exists(), "a refused run removes nothing");
+        let lock = prepare_dir(&cfg, dir.path(), true).unwrap();
         for f in RESULT_FILES.iter().chain(["failed.txt"].iter()) {
             assert!(!dir.path().join(f).exists(), "{f} survived");
         }
         let written = ExperimentConfig::load(&dir.path().join("run.toml")).unwrap();
         assert_eq!(written, cfg);
-        assert!(matches!(prepare_dir(&cfg, dir.path()), Err(ExperimentError::Locked { .. })));
+        assert!(matches!(prepare_dir(&cfg, dir.path(), true), Err(ExperimentError::Locked { .. })));
         drop(lock);
+        let fresh = tempfile::tempdir().unwrap();
+        drop(prepare_dir(&cfg, &fresh.path().join("new"), false).unwrap());
     }
 }

@@ -315,7 +315,8 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
         }
         progress.log(i, &format!("{} on {} (variation {})", e.method.label, e.config.train.set, e.variation));
         let dir = super::run_dir(&e.config, root);
-        match run(&e.config, &dir, launch) {
+        // The suite reruns only what has no summary: a failed or interrupted experiment's folder.
+        match run(&e.config, &dir, &Launch { replace: true, ..launch.clone() }) {
             Ok(report) => {
                 results.rows[i].summary = Some(report.summary);
                 results.rows[i].error = None;
@@ -614,7 +615,7 @@ mod tests {
             let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), i % 11, Split::Test.towns());
             std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
         }
-        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false };
+        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
         let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
         assert_eq!(results.rows.len(), grid.len());
         assert!(results.rows.iter().all(|r| r.summary.is_some() && r.error.is_none()));
@@ -646,7 +647,7 @@ mod tests {
             let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), 3, Split::Test.towns());
             std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
         }
-        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false };
+        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
         let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
         assert!(results.rows[0].summary.is_none() && results.rows[0].error.is_some());
         let first = crate::experiment::run_dir(&grid[0].config, root.path());

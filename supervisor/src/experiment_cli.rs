@@ -58,11 +58,16 @@ pub struct ExperimentArgs {
 }
 
 impl ExperimentArgs {
-    /// The configuration: file (or defaults), then the flags.
+    /// The configuration: file (or the main job's defaults), then the flags.
     fn config(&self) -> anyhow::Result<ExperimentConfig> {
+        self.config_over(ExperimentConfig::default())
+    }
+
+    /// The configuration: file (or `base`), then the flags.
+    fn config_over(&self, base: ExperimentConfig) -> anyhow::Result<ExperimentConfig> {
         let mut cfg = match &self.config {
             Some(p) => ExperimentConfig::load(p)?,
-            None => ExperimentConfig::default(),
+            None => base,
         };
         if let Some(s) = &self.train_set {
             cfg.train.set = s.parse::<TrainingSet>()?;
@@ -211,7 +216,8 @@ pub struct SuiteArgs {
 
 /// `supervisor suite`: the thesis grid on one split, resumable.
 pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
-    let cfg = a.args.config()?;
+    // The thesis grid: the thesis' values unless a --config says otherwise.
+    let cfg = a.args.config_over(ExperimentConfig::thesis())?;
     anyhow::ensure!(a.args.test_towns.is_none(), "suite: the test towns are the split's (--split validation|test), not --test-towns");
     anyhow::ensure!(a.args.train_set.is_none(), "suite: the training sets are the grid's (--sets), not --train-set");
     anyhow::ensure!(

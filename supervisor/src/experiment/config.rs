@@ -205,12 +205,24 @@ pub struct ExperimentConfig {
 }
 
 impl Default for ExperimentConfig {
+    /// The main job: the thesis' siphon 0.05/0.40 with the output coding
+    /// chosen on the validation towns (docs/protocol.md, "The choices
+    /// made"): K = 9 channels over [-0.3, 0.3], coherence kappa 16.
     fn default() -> Self {
-        // The main job: siphon learning with (t_low, t_high) = (0.05, 0.40);
-        // tau = t_low. The model keeps learning.md's (the thesis') values:
-        // K = 7 output channels over [-1, 1], gamma 0.05, q 7, coherence
-        // kappa 8; the steering is in the thesis' units (docs/sim.md,
-        // "Steering in the thesis' units").
+        let mut c = Self::thesis();
+        c.learner.model.k_out = 9;
+        c.learner.model.steer_range = [-0.3, 0.3];
+        c.learner.model.prediction = learner_proc::PredictionRule::Coherence { kappa: 16.0 };
+        c
+    }
+}
+
+impl ExperimentConfig {
+    /// The thesis' values, the base of the thesis grid: siphon learning
+    /// with (t_low, t_high) = (0.05, 0.40), tau = t_low, and learning.md's
+    /// model (K = 7 output channels over [-1, 1], gamma 0.05, q 7,
+    /// coherence kappa 8), steering in the thesis' units (docs/sim.md).
+    pub fn thesis() -> Self {
         let mut learner = LearnerConfig { strategy: StrategyConfig::siphon(0.05, 0.40), ..LearnerConfig::default() };
         learner.model.tau = 0.05;
         learner.feature_range = crate::feature_range::default_range();
@@ -345,6 +357,24 @@ mod tests {
             }
         }
         assert!(n >= 1, "{n} configs in {}", dir.display());
+    }
+
+    /// The thesis grid's base keeps the thesis' model; the main job differs
+    /// from it in the output coding chosen on validation, nothing else.
+    #[test]
+    fn the_main_job_is_the_thesis_with_the_chosen_coding() {
+        let (thesis, main) = (ExperimentConfig::thesis(), ExperimentConfig::default());
+        assert_eq!((thesis.learner.model.k_out, thesis.learner.model.steer_range), (7, [-1.0, 1.0]));
+        assert_eq!(thesis.learner.model.prediction, learner_proc::PredictionRule::Coherence { kappa: 8.0 });
+        let mut back = main.clone();
+        back.learner.model.k_out = 7;
+        back.learner.model.steer_range = [-1.0, 1.0];
+        back.learner.model.prediction = thesis.learner.model.prediction;
+        assert_eq!(back, thesis);
+        // The shipped file of the choice is the main job on the validation towns.
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/experiments/siphon-chosen.toml");
+        let chosen = ExperimentConfig::load(&path).unwrap();
+        assert_eq!(chosen.learner, main.learner);
     }
 
     #[test]

@@ -346,9 +346,13 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
 /// The shared model settings, as the tables' header gives them.
 fn model_line(base: &ExperimentConfig) -> String {
     let m = &base.learner.model;
+    let rule = match m.prediction {
+        learner_proc::PredictionRule::Coherence { kappa } => format!("coherence kappa {kappa}"),
+        learner_proc::PredictionRule::Plain => "plain C x".into(),
+    };
     format!(
-        "K {} output channels over [{}, {}], {} input channels x {} features, gamma {}, q {}, decoder {:?}",
-        m.k_out, m.steer_range[0], m.steer_range[1], m.k_in, m.features, m.gamma, m.q, m.prediction
+        "K {} output channels over [{}, {}], {} input channels x {} features, gamma {}, q {}, prediction {rule}",
+        m.k_out, m.steer_range[0], m.steer_range[1], m.k_in, m.features, m.gamma, m.q
     )
 }
 

@@ -122,8 +122,8 @@ impl Endpoint {
 
     /// The subscribing side of `topic`.
     pub fn receiver<T: Message>(&self, topic: &Topic) -> Result<Receiver<T>, TransportError> {
-        let subscriber = self
-            .pubsub::<T>(topic)?
+        let service = self.pubsub::<T>(topic)?;
+        let subscriber = service
             .subscriber_builder()
             .buffer_size(topic.buffer)
             .create()
@@ -133,7 +133,8 @@ impl Endpoint {
             .listener_builder()
             .create()
             .map_err(|e| TransportError::iox(format!("listener on {}", topic.event), e))?;
-        Ok(Receiver { subscriber, listener, topic: topic.data, version: self.version, run_id: self.run.run_id })
+        let config = self.run.iceoryx_config()?;
+        Ok(Receiver { subscriber, listener, topic: topic.data, version: self.version, run_id: self.run.run_id, service, config })
     }
 }
 
@@ -195,7 +196,13 @@ pub struct Receiver<T: Message> {
     topic: &'static str,
     version: u32,
     run_id: u64,
+    /// The service, for its registry of publishers (who sent a sample).
+    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
+    config: iceoryx2::config::Config,
 }
+
+/// The iceoryx2 identity of the publisher that sent a sample.
+pub type PublisherId = iceoryx2::identifiers::UniquePublisherId;
 
 /// A received message, or the reason it must be refused.
 pub type Checked<T> = Result<Received<T>, Refused<T>>;
@@ -228,6 +235,45 @@ impl<T: Message> Receiver<T> {
             Ok(()) => Ok(s),
             Err(error) => Err(Refused { sample: s, error }),
         }))
+    }
+}
+
+impl<T: Message> Receiver<T> {
+    /// The publisher that sent `sample` (from iceoryx2's sample header,
+    /// which the sending port writes, not the message).
+    pub fn publisher_of(sample: &Received<T>) -> PublisherId {
+        sample.header().publisher_id()
+    }
+
+    /// The process that owns publisher `id`: the node it was created under,
+    /// as iceoryx2's registry of the run knows it (the node's details are
+    /// written by its own process). `None`: the publisher is gone from the
+    /// registry, or its node's details cannot be read.
+    pub fn publisher_pid(&self, id: PublisherId) -> Option<u32> {
+        use iceoryx2::node::NodeView as _;
+        use iceoryx2::service::port_factory::PortFactory as _;
+        let mut node = None;
+        self.service.dynamic_config().list_publishers(|d| {
+            if d.publisher_id == id {
+                node = Some(d.node_id);
+                return CallbackProgression::Stop;
+            }
+            CallbackProgression::Continue
+        });
+        let node = node?;
+        let mut pid = None;
+        Node::<ipc::Service>::list(&self.config, |state| {
+            let details = match &state {
+                NodeState::Alive(view) if *view.id() == node => view.details(),
+                // A node that just died: its last samples are still in flight.
+                NodeState::Dead(view) if *view.id() == node => view.details(),
+                _ => return CallbackProgression::Continue,
+            };
+            pid = details.as_ref().map(|d| d.process_id().value() as u32);
+            CallbackProgression::Stop
+        })
+        .ok()?;
+        pid
     }
 }
 

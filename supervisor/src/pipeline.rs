@@ -15,6 +15,7 @@ use shm_schemas::{
     event, source, stamp, CameraFrame, Command, CommandKind, Control, Endpoint, FrameInfo, Features, Message,
     Receiver, Rejections, RunIdentity, SchemaError, Sender, Services, Stage, StageState, Status,
 };
+use shm_schemas::transport::PublisherId;
 
 use crate::children::{describe, ChildProc, ChildSpec, EXIT_SCHEMA_MISMATCH};
 use crate::cleanup;
@@ -117,6 +118,8 @@ struct Slot {
     ready_text: String,
     /// Why the last `SaveModel` command failed, as the learner said.
     save_error: Option<String>,
+    /// Every process this slot has started (its incarnations).
+    pids: Vec<u32>,
 }
 
 struct Pending {
@@ -147,6 +150,8 @@ struct Core {
     started: Option<Instant>,
     pid_board: PidBoard,
     redelivery: Redelivery,
+    /// Control publishers seen, with the pid that owns each (resolved once).
+    publishers: std::collections::HashMap<PublisherId, u32>,
 }
 
 /// A learner killed between its features and its control must not lose
@@ -211,6 +216,7 @@ impl Pipeline {
                 segments: 0,
                 ready_text: String::new(),
                 save_error: None,
+                pids: Vec::new(),
             });
         }
         let endpoint = Endpoint::new(&run, "supervisor", version)?;
@@ -234,6 +240,7 @@ impl Pipeline {
             misses: 0,
             misses_by_stage: BTreeMap::new(),
             late_controls: 0,
+            impostor_controls: 0,
             redelivered: 0,
             restarts: BTreeMap::new(),
             hang_kills: BTreeMap::new(),
@@ -261,10 +268,13 @@ impl Pipeline {
             started: None,
             pid_board: PidBoard::default(),
             redelivery: Redelivery::default(),
+            publishers: Default::default(),
         };
         let mut p = Self { ports: Some(ports), core };
         for slot in &mut p.core.slots {
-            slot.proc = Some(ChildProc::spawn(&slot.spec, &p.core.run)?);
+            let child = ChildProc::spawn(&slot.spec, &p.core.run)?;
+            slot.pids.push(child.pid());
+            slot.proc = Some(child);
         }
         p.core.post_pids();
         p.wait_ready()?;
@@ -609,6 +619,12 @@ impl Core {
         let mut out = Vec::new();
         while let Some(c) = ports.controls.receive()? {
             match c {
+                Ok(c) if !self.from_learner(ports, Receiver::<Control>::publisher_of(&c)) => {
+                    self.report.impostor_controls += 1;
+                    if self.report.impostor_controls == 1 {
+                        tracing::warn!("refusing controls from a process that is not the learner this supervisor started");
+                    }
+                }
                 Ok(c) => {
                     let mut c = *c.payload();
                     c.header.stamps[stamp::CONTROL_RECEIVED] = monotonic_ns();
@@ -625,6 +641,28 @@ impl Core {
         }
         self.redeliver(ports)?;
         Ok(out)
+    }
+
+    /// Whether publisher `id` belongs to a learner process this supervisor
+    /// started (any incarnation: a killed learner's last control may still
+    /// be in flight): iceoryx2's registry names the process behind every
+    /// publisher. An unresolved publisher is refused and looked up again
+    /// with its next sample.
+    fn from_learner(&mut self, ports: &Ports, id: PublisherId) -> bool {
+        let pid = match self.publishers.get(&id) {
+            Some(&pid) => Some(pid),
+            None => {
+                let pid = ports.controls.publisher_pid(id);
+                if let Some(pid) = pid {
+                    if self.publishers.len() > 64 {
+                        self.publishers.clear(); // impostors come and go; the learner is looked up again
+                    }
+                    self.publishers.insert(id, pid);
+                }
+                pid
+            }
+        };
+        pid.is_some_and(|pid| self.slots[Stage::Learner as usize].pids.contains(&pid))
     }
 
     /// After a restarted learner's ready: the latest features again, if they
@@ -736,7 +774,9 @@ impl Core {
             if slot.proc.is_none() && slot.respawn_at.is_some_and(|t| now >= t) {
                 slot.respawn_at = None;
                 slot.progress = Progress::default();
-                slot.proc = Some(ChildProc::spawn(&slot.spec, &self.run)?);
+                let child = ChildProc::spawn(&slot.spec, &self.run)?;
+                slot.pids.push(child.pid());
+                slot.proc = Some(child);
             }
         }
         self.post_pids();

@@ -61,6 +61,10 @@ pub struct RunReport {
     pub misses_by_stage: BTreeMap<String, u64>,
     /// Controls that arrived after their deadline (discarded).
     pub late_controls: u64,
+    /// Controls from a publisher that is not the learner this supervisor
+    /// started (another process with the run's id and root): never applied
+    /// (docs/runtime.md, "Trust").
+    pub impostor_controls: u64,
     /// Features re-delivered to a restarted learner (durability.md).
     pub redelivered: u64,
     pub restarts: BTreeMap<String, usize>,
@@ -98,6 +102,9 @@ impl fmt::Display for RunReport {
             self.wall_s
         )?;
         writeln!(f, "misses by stage {:?}; restarts {:?}; hang kills {:?}", self.misses_by_stage, self.restarts, self.hang_kills)?;
+        if self.impostor_controls > 0 {
+            writeln!(f, "{} controls refused: not from the learner this supervisor started", self.impostor_controls)?;
+        }
         writeln!(f, "rejected {:?}; trained {} frames; segments started {}", self.rejected, self.trained_frames, self.segments_started)?;
         writeln!(f, "render adapter: {}", self.render_adapter)?;
         writeln!(f, "{:<18}{:>8}{:>10}{:>10}{:>10}{:>10}{:>10}", "latency (us)", "count", "mean", "p50", "p90", "p99", "max")?;

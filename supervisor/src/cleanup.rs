@@ -94,9 +94,32 @@ fn run_roots() -> Vec<(u64, PathBuf)> {
         .collect()
 }
 
+/// The file in a run's root naming the supervisor that owns it.
+const OWNER: &str = "supervisor.pid";
+
+/// Marks `run` as this process's (see [`sweep_stale_runs`]).
+pub fn claim(run: &RunIdentity) {
+    let _ = std::fs::create_dir_all(&run.root);
+    if let Err(e) = std::fs::write(run.root.join(OWNER), std::process::id().to_string()) {
+        tracing::warn!("cannot write {}: {e}", run.root.join(OWNER).display());
+    }
+}
+
+/// Whether the supervisor that claimed `root` is known to be gone.
+fn owner_gone(root: &Path) -> bool {
+    let Some(pid) = std::fs::read_to_string(root.join(OWNER)).ok().and_then(|t| t.trim().parse::<i32>().ok()) else {
+        return false;
+    };
+    // SAFETY: kill(pid, 0) only probes; ESRCH means no such process.
+    let probe = unsafe { libc::kill(pid, 0) };
+    probe != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH)
+}
+
 /// Removes runs whose nodes are all dead (a supervisor killed with SIGKILL),
-/// and node-less roots older than a minute. A run with a live node is never
-/// touched. Returns the number of runs removed.
+/// node-less runs whose supervisor is gone, and node-less roots older than
+/// a minute (a run that is starting has its owner alive and, within the
+/// minute, its nodes). A run with a live node is never touched. Returns
+/// the number of runs removed.
 pub fn sweep_stale_runs() -> usize {
     let mut removed = 0;
     for (id, root) in run_roots() {
@@ -108,7 +131,7 @@ pub fn sweep_stale_runs() -> usize {
             .ok()
             .and_then(|t| t.elapsed().ok())
             .is_some_and(|age| age > Duration::from_secs(60));
-        if alive == 0 && (dead > 0 || old) {
+        if alive == 0 && (dead > 0 || old || owner_gone(&root)) {
             tracing::info!(run = format!("{id:x}"), dead, "removing a stale run");
             remove_run(&run);
             removed += 1;

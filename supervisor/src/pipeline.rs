@@ -220,6 +220,9 @@ impl Pipeline {
             });
         }
         let endpoint = Endpoint::new(&run, "supervisor", version)?;
+        // Who owns the run: a later supervisor sweeps it at once when this
+        // process is gone (a SIGKILL leaves no node behind to say so).
+        cleanup::claim(&run);
         let ports = Ports {
             commands: endpoint.sender(&Services::COMMAND)?,
             frames: endpoint.receiver(&Services::FRAME)?,

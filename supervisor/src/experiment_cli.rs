@@ -108,6 +108,34 @@ impl ExperimentArgs {
     }
 }
 
+/// A comma-separated list of method names.
+#[derive(Debug, Clone)]
+pub struct Names(Vec<String>);
+
+/// Splits `siphon,noisy N(0,0.251^2)` at the commas outside parentheses,
+/// so that a label with a comma in it can be named.
+fn parse_names(s: &str) -> Result<Names, String> {
+    let (mut out, mut cur, mut depth) = (Vec::new(), String::new(), 0i32);
+    for c in s.chars() {
+        match c {
+            '(' => depth += 1,
+            ')' => depth -= 1,
+            ',' if depth == 0 => {
+                out.push(std::mem::take(&mut cur).trim().to_string());
+                continue;
+            }
+            _ => {}
+        }
+        cur.push(c);
+    }
+    out.push(cur.trim().to_string());
+    out.retain(|n| !n.is_empty());
+    if depth != 0 || out.is_empty() {
+        return Err(format!("{s:?}: expected names separated by commas, with balanced parentheses"));
+    }
+    Ok(Names(out))
+}
+
 /// `LO,HI` (e.g. `-0.2,0.2`): the steering range of `--steer-range`.
 pub fn parse_range(s: &str) -> Result<[f32; 2], String> {
     let (lo, hi) = s.split_once(',').ok_or("expected LO,HI")?;
@@ -200,12 +228,12 @@ pub struct SuiteArgs {
     /// Only these methods get the variations beyond the plain run: families
     /// (autopilot, noisy, guided, siphon, siphon-corrections) or method
     /// labels as in suite.md, comma separated (default: all).
-    #[arg(long, value_delimiter = ',')]
-    vary: Option<Vec<String>>,
+    #[arg(long, value_parser = parse_names)]
+    vary: Option<Names>,
     /// Run only these methods: families or labels, comma separated (default:
     /// all 13), e.g. the siphon rows of a configuration chosen on validation.
-    #[arg(long, value_delimiter = ',')]
-    methods: Option<Vec<String>>,
+    #[arg(long, value_parser = parse_names)]
+    methods: Option<Names>,
     /// Run only these of the grid's training sets (town1, 4xtown1, town4),
     /// comma separated (default: all three).
     #[arg(long, value_delimiter = ',')]
@@ -230,8 +258,8 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
         variations: a.variations,
         status_only: a.status,
         task: a.task,
-        vary: a.vary.clone(),
-        methods: a.methods.clone(),
+        vary: a.vary.clone().map(|n| n.0),
+        methods: a.methods.clone().map(|n| n.0),
         sets: a.sets.clone(),
     };
     if a.tasks {
@@ -244,4 +272,17 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
     println!("suite: {}", root.join("suite.md").display());
     anyhow::ensure!(a.status || failed == 0, "{failed} experiments failed; rerun the same command to retry them");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_names;
+
+    #[test]
+    fn a_label_with_commas_is_one_name() {
+        let n = parse_names("siphon, noisy N(0,0.251^2),guided equal").unwrap().0;
+        assert_eq!(n, ["siphon", "noisy N(0,0.251^2)", "guided equal"]);
+        assert!(parse_names("noisy N(0,0.251^2").is_err());
+        assert!(parse_names(" , ").is_err());
+    }
 }

@@ -133,7 +133,7 @@ impl Endpoint {
             .listener_builder()
             .create()
             .map_err(|e| TransportError::iox(format!("listener on {}", topic.event), e))?;
-        let config = self.run.iceoryx_config()?;
+        let config = self.node.config().clone();
         Ok(Receiver { subscriber, listener, topic: topic.data, version: self.version, run_id: self.run.run_id, service, config })
     }
 }

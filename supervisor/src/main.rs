@@ -136,7 +136,6 @@ fn main() -> ExitCode {
     }
 }
 
-/// Sends SaveModel to the learner and waits for the file (written by rename).
 fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     let mut spec = RunSpec {
         mode: a.mode,

@@ -122,6 +122,17 @@ struct Slot {
     pids: Vec<u32>,
 }
 
+impl Slot {
+    /// Starts the stage's process and remembers its pid among the slot's
+    /// incarnations (whose controls are trusted).
+    fn start(&mut self, run: &RunIdentity) -> Result<(), RuntimeError> {
+        let child = ChildProc::spawn(&self.spec, run)?;
+        self.pids.push(child.pid());
+        self.proc = Some(child);
+        Ok(())
+    }
+}
+
 struct Pending {
     frame_id: u64,
     sent_ns: u64,
@@ -275,9 +286,7 @@ impl Pipeline {
         };
         let mut p = Self { ports: Some(ports), core };
         for slot in &mut p.core.slots {
-            let child = ChildProc::spawn(&slot.spec, &p.core.run)?;
-            slot.pids.push(child.pid());
-            slot.proc = Some(child);
+            slot.start(&p.core.run)?;
         }
         p.core.post_pids();
         p.wait_ready()?;
@@ -777,9 +786,7 @@ impl Core {
             if slot.proc.is_none() && slot.respawn_at.is_some_and(|t| now >= t) {
                 slot.respawn_at = None;
                 slot.progress = Progress::default();
-                let child = ChildProc::spawn(&slot.spec, &self.run)?;
-                slot.pids.push(child.pid());
-                slot.proc = Some(child);
+                slot.start(&self.run)?;
             }
         }
         self.post_pids();

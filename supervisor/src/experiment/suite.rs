@@ -89,9 +89,14 @@ pub struct SuiteOptions {
     pub sets: Option<Vec<String>>,
 }
 
-/// Whether `m` is named in `list` by family or label (`None` names all).
+/// Whether `x` names `m`, by family or label.
+fn named(x: &str, m: &Method) -> bool {
+    x == m.family || x == m.label
+}
+
+/// Whether `m` is named in `list` (`None` names all).
 fn names(list: &Option<Vec<String>>, m: &Method) -> bool {
-    list.as_ref().is_none_or(|v| v.iter().any(|x| x == m.family || x == m.label))
+    list.as_ref().is_none_or(|v| v.iter().any(|x| named(x, m)))
 }
 
 impl SuiteOptions {
@@ -105,7 +110,7 @@ impl SuiteOptions {
     fn check(&self) -> Result<(), ExperimentError> {
         let all = methods();
         for x in self.methods.iter().chain(&self.vary).flatten() {
-            if !all.iter().any(|m| x == m.family || x == m.label) {
+            if !all.iter().any(|m| named(x, m)) {
                 return Err(ExperimentError::Report(format!("no method or family `{x}` in the grid (suite.md lists the labels)")));
             }
         }

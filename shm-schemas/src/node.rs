@@ -182,10 +182,10 @@ impl NodeLink {
 /// `Interrupt` is any EINTR of the wait (e.g. SIGCONT after a SIGSTOP), not a
 /// stop request: a real SIGINT/SIGTERM is reported by the next wait as
 /// `TerminationRequest`, so it is treated as a plain wake-up.
-pub fn wait(ws: &WaitSet<ipc::Service>, timeout: Duration) -> Result<Wake, NodeError> {
+pub fn wait(ws: &WaitSet<ipc::Service>, timeout: Duration) -> Result<Wake, TransportError> {
     match ws.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
         Ok(WaitSetRunResult::TerminationRequest) => Ok(Wake::Terminate),
         Ok(_) => Ok(Wake::Work),
-        Err(e) => Err(TransportError::Iceoryx { what: "waitset".into(), detail: format!("{e:?}") }.into()),
+        Err(e) => Err(TransportError::Iceoryx { what: "waitset".into(), detail: format!("{e:?}") }),
     }
 }

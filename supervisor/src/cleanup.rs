@@ -97,9 +97,23 @@ fn run_roots() -> Vec<(u64, PathBuf)> {
 /// The file in a run's root naming the supervisor that owns it.
 const OWNER: &str = "supervisor.pid";
 
-/// Marks `run` as this process's (see [`sweep_stale_runs`]).
+/// Marks `run` as this process's (see [`sweep_stale_runs`]) and narrows
+/// what iceoryx2 leaves open to other users: the root to 0700 and the node
+/// registry (which iceoryx2 always creates 0666) to 0600. Called once the
+/// supervisor's own node exists, before any child starts; the children run
+/// as the same user and open both as before.
 pub fn claim(run: &RunIdentity) {
+    use std::os::unix::fs::PermissionsExt;
     let _ = std::fs::create_dir_all(&run.root);
+    let private = |path: &Path, mode: u32| {
+        if let Err(e) = std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode)) {
+            tracing::warn!("cannot restrict {} to {mode:o}: {e}", path.display());
+        }
+    };
+    private(&run.root, 0o700);
+    for f in run.files_in(Path::new(SHM_DIR)).iter().filter(|f| is_registry(f)) {
+        private(f, 0o600);
+    }
     if let Err(e) = std::fs::write(run.root.join(OWNER), std::process::id().to_string()) {
         tracing::warn!("cannot write {}: {e}", run.root.join(OWNER).display());
     }

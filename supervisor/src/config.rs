@@ -78,14 +78,6 @@ impl Default for RunSpec {
 }
 
 impl RunSpec {
-    /// The deadline of one frame's control in this spec's mode.
-    pub fn frame_deadline(&self) -> Duration {
-        match self.mode {
-            Mode::Lockstep => self.lockstep_deadline,
-            Mode::Realtime => self.period,
-        }
-    }
-
     /// Directory holding the child binaries.
     pub fn resolve_bin_dir(&self) -> Result<PathBuf, crate::RuntimeError> {
         if let Some(d) = &self.bin_dir {
@@ -121,14 +113,6 @@ pub(crate) mod millis {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn deadline_follows_the_mode() {
-        let mut s = RunSpec::default();
-        assert_eq!(s.frame_deadline(), s.lockstep_deadline);
-        s.mode = Mode::Realtime;
-        assert_eq!(s.frame_deadline(), Duration::from_millis(50));
-    }
 
     #[test]
     fn spec_round_trips_through_toml() {

@@ -28,6 +28,10 @@ pub enum RuntimeError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("invalid run specification: {0}")]
     Spec(String),
+    #[error(transparent)]
+    Lock(#[from] crate::folder_lock::LockError),
+    #[error("{path} holds an earlier soak ({what}); pass --force to replace it, or pick another --out")]
+    Exists { path: PathBuf, what: &'static str },
     #[error("the learner did not save its model to {path}: {cause}")]
     ModelNotSaved { path: PathBuf, cause: String },
 }

@@ -11,6 +11,7 @@ pub mod dataset;
 pub mod error;
 pub mod experiment;
 pub mod feature_range;
+pub mod folder_lock;
 pub mod latency;
 pub mod metrics;
 mod output;

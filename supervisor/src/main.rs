@@ -111,29 +111,20 @@ fn fail(e: &anyhow::Error) -> ExitCode {
 
 fn main() -> ExitCode {
     shm_schemas::logging::init("info");
-    let cli = Cli::parse();
-    let experiment = match &cli.command {
-        Cmd::Run(a) => Some(experiment_cli::run(a)),
-        Cmd::Train(a) => Some(experiment_cli::train(a)),
-        Cmd::Test { model, args } => Some(experiment_cli::test(args, model)),
-        Cmd::Suite(a) => Some(experiment_cli::suite(a)),
-        Cmd::Record(a) => Some(dataset_cli::record(a)),
-        Cmd::Replay(a) => Some(dataset_cli::replay(a)),
-        Cmd::Tune(a) => Some(dataset_cli::tune(a)),
-        _ => None,
+    let done = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
+    let result = match Cli::parse().command {
+        Cmd::Drive(a) => drive(a),
+        Cmd::Run(a) => done(experiment_cli::run(&a)),
+        Cmd::Train(a) => done(experiment_cli::train(&a)),
+        Cmd::Test { model, args } => done(experiment_cli::test(&args, &model)),
+        Cmd::Suite(a) => done(experiment_cli::suite(&a)),
+        Cmd::Record(a) => done(dataset_cli::record(&a)),
+        Cmd::Replay(a) => done(dataset_cli::replay(&a)),
+        Cmd::Tune(a) => done(dataset_cli::tune(&a)),
+        Cmd::Soak(a) => ops_cli::soak(&a),
+        Cmd::Profile(a) => ops_cli::profile(&a),
     };
-    if let Some(result) = experiment {
-        return match result {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => fail(&e),
-        };
-    }
-    match cli.command {
-        Cmd::Soak(a) => ops_cli::soak(&a).unwrap_or_else(|e| fail(&e)),
-        Cmd::Profile(a) => ops_cli::profile(&a).unwrap_or_else(|e| fail(&e)),
-        Cmd::Drive(args) => drive(args).unwrap_or_else(|e| fail(&e)),
-        Cmd::Run(_) | Cmd::Train(_) | Cmd::Test { .. } | Cmd::Suite(_) | Cmd::Record(_) | Cmd::Replay(_) | Cmd::Tune(_) => unreachable!("handled above"),
-    }
+    result.unwrap_or_else(|e| fail(&e))
 }
 
 fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
@@ -151,14 +142,7 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     for (stage, arg) in a.child_args {
         spec.child_args.entry(stage).or_default().push(arg);
     }
-    let mut pipeline = match Pipeline::start(spec) {
-        Ok(p) => p,
-        Err(e @ RuntimeError::SchemaMismatch { .. }) => {
-            eprintln!("supervisor: error: {e}");
-            return Ok(ExitCode::from(3));
-        }
-        Err(e) => return Err(e).context("starting the pipeline"),
-    };
+    let mut pipeline = Pipeline::start(spec).context("starting the pipeline")?;
     let run = pipeline.run();
     eprintln!("supervisor: run {:x} prefix {} root {}", run.run_id, run.prefix(), run.root.display());
     let pids: Vec<String> = pipeline.pids().iter().map(|(s, p)| format!("{s}={p}")).collect();

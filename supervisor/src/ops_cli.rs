@@ -62,6 +62,9 @@ pub struct SoakArgs {
     /// Share of the faults that are SIGKILLs (the rest SIGSTOP/SIGCONT).
     #[arg(long, default_value_t = 0.5)]
     kill_share: f64,
+    /// Replace an earlier soak in --out (its results and learner state).
+    #[arg(long)]
+    force: bool,
     #[command(flatten)]
     pipeline: PipelineArgs,
 }
@@ -89,6 +92,7 @@ pub fn soak(a: &SoakArgs) -> anyhow::Result<ExitCode> {
         quiet_tail: (duration / 4).min(Duration::from_secs(10)),
         sample_every: Duration::from_millis(500),
         out: a.pipeline.out.clone(),
+        replace: a.force,
     };
     let report = soak::soak(a.pipeline.spec(), &opts).context("soak")?;
     print!("{}", report.summary());

@@ -8,7 +8,6 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::transport::Refused;
 use shm_schemas::{
@@ -111,7 +110,8 @@ struct Slot {
     restarts: RestartTracker,
     respawn_at: Option<Instant>,
     progress: Progress,
-    rejected: Rejections,
+    /// What each incarnation (by pid) last said it refused.
+    rejected: BTreeMap<u32, Rejections>,
     hang_kills: u64,
     segments: u32,
     /// Text of the stage's last Ready status (sim-proc: its render adapter).
@@ -135,7 +135,6 @@ impl Slot {
 
 struct Pending {
     frame_id: u64,
-    sent_ns: u64,
     deadline: Instant,
     deadline_ns: u64,
 }
@@ -222,7 +221,7 @@ impl Pipeline {
                 restarts: RestartTracker::default(),
                 respawn_at: None,
                 progress: Progress::default(),
-                rejected: Rejections::default(),
+                rejected: BTreeMap::new(),
                 hang_kills: 0,
                 segments: 0,
                 ready_text: String::new(),
@@ -259,6 +258,7 @@ impl Pipeline {
             restarts: BTreeMap::new(),
             hang_kills: BTreeMap::new(),
             rejected: BTreeMap::new(),
+            refused: BTreeMap::new(),
             trained_frames: 0,
             segments_started: 0,
             render_adapter: String::new(),
@@ -325,7 +325,7 @@ impl Pipeline {
         let t0 = Instant::now();
         while !core.slots.iter().all(|s| s.ready) {
             core.intake(ports, Instant::now())?;
-            core.housekeeping(ports, Instant::now(), false)?;
+            core.housekeeping(Instant::now(), false)?;
             if let Some(s) = core.slots.iter().find(|s| !s.ready) {
                 if t0.elapsed() > core.spec.ready_timeout {
                     return Err(RuntimeError::NotReady {
@@ -374,7 +374,7 @@ impl Pipeline {
             let mut stop = false;
             loop {
                 let now = Instant::now();
-                core.housekeeping(ports, now, true)?;
+                core.housekeeping(now, true)?;
                 let controls = core.intake(ports, now)?;
                 for c in controls {
                     match &pending {
@@ -414,7 +414,7 @@ impl Pipeline {
                         Mode::Realtime => next_tick + period,
                     };
                     let deadline_ns = sent_ns + deadline.saturating_duration_since(now).as_nanos() as u64;
-                    pending = Some(Pending { frame_id: next, sent_ns, deadline, deadline_ns });
+                    pending = Some(Pending { frame_id: next, deadline, deadline_ns });
                     carry.apply = true;
                     next += 1;
                     if mode == Mode::Realtime {
@@ -458,7 +458,7 @@ impl Pipeline {
         let t0 = Instant::now();
         while !path.is_file() {
             core.intake(ports, Instant::now())?;
-            core.housekeeping(ports, Instant::now(), true)?;
+            core.housekeeping(Instant::now(), true)?;
             if let Some(cause) = core.slot(Stage::Learner).save_error.take() {
                 return Err(RuntimeError::ModelNotSaved { path, cause });
             }
@@ -489,8 +489,10 @@ impl Pipeline {
             r.restarts.insert(name.clone(), s.restarts.total());
             r.hang_kills.insert(name.clone(), s.hang_kills);
             let e = r.rejected.entry(name).or_default();
-            e.nan += s.rejected.nan;
-            e.header += s.rejected.header;
+            for each in s.rejected.values() {
+                e.nan += each.nan;
+                e.header += each.header;
+            }
         }
         r
     }
@@ -557,11 +559,12 @@ impl Drop for Pipeline {
 
 /// `Interrupt` is any EINTR (SIGCONT, a profiler's signal), not a stop: a real
 /// SIGINT/SIGTERM comes back from the next wait as `TerminationRequest`.
+/// One wait of the cycle: a termination signal (the next wait after a
+/// SIGINT/SIGTERM) stops the run; anything else is a wake-up.
 fn wait(ws: &WaitSet<ipc::Service>, timeout: Duration) -> Result<(), RuntimeError> {
-    match ws.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
-        Ok(WaitSetRunResult::TerminationRequest) => Err(RuntimeError::Interrupted),
-        Ok(_) => Ok(()),
-        Err(e) => Err(RuntimeError::WaitSet(format!("{e:?}"))),
+    match shm_schemas::node::wait(ws, timeout)? {
+        shm_schemas::node::Wake::Terminate => Err(RuntimeError::Interrupted),
+        shm_schemas::node::Wake::Work => Ok(()),
     }
 }
 
@@ -570,13 +573,14 @@ impl Core {
         &mut self.slots[stage as usize]
     }
 
-    /// A refused message: a foreign schema version is fatal, the rest is counted.
-    fn refuse<T: Message>(&mut self, by: Stage, from: &str, r: Refused<T>) -> Result<(), RuntimeError> {
+    /// A message the supervisor refused on `topic`: a foreign schema
+    /// version is fatal, the rest is counted by topic.
+    fn refuse<T: Message>(&mut self, topic: &str, from: &str, r: Refused<T>) -> Result<(), RuntimeError> {
         if let SchemaError::VersionMismatch { .. } = r.error {
             return Err(RuntimeError::SchemaMismatch { who: from.to_string(), error: r.error });
         }
-        tracing::warn!("supervisor refused a message from {from}: {}", r.error);
-        self.slot(by).rejected.count(&r.error);
+        tracing::warn!("supervisor refused a {topic} message from {from}: {}", r.error);
+        self.report.refused.entry(topic.to_string()).or_default().count(&r.error);
         Ok(())
     }
 
@@ -596,7 +600,7 @@ impl Core {
                         .iter()
                         .find(|s| s.proc.as_ref().is_some_and(|p| p.pid() == pid))
                         .map_or(format!("pid {pid}"), |s| format!("{} (pid {pid})", s.spec.stage.binary()));
-                    self.refuse(Stage::Sim, &who, r)?;
+                    self.refuse("status", &who, r)?;
                 }
             }
         }
@@ -611,7 +615,7 @@ impl Core {
                         self.report.segments_started += 1;
                     }
                 }
-                Err(r) => self.refuse(Stage::Sim, "sim-proc", r)?,
+                Err(r) => self.refuse("frame", "sim-proc", r)?,
             }
         }
         while let Some(f) = ports.features.receive()? {
@@ -625,7 +629,7 @@ impl Core {
                         None => self.redelivery.last_features = Some(Box::new(*f.payload())),
                     }
                 }
-                Err(r) => self.refuse(Stage::Vision, "vision-proc", r)?,
+                Err(r) => self.refuse("features", "vision-proc", r)?,
             }
         }
         let mut out = Vec::new();
@@ -648,7 +652,7 @@ impl Core {
                     }
                     out.push(c);
                 }
-                Err(r) => self.refuse(Stage::Learner, "learner-proc", r)?,
+                Err(r) => self.refuse("control", "learner-proc", r)?,
             }
         }
         self.redeliver(ports)?;
@@ -714,7 +718,7 @@ impl Core {
         if !current {
             return; // a previous incarnation's last words
         }
-        slot.rejected = Rejections { nan: s.rejected_nan, header: s.rejected_header };
+        slot.rejected.insert(s.pid, Rejections { nan: s.rejected_nan, header: s.rejected_header });
         match StageState::from_u32(s.state) {
             Some(StageState::Ready) => {
                 slot.ready = true;
@@ -739,7 +743,7 @@ impl Core {
     }
 
     /// Exits, hangs, respawns and dead nodes.
-    fn housekeeping(&mut self, _ports: &Ports, now: Instant, running: bool) -> Result<(), RuntimeError> {
+    fn housekeeping(&mut self, now: Instant, running: bool) -> Result<(), RuntimeError> {
         let policy = self.spec.restart;
         let hang = self.spec.hang_timeout;
         let mut need_cleanup = false;
@@ -862,7 +866,6 @@ impl Core {
                 late_control: None,
             });
         }
-        let _ = p.sent_ns;
         self.record_outcome(id, 'm');
         let info = self.last_frame.filter(|(fid, _)| *fid == id).map(|(_, i)| i);
         carry.control = info.map_or(0.0, |i| i.autopilot);

@@ -70,8 +70,13 @@ pub struct RunReport {
     pub restarts: BTreeMap<String, usize>,
     /// Children killed because they were hung.
     pub hang_kills: BTreeMap<String, u64>,
-    /// Messages refused (NaN / foreign header), by the stage that refused them.
+    /// Messages the children refused (NaN / foreign header), by the stage
+    /// that refused them, summed over its incarnations.
     pub rejected: BTreeMap<String, Rejections>,
+    /// Messages the supervisor itself refused, by topic (`status`, `frame`,
+    /// `features`, `control`): a refused message names no trustworthy sender.
+    #[serde(default)]
+    pub refused: BTreeMap<String, Rejections>,
     pub trained_frames: u64,
     pub segments_started: u64,
     /// The adapter sim-proc rendered with, as it reported it (frames, and
@@ -105,7 +110,11 @@ impl fmt::Display for RunReport {
         if self.impostor_controls > 0 {
             writeln!(f, "{} controls refused: not from the learner this supervisor started", self.impostor_controls)?;
         }
-        writeln!(f, "rejected {:?}; trained {} frames; segments started {}", self.rejected, self.trained_frames, self.segments_started)?;
+        writeln!(
+            f,
+            "rejected {:?}; refused by the supervisor {:?}; trained {} frames; segments started {}",
+            self.rejected, self.refused, self.trained_frames, self.segments_started
+        )?;
         writeln!(f, "render adapter: {}", self.render_adapter)?;
         writeln!(f, "{:<18}{:>8}{:>10}{:>10}{:>10}{:>10}{:>10}", "latency (us)", "count", "mean", "p50", "p90", "p99", "max")?;
         for (name, s) in &self.latency_us {

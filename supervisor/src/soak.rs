@@ -41,6 +41,8 @@ pub struct SoakOptions {
     pub restart: crate::RestartPolicy,
     /// Run folder: the learner's state, the JSON, the summary, the plots.
     pub out: PathBuf,
+    /// Replace an earlier soak in `out` (`--force`); without it such a folder is refused.
+    pub replace: bool,
 }
 
 /// One injected fault.
@@ -150,9 +152,19 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, Runtime
     spec.mode = Mode::Lockstep;
     let opts = &SoakOptions { restart: spec.restart, ..opts.clone() };
     std::fs::create_dir_all(&opts.out).map_err(|source| RuntimeError::Io { path: opts.out.clone(), source })?;
-    // The learner's write-ahead log and checkpoints, for every incarnation;
-    // a previous soak's state in the same folder belongs to another run.
+    let _lock = crate::folder_lock::FolderLock::acquire(&opts.out)?;
+    // The learner's write-ahead log and checkpoints, for every incarnation.
+    // An earlier soak's (finished, or cut short by a killed supervisor)
+    // belongs to another run: replaced only when asked.
     let state = opts.out.join("learner-state");
+    for (file, what) in [("soak.json", "its soak.json"), ("learner-state", "an unfinished soak's learner-state")] {
+        if !opts.replace && opts.out.join(file).exists() {
+            return Err(RuntimeError::Exists { path: opts.out.clone(), what });
+        }
+    }
+    for f in ["soak.json", "soak.txt", "soak_resources.png"] {
+        let _ = std::fs::remove_file(opts.out.join(f));
+    }
     let _ = std::fs::remove_dir_all(&state);
     spec.child_args.entry(Stage::Learner).or_default().push(format!("--state-dir={}", state.display()));
     let mut pipeline = Pipeline::start(spec)?;

@@ -61,7 +61,7 @@ pub struct Drive {
     stderr: Arc<Lines>,
     readers: Vec<JoinHandle<()>>,
     stdout: Arc<Lines>,
-    json: PathBuf,
+    json: Option<PathBuf>,
     _dir: ScratchDir,
 }
 
@@ -114,11 +114,21 @@ impl Drive {
     pub fn start(args: &[&str]) -> Self {
         let dir = ScratchDir::new();
         let json = dir.0.join("report.json");
+        let mut all = vec!["drive".to_string()];
+        all.extend(args.iter().map(|a| a.to_string()));
+        all.extend(["--json".to_string(), json.display().to_string()]);
+        Self::spawn_in(&all, Some(json), dir)
+    }
+
+    /// Any `supervisor <args>` in the background (no JSON report of its own).
+    pub fn spawn(args: &[&str]) -> Self {
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        Self::spawn_in(&args, None, ScratchDir::new())
+    }
+
+    fn spawn_in(args: &[String], json: Option<PathBuf>, dir: ScratchDir) -> Self {
         let mut child = Command::new(bin_dir().join("supervisor"))
-            .arg("drive")
             .args(args)
-            .arg("--json")
-            .arg(&json)
             .env("NO_COLOR", "1")
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -136,14 +146,23 @@ impl Drive {
 
     /// The first stderr line starting with `prefix` (waits up to [`RUN_TIMEOUT`]).
     pub fn wait_line(&self, prefix: &str) -> String {
+        self.wait_for(prefix, |l| l.starts_with(prefix))
+    }
+
+    /// The first stderr line containing `text` (a log line's message; waits up to [`RUN_TIMEOUT`]).
+    pub fn wait_containing(&self, text: &str) -> String {
+        self.wait_for(text, |l| l.contains(text))
+    }
+
+    fn wait_for(&self, what: &str, found: impl Fn(&str) -> bool) -> String {
         let deadline = Instant::now() + RUN_TIMEOUT;
         let mut g = self.stderr.text.lock().expect("lines lock");
         loop {
-            if let Some(l) = g.0.iter().find(|l| l.starts_with(prefix)) {
+            if let Some(l) = g.0.iter().find(|l| found(l)) {
                 return l.clone();
             }
             let now = Instant::now();
-            assert!(!g.1 && now < deadline, "no stderr line {prefix:?}; stderr so far:\n{}", g.0.join("\n"));
+            assert!(!g.1 && now < deadline, "no stderr line {what:?}; stderr so far:\n{}", g.0.join("\n"));
             g = self.stderr.grown.wait_timeout(g, deadline - now).expect("lines lock").0;
         }
     }
@@ -171,8 +190,13 @@ impl Drive {
     }
 
     /// Waits for the end of the run (killing it after [`RUN_TIMEOUT`]).
-    pub fn finish(mut self) -> Finished {
-        let deadline = Instant::now() + RUN_TIMEOUT;
+    pub fn finish(self) -> Finished {
+        self.finish_within(RUN_TIMEOUT)
+    }
+
+    /// Waits for the end of the run (killing it after `timeout`).
+    pub fn finish_within(mut self, timeout: Duration) -> Finished {
+        let deadline = Instant::now() + timeout;
         let status = loop {
             if let Some(s) = self.child.try_wait().expect("waitpid") {
                 break s;
@@ -180,14 +204,14 @@ impl Drive {
             if Instant::now() > deadline {
                 let _ = self.child.kill();
                 let _ = self.child.wait();
-                panic!("supervisor still running after {RUN_TIMEOUT:?}: {}", join(&self.stderr));
+                panic!("supervisor still running after {timeout:?}: {}", join(&self.stderr));
             }
             std::thread::sleep(Duration::from_millis(20));
         };
         for r in self.readers.drain(..) {
             let _ = r.join();
         }
-        let report = std::fs::read_to_string(&self.json).ok().and_then(|t| serde_json::from_str(&t).ok());
+        let report = self.json.as_ref().and_then(|j| std::fs::read_to_string(j).ok()).and_then(|t| serde_json::from_str(&t).ok());
         Finished { status, stderr: join(&self.stderr), stdout: join(&self.stdout), report }
     }
 }
@@ -223,6 +247,39 @@ pub fn monotonic_ns() -> u64 {
     // SAFETY: valid out pointer.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Whether process `pid` runs (a zombie waiting for its reaper does not).
+pub fn alive(pid: i32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // The state follows the parenthesised command name.
+        Ok(stat) => stat.rsplit_once(") ").is_some_and(|(_, rest)| !rest.starts_with('Z') && !rest.starts_with('X')),
+        Err(_) => false,
+    }
+}
+
+/// The running children of process `pid` (from /proc/*/stat).
+pub fn children_of(pid: i32) -> Vec<i32> {
+    let parent = |stat: &str| stat.rsplit_once(") ").and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<i32>().ok());
+    std::fs::read_dir("/proc")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| e.file_name().to_str()?.parse::<i32>().ok())
+        .filter(|&p| std::fs::read_to_string(format!("/proc/{p}/stat")).ok().and_then(|s| parent(&s)) == Some(pid))
+        .filter(|&p| alive(p))
+        .collect()
+}
+
+/// The id (hex) of the run that supervisor `pid` owns: the root under the
+/// temp dir whose `supervisor.pid` names it.
+pub fn run_of(pid: i32) -> Option<String> {
+    std::fs::read_dir(std::env::temp_dir()).ok()?.flatten().find_map(|e| {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let id = name.strip_prefix("qhebb-iox2-")?;
+        let owner = std::fs::read_to_string(e.path().join("supervisor.pid")).ok()?;
+        (owner.trim() == pid.to_string()).then(|| id.to_string())
+    })
 }
 
 /// Files of a run's prefix in /dev/shm.

@@ -21,6 +21,9 @@ fn two_supervisors_isolated() {
         for (stage, rej) in r["rejected"].as_object().expect("rejected") {
             assert_eq!(rej["header"], 0, "{stage} refused foreign headers in run {id}");
         }
+        for (topic, rej) in r["refused"].as_object().expect("refused") {
+            assert_eq!(rej["header"], 0, "the supervisor refused foreign {topic} headers in run {id}");
+        }
         assert_no_shm_left(r);
     }
 }

@@ -5,7 +5,6 @@
 pub mod config;
 pub mod drive;
 pub mod figures;
-pub mod lock;
 pub mod protocol;
 pub mod report;
 pub mod suite;
@@ -40,8 +39,8 @@ pub enum ExperimentError {
     Model { path: String, message: String },
     #[error("report: {0}")]
     Report(String),
-    #[error("run folder {path} is in use by another run (pid {pid}); wait for it or pick another --name")]
-    Locked { path: String, pid: String },
+    #[error(transparent)]
+    Lock(#[from] crate::folder_lock::LockError),
     #[error("run folder {path} holds an earlier run (its run.toml); pass --force to replace it, or pick another --name")]
     Exists { path: String },
 }
@@ -223,9 +222,9 @@ pub const RESULT_FILES: [&str; 3] = ["summary.json", "report.md", "report.json"]
 
 /// Creates the run folder, takes its lock (held until the returned guard
 /// drops), removes an earlier run's results and writes the configuration.
-pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path, replace: bool) -> Result<lock::RunLock, ExperimentError> {
+pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path, replace: bool) -> Result<crate::folder_lock::FolderLock, ExperimentError> {
     std::fs::create_dir_all(dir).map_err(io("creating", dir))?;
-    let guard = lock::RunLock::acquire(dir)?;
+    let guard = crate::folder_lock::FolderLock::acquire(dir)?;
     if !replace && dir.join("run.toml").exists() {
         return Err(ExperimentError::Exists { path: dir.display().to_string() });
     }
@@ -299,7 +298,7 @@ mod tests {
         }
         let written = ExperimentConfig::load(&dir.path().join("run.toml")).unwrap();
         assert_eq!(written, cfg);
-        assert!(matches!(prepare_dir(&cfg, dir.path(), true), Err(ExperimentError::Locked { .. })));
+        assert!(matches!(prepare_dir(&cfg, dir.path(), true), Err(ExperimentError::Lock(crate::folder_lock::LockError::InUse { .. }))));
         drop(lock);
         let fresh = tempfile::tempdir().unwrap();
         drop(prepare_dir(&cfg, &fresh.path().join("new"), false).unwrap());

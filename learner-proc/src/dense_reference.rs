@@ -1,4 +1,4 @@
-//! The literal dense formulas of learning.md, kept as the reference that the
+//! The literal dense formulas of docs/learning-impl.md, kept as the reference that the
 //! fast model is tested and benchmarked against. O(K x inputs) per call.
 //! Index loops on purpose: they read like the formulas they transcribe.
 #![allow(clippy::needless_range_loop)]

@@ -98,7 +98,7 @@ impl Default for EvalOptions {
 }
 
 /// Mean absolute steering error overall and per class (`None`: no sample).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct ErrorStats {
     pub mae: Option<f64>,
     pub mae_left: Option<f64>,

@@ -1,4 +1,4 @@
-//! Model parameters (learning.md): sizes, learning rate, exponent, training
+//! Model parameters (docs/learning-impl.md): sizes, learning rate, exponent, training
 //! threshold and the prediction rule, validated before a model is built.
 
 use serde::{Deserialize, Serialize};
@@ -53,14 +53,14 @@ impl Default for PredictionRule {
 }
 
 /// How the frozen (test) model's output channel vector becomes a steering
-/// value. Training always uses learning.md's decoder (`strongest`).
+/// value. Training always uses docs/learning-impl.md's decoder (`strongest`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(tag = "rule", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Decoder {
-    /// learning.md: the strongest valid mode.
+    /// docs/learning-impl.md: the strongest valid mode.
     #[default]
     Strongest,
-    /// Beyond learning.md: a separate second mode at least `ratio` times as
+    /// Beyond docs/learning-impl.md: a separate second mode at least `ratio` times as
     /// strong as the strongest is averaged in (`ChannelCoder::decode_blend`).
     Blend { ratio: f32 },
 }
@@ -92,7 +92,7 @@ pub struct ModelParams {
     pub tau: f32,
     /// Prediction rule.
     pub prediction: PredictionRule,
-    /// Steering range `[lo, hi]` the `k_out` channels cover (learning.md's
+    /// Steering range `[lo, hi]` the `k_out` channels cover (docs/learning-impl.md's
     /// `[-1, 1]` by default). Labels outside are clamped by the coder; a
     /// range matched to the auto-pilot's steering gives finer channels
     /// (docs/learning-impl.md).

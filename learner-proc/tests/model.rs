@@ -39,7 +39,7 @@ fn a_synthetic_mapping_is_learned() {
     let coder = InputCoder::new(7, FEATURES, &FeatureRange::Shared([0.0, 1.0])).unwrap();
     let untrained = QHebbModel::new(params(PredictionRule::default())).unwrap();
     let before = offline::evaluate(&untrained, &coder, test, &Default::default()).unwrap();
-    // The plain rule learns too, but less well (learning.md).
+    // The plain rule learns too, but less well (docs/learning-impl.md).
     for (rule, limit) in [(PredictionRule::Coherence { kappa: 8.0 }, 0.1), (PredictionRule::Plain, 0.25)] {
         let mut model = QHebbModel::new(params(rule)).unwrap();
         let report = offline::train(&mut model, &coder, train, &TrainOptions { epochs: 2, order: Order::Random { seed: 5 } });

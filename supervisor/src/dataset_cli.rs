@@ -10,7 +10,7 @@ use learner_proc::strategy::StrategyConfig;
 use supervisor::dataset::record::{record as record_drive, RecordSpec};
 use supervisor::dataset::replay::{self, ReplaySpec};
 use supervisor::tune::grid::{Grid, GridSize, OrderKind};
-use supervisor::tune::{self, TuneJob, TuneSpec};
+use supervisor::tune::{self, Phase, TuneJob, TuneSpec, Tuned};
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct RecordArgs {
@@ -171,7 +171,7 @@ pub struct TuneArgs {
     /// Without --test: the chronological fraction of --data that trains.
     #[arg(long, default_value_t = 0.8)]
     train_fraction: f64,
-    /// full: learning.md's grid; small: 16 configurations (tests, CI).
+    /// full: docs/tuning.md's grid; small: 16 configurations (tests, CI).
     #[arg(long, value_enum, default_value = "full")]
     grid: GridSize,
     /// Only this order of the training frames (default: both).
@@ -221,6 +221,20 @@ pub struct TuneArgs {
     no_write_range: bool,
     #[arg(long)]
     quiet: bool,
+    /// Run only shard K of N of the grid (its groups g with g % N == K) and
+    /// write its results to OUT/shards/K-of-N.json; `--collect N` then
+    /// writes the report. One task of a job array.
+    #[arg(long, conflicts_with = "collect")]
+    shard: Option<supervisor::tune::Shard>,
+    /// Train nothing: merge the N shards' results in OUT/shards and write the
+    /// report (and the range) as a whole run does.
+    #[arg(long)]
+    collect: Option<usize>,
+    /// With --slurm: how many shards (array tasks) to split the grid into.
+    #[arg(long, requires = "slurm", default_value_t = 8)]
+    shards: usize,
+    #[command(flatten)]
+    slurm: crate::slurm_cli::SlurmArgs,
 }
 
 /// `supervisor tune --data DATA.mcap`.
@@ -257,18 +271,52 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
     anyhow::ensure!(!grid.is_empty(), "the grid is empty");
     let steer_range =
         a.steer_range.unwrap_or_else(|| supervisor::experiment::config::ExperimentConfig::default().learner.model.steer_range);
+    if a.slurm.slurm {
+        anyhow::ensure!(a.shard.is_none() && a.collect.is_none(), "--slurm submits the shards and the collect step itself");
+        anyhow::ensure!(a.shards >= 1, "--shards must be at least 1");
+        let count = a.shards.to_string();
+        let pending: Vec<usize> = (0..a.shards).filter(|k| !tune::shard_done(&a.out, *k, a.shards)).collect();
+        if pending.is_empty() {
+            println!("tune: every shard of {} has its results; collecting here", a.out.display());
+        } else {
+            let task = format!("{}/{count}", supervisor::slurm::TASK);
+            return a.slurm.submit("qhebb-tune", &a.out.join("slurm"), pending, &["--shards"], &["--shard", &task], &["--collect", &count]);
+        }
+    }
     let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let job = TuneJob {
         data: a.data.clone(),
         test: a.test.clone(),
         train_fraction: a.train_fraction,
-        spec: TuneSpec { grid, tau: a.tau, steer_range, seed: a.seed, threads, range: Default::default(), progress: !a.quiet },
+        spec: TuneSpec {
+            grid,
+            tau: a.tau,
+            steer_range,
+            seed: a.seed,
+            threads,
+            range: Default::default(),
+            progress: !a.quiet,
+            shard: None,
+        },
         top: a.top,
         plots: a.plots,
         out: a.out.clone(),
-        range_file: (!a.no_write_range).then(|| a.range_file.clone()),
+        // A shard writes no range: the collect step chooses it, as a whole run does.
+        range_file: (!a.no_write_range && a.shard.is_none()).then(|| a.range_file.clone()),
+        phase: match (a.shard, a.collect, a.slurm.slurm) {
+            (Some(s), _, _) => Phase::Shard(s),
+            (None, Some(n), _) => Phase::Collect { shards: n },
+            (None, None, true) => Phase::Collect { shards: a.shards },
+            (None, None, false) => Phase::Whole,
+        },
     };
-    let report = tune::tune(&job).context("tuning")?;
+    let report = match tune::tune(&job).context("tuning")? {
+        Tuned::Report(r) => r,
+        Tuned::Shard(path) => {
+            println!("tune: shard results in {}", path.display());
+            return Ok(());
+        }
+    };
     let md = report.markdown(a.top);
     // The summary and the first table on stdout; the rest is in the report.
     let end = md.find("## Best configuration").unwrap_or(md.len());

@@ -238,6 +238,12 @@ pub struct SuiteArgs {
     /// comma separated (default: all three).
     #[arg(long, value_delimiter = ',')]
     sets: Option<Vec<String>>,
+    /// Only the first N segments of every training and test town: a
+    /// smoke-size grid (e.g. to try a cluster); its tables count N per town.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    segments: Option<u64>,
+    #[command(flatten)]
+    slurm: crate::slurm_cli::SlurmArgs,
     #[command(flatten)]
     args: ExperimentArgs,
 }
@@ -261,16 +267,42 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
         vary: a.vary.clone().map(|n| n.0),
         methods: a.methods.clone().map(|n| n.0),
         sets: a.sets.clone(),
+        segments: a.segments.map(|n| n as usize),
     };
     if a.tasks {
         println!("{}", suite::grid(&cfg, &opts)?.len());
         return Ok(());
     }
+    if a.slurm.slurm {
+        anyhow::ensure!(!a.status && a.task.is_none(), "--slurm submits the grid's unfinished experiments: not with --status or --task");
+        // What has finished, from the folders (the tables are rewritten too).
+        let status = suite::SuiteOptions { status_only: true, ..opts };
+        let results = suite::run_suite(&cfg, &root, &a.args.launch(), &status).context("reading the suite")?;
+        let c = results.counts();
+        anyhow::ensure!(c.running == 0, "{} experiments of {} are running; submit once they end", c.running, root.display());
+        let name = format!("qhebb-suite-{}", a.split);
+        return a.slurm.submit(&name, &root.join("slurm"), results.unfinished(), &[], &["--task", supervisor::slurm::TASK], &["--status"]);
+    }
     let results = suite::run_suite(&cfg, &root, &a.args.launch(), &opts).context("running the suite")?;
-    let failed = results.rows.iter().filter(|r| r.error.is_some()).count();
+    if let Some(t) = a.task {
+        let row = &results.rows[t];
+        return match (&row.summary, &row.error) {
+            (Some(_), _) => Ok(println!("suite: task {t} ({}) done", row.name)),
+            (None, e) => Err(anyhow::anyhow!("task {t} ({}) failed: {}", row.name, e.as_deref().unwrap_or("no summary"))),
+        };
+    }
+    let c = results.counts();
     println!("{}", suite::markdown(&results));
     println!("suite: {}", root.join("suite.md").display());
-    anyhow::ensure!(a.status || failed == 0, "{failed} experiments failed; rerun the same command to retry them");
+    println!(
+        "suite: {} done, {} running, {} failed, {} not started, of {}",
+        c.done,
+        c.running,
+        c.failed,
+        c.pending,
+        results.rows.len()
+    );
+    anyhow::ensure!(a.status || c.failed == 0, "{} experiments failed; rerun the same command to retry them", c.failed);
     Ok(())
 }
 

@@ -22,6 +22,7 @@ pub mod progress;
 pub mod profile;
 pub mod report;
 pub mod restart;
+pub mod slurm;
 pub mod tune;
 pub mod soak;
 

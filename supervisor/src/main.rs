@@ -12,6 +12,7 @@ use supervisor::{Flow, Mode, Pipeline, RunSpec, RuntimeError};
 mod dataset_cli;
 mod experiment_cli;
 mod ops_cli;
+mod slurm_cli;
 
 #[derive(Parser)]
 #[command(name = "supervisor", version, about = "Launches and watches the car stack's processes")]

@@ -1,4 +1,4 @@
-//! The thesis' test metrics (section 4.4, learning.md): mean deviation from
+//! The thesis' test metrics (section 4.4, docs/learning-impl.md): mean deviation from
 //! the auto-pilot's route, average sequence length difference, minimum
 //! relative distance to goal, and completed segments.
 

@@ -83,7 +83,7 @@ impl Chart {
         if self.series.iter().any(|s| s.style == Style::Bars) {
             y0 = y0.min(0.0);
         }
-        let fix = |a: f64, b: f64| if !a.is_finite() { (0.0, 1.0) } else if b - a < 1e-12 { (a - 0.5, b + 0.5) } else { (a, b) };
+        let fix = |a: f64, b: f64| if !(a.is_finite() && b.is_finite()) { (0.0, 1.0) } else if b - a < 1e-12 { (a - 0.5, b + 0.5) } else { (a, b) };
         let xr = fix(x0, x1);
         let yr = self.y_range.unwrap_or_else(|| {
             let (a, b) = fix(y0, y1);
@@ -199,6 +199,14 @@ mod tests {
         let t = ticks(-1.0, 1.0);
         assert_eq!(t.first(), Some(&-1.0));
         assert_eq!(t.last(), Some(&1.0));
+    }
+
+    /// A suite's figure before any experiment has finished: bar series with no points.
+    #[test]
+    fn an_empty_bar_chart_draws_its_axes() {
+        let chart = Chart::new("t", "x", "y").with("a", Vec::new(), Style::Bars).with("b", Vec::new(), Style::Bars);
+        assert_eq!(chart.data_range(), ((0.0, 1.0), (-0.05, 1.05)));
+        chart.render();
     }
 
     #[test]

@@ -9,7 +9,7 @@ use supervisor::dataset::record::{record, RecordSpec};
 use supervisor::dataset::replay::{replay, ReplaySpec};
 use supervisor::dataset::{read, SIM_HZ};
 use supervisor::tune::grid::{Grid, GridSize, OrderKind};
-use supervisor::tune::{ranked, tune, TuneJob, TuneSpec};
+use supervisor::tune::{ranked, tune, Phase, Shard, TuneError, TuneJob, TuneSpec, Tuned};
 
 /// Simulated frames of the drive (segment 0, cut short).
 const SIMULATED: u64 = 48;
@@ -84,13 +84,15 @@ fn record_replay_and_tune_a_short_drive() {
             threads: 2,
             range: Default::default(),
             progress: false,
+            shard: None,
         },
         top: 5,
         plots: 1,
         out: out.clone(),
         range_file: Some(range_file.clone()),
+        phase: Phase::Whole,
     };
-    let report = tune(&job).unwrap();
+    let report = whole(tune(&job).unwrap());
     assert_eq!(report.results.len(), Grid::new(GridSize::Small).len());
     assert_eq!((report.train_frames + report.test_frames) as u64, recorded);
     let best = ranked(&report.results, OrderKind::Random);
@@ -104,7 +106,36 @@ fn record_replay_and_tune_a_short_drive() {
     let md = std::fs::read_to_string(out.join("tune.md")).unwrap();
     assert!(md.contains("thesis table 5.3") && md.contains("thesis table 5.4"), "{md}");
     // Same seed, same grid: the same results, whatever the thread scheduling.
-    let again = tune(&TuneJob { out: dir.path().join("tune2"), range_file: None, ..job }).unwrap();
+    let again = whole(tune(&TuneJob { out: dir.path().join("tune2"), range_file: None, ..job.clone() }).unwrap());
     let maes = |r: &supervisor::tune::report::TuneReport| r.results.iter().map(|x| x.errors.mae).collect::<Vec<_>>();
     assert_eq!(maes(&report), maes(&again));
+
+    // The grid in 3 shards (as 3 tasks of a job array would run it), then
+    // the collect step: the same tables as the whole run, line for line
+    // (the wall time and thread count aside). A missing shard is named.
+    let sharded = TuneJob { out: dir.path().join("tune-sharded"), range_file: None, ..job };
+    let shard = |index| TuneJob { phase: Phase::Shard(Shard { index, count: 3 }), ..sharded.clone() };
+    for index in [0, 2] {
+        assert!(matches!(tune(&shard(index)).unwrap(), Tuned::Shard(p) if p.is_file()));
+    }
+    let collect = TuneJob { phase: Phase::Collect { shards: 3 }, ..sharded.clone() };
+    match tune(&collect) {
+        Err(TuneError::MissingShards { missing, .. }) => assert_eq!(missing, [1]),
+        other => panic!("collect with shard 1 missing: {other:?}"),
+    }
+    tune(&shard(1)).unwrap();
+    let collected = whole(tune(&collect).unwrap());
+    assert_eq!(maes(&report), maes(&collected));
+    let tables = |dir: &std::path::Path| {
+        let md = std::fs::read_to_string(dir.join("tune.md")).unwrap();
+        md.lines().filter(|l| !l.contains("wall") && !l.contains("threads") && !l.contains("range was written")).map(String::from).collect::<Vec<_>>()
+    };
+    assert_eq!(tables(&out), tables(&sharded.out));
+}
+
+fn whole(t: Tuned) -> supervisor::tune::report::TuneReport {
+    match t {
+        Tuned::Report(r) => *r,
+        Tuned::Shard(p) => panic!("a whole run wrote only a shard: {}", p.display()),
+    }
 }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use supervisor::dataset::schema::{StateMsg, SteeringMsg};
 use supervisor::dataset::{RecordedFrame, RecordingMeta, RecordingWriter};
 use supervisor::tune::grid::{Grid, GridSize};
-use supervisor::tune::{tune, TuneError, TuneJob, TuneSpec};
+use supervisor::tune::{tune, Phase, TuneError, TuneJob, TuneSpec, Tuned};
 
 /// A small recording that claims to come from `town` (GIST and steering
 /// only: tuning reads nothing else).
@@ -43,11 +43,13 @@ fn job(dir: &Path, data: PathBuf, test: PathBuf) -> TuneJob {
             threads: 2,
             range: Default::default(),
             progress: false,
+            shard: None,
         },
         top: 3,
         plots: 0,
         out: dir.join("tune"),
         range_file: None,
+        phase: Phase::Whole,
     }
 }
 
@@ -64,11 +66,11 @@ fn tune_refuses_a_test_town_recording_and_accepts_validation_towns() {
                     let text = e.to_string();
                     assert!(text.contains(test_town) && text.contains("validation towns"), "{text}");
                 }
-                other => panic!("{test_town}: {:?}", other.map(|r| r.results.len())),
+                other => panic!("{test_town}: {other:?}"),
             }
             assert!(!dir.path().join("tune").join("tune.md").exists(), "nothing is written for a refused job");
         }
     }
-    let report = tune(&job(dir.path(), train, validation)).unwrap();
+    let Tuned::Report(report) = tune(&job(dir.path(), train, validation)).unwrap() else { panic!("a whole run reports") };
     assert_eq!(report.results.len(), Grid::new(GridSize::Small).len());
 }

@@ -7,8 +7,8 @@
 //! threads, default 1) and prints its stage times. It also times
 //! the fast path's floor: the filter stage's 1-D inverse FFTs alone, on one
 //! thread and split over two (how far the cores scale on FFT work), one
-//! full-size 2-D FFT with the same kernel (this machine against gist.md's
-//! figure), and the fast path with an idle gap before each frame, as in
+//! full-size 2-D FFT with the same kernel (the unit the descriptor's cost is
+//! counted in), and the fast path with an idle gap before each frame, as in
 //! real time.
 
 use rustfft::num_complex::Complex32;
@@ -234,9 +234,9 @@ fn main() {
     let work = fast[0].inverse_transforms();
     let desc: Vec<String> = work.iter().map(|(len, n)| format!("{n} x {len}")).collect();
     let (floor1, floor2) = (fft_floor(&work, 1, 30), fft_floor(&work, 2, 30));
-    // The machine against gist.md's figure for it: one full-size 2-D FFT
+    // The unit of the descriptor's cost: one full-size 2-D FFT
     // of the filter grid (its rows, then its columns, same kernel as above),
-    // gist.md's padded size: 432 x 576 for 350 x 500.
+    // docs/vision.md's padded size: 432 x 576 for 350 x 500.
     let (nr, nc) = (smooth(ROWS + 2 * params.boundary), smooth(COLS + 2 * params.boundary));
     let full = fft_floor(&[(nc, nr), (nr, nc)], 1, 30);
     println!(
@@ -247,7 +247,7 @@ fn main() {
         floor1 / floor2,
         floor1 / full
     );
-    println!("one full {nr} x {nc} complex 2-D FFT, 1 thread: {:.3} ms (gist.md: about 0.6 ms on these machines)", full * 1e3);
+    println!("one full {nr} x {nc} complex 2-D FFT, 1 thread: {:.3} ms", full * 1e3);
 
     let coder = ChannelCoder::new(7, 0.0, 0.2).expect("coder");
     let mut coded = vec![SparseChannels::default(); out.len()];

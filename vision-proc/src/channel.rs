@@ -1,4 +1,4 @@
-//! Channel coding with the cos² basis and 3 active channels (learning.md).
+//! Channel coding with the cos² basis and 3 active channels (docs/learning-impl.md).
 //!
 //! One implementation shared by vision (the 2048 features) and the learner
 //! (the steering label and the prediction).
@@ -102,7 +102,7 @@ impl ChannelCoder {
         Ok(strongest(self.modes(c)?).map(|m| self.decoded(m.r, m.confidence)))
     }
 
-    /// Beyond learning.md's decoder: like [`ChannelCoder::decode`], but when
+    /// Beyond docs/learning-impl.md's decoder: like [`ChannelCoder::decode`], but when
     /// a second, separate mode (a window sharing no channel with the
     /// strongest) is at least `ratio` times as strong, the value is the
     /// confidence-weighted mean of the two. Two balanced modes, such as the
@@ -124,7 +124,7 @@ impl ChannelCoder {
         Decoded { value: ((r - 0.5) / self.scale + self.lo).clamp(self.lo, self.hi), certainty: confidence / 1.5 }
     }
 
-    /// The valid windows of `c` (learning.md's decoder), in window order.
+    /// The valid windows of `c` (docs/learning-impl.md's decoder), in window order.
     fn modes<'a>(&self, c: &'a [f32]) -> Result<impl Iterator<Item = Mode> + 'a, ChannelError> {
         if c.len() != self.k {
             return Err(ChannelError::WrongLength { got: c.len(), expected: self.k });

@@ -1,5 +1,5 @@
 //! Perception for the learner: the exact GIST descriptor of a camera frame
-//! (gist.md) and the channel coding of its features (learning.md).
+//! (docs/vision.md) and the channel coding of its features (docs/learning-impl.md).
 //!
 //! The library holds the algorithms; the `vision-proc` binary is a thin CLI.
 

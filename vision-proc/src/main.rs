@@ -11,7 +11,7 @@ use vision_proc::image_io::load_rgb;
 #[derive(Parser)]
 #[command(version, about = "Camera frame -> GIST descriptor -> perception")]
 struct Cli {
-    /// GIST parameters (TOML, fields of GistParams); defaults per gist.md.
+    /// GIST parameters (TOML, fields of GistParams); defaults per docs/vision.md.
     #[arg(long, global = true)]
     params: Option<PathBuf>,
     #[command(subcommand)]

@@ -60,7 +60,7 @@ pub enum StrategyConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SiphonLearning {
-    /// learning.md: every frame with `|p - a| > t_low`, whoever drives.
+    /// docs/learning-impl.md: every frame with `|p - a| > t_low`, whoever drives.
     #[default]
     Always,
     /// Only the frames the auto-pilot drives after a take-over (and with
@@ -109,7 +109,7 @@ pub enum StrategyError {
 }
 
 impl StrategyConfig {
-    /// Siphon learning as learning.md defines it (trains whoever drives).
+    /// Siphon learning as docs/learning-impl.md defines it (trains whoever drives).
     pub fn siphon(t_low: f32, t_high: f32) -> Self {
         StrategyConfig::Siphon { t_low, t_high, learning: SiphonLearning::Always }
     }

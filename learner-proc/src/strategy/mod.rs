@@ -1,4 +1,4 @@
-//! Exploration strategies (learning.md, strategies table): each frame, from
+//! Exploration strategies (docs/learning-impl.md, strategies table): each frame, from
 //! the auto-pilot's steering `a` and the model's prediction `p`, decide the
 //! applied control `u` and whether the frame is trained.
 

@@ -3,7 +3,7 @@
 //! The sky is drawn after the scene, as a grid of screen cells, into the
 //! pixels the scene left at the cleared depth. Below the horizon nearly every
 //! pixel is ground, so the sky cells there only fail the depth test; on
-//! llvmpipe they still cost rasterisation (session 5: the whole sky pass is
+//! llvmpipe they still cost rasterisation (the whole sky pass is
 //! 0.5-0.9 ms of a 10 ms frame under load; skipping them saves a part of
 //! that). A cell row is skipped
 //! when the view rays along its top edge (the row's far side) hit one ground

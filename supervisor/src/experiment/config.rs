@@ -184,11 +184,14 @@ pub struct TestConfig {
     /// Test segment whose hood-camera animation goes into the report
     /// (town index, segment index).
     pub animate: Option<(usize, usize)>,
+    /// Only the first N segments of each town (a smoke-size run; `None`: all).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub segments: Option<usize>,
 }
 
 impl Default for TestConfig {
     fn default() -> Self {
-        Self { towns: vec!["town2".into(), "town7".into()], weather: "clear".into(), animate: Some((0, 0)) }
+        Self { towns: vec!["town2".into(), "town7".into()], weather: "clear".into(), animate: Some((0, 0)), segments: None }
     }
 }
 
@@ -219,7 +222,7 @@ impl Default for ExperimentConfig {
 
 impl ExperimentConfig {
     /// The thesis' values, the base of the thesis grid: siphon learning
-    /// with (t_low, t_high) = (0.05, 0.40), tau = t_low, and learning.md's
+    /// with (t_low, t_high) = (0.05, 0.40), tau = t_low, and docs/learning-impl.md's
     /// model (K = 7 output channels over [-1, 1], gamma 0.05, q 7,
     /// coherence kappa 8), steering in the thesis' units (docs/sim.md).
     pub fn thesis() -> Self {

@@ -196,7 +196,8 @@ pub fn test(cfg: &ExperimentConfig, model: &Path, dir: &Path, launch: &Launch) -
         let args = vec![format!("--model={}", model.display()), "--frozen".to_string()];
         let spec = run_spec(cfg, Drive { town, weather: &cfg.test.weather, start_jitter: 0 }, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
-        let segments: Vec<usize> = (0..pipeline.segments() as usize).collect();
+        let count = pipeline.segments() as usize;
+        let segments: Vec<usize> = (0..cfg.test.segments.map_or(count, |n| n.min(count))).collect();
         if launch.progress {
             eprintln!("testing on {town} ({} segments)", segments.len());
         }

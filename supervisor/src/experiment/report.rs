@@ -55,7 +55,7 @@ pub struct Report {
     pub config: ExperimentConfig,
     pub train: Option<TrainResult>,
     pub test: TestResult,
-    /// Limits that decide a segment's failure (learning.md: report the limits used).
+    /// Limits that decide a segment's failure (docs/learning-impl.md: report the limits used).
     pub limits: Limits,
 }
 

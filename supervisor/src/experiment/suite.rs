@@ -37,7 +37,7 @@ impl Method {
     }
 }
 
-/// The methods of the thesis comparison (learning.md strategies table), the
+/// The methods of the thesis comparison (docs/learning-impl.md strategies table), the
 /// thesis' own values, in its units.
 pub fn methods() -> Vec<Method> {
     use StrategyConfig::*;
@@ -87,6 +87,9 @@ pub struct SuiteOptions {
     pub methods: Option<Vec<String>>,
     /// Only these training sets; `None`: all of `TRAINING_SETS`.
     pub sets: Option<Vec<String>>,
+    /// Only the first N segments of every training and test town (a
+    /// smoke-size grid, e.g. to try a cluster); `None`: all.
+    pub segments: Option<usize>,
 }
 
 /// Whether `x` names `m`, by family or label.
@@ -125,7 +128,7 @@ impl SuiteOptions {
 
 impl Default for SuiteOptions {
     fn default() -> Self {
-        Self { split: Split::Test, variations: 1, status_only: false, task: None, vary: None, methods: None, sets: None }
+        Self { split: Split::Test, variations: 1, status_only: false, task: None, vary: None, methods: None, sets: None, segments: None }
     }
 }
 
@@ -160,6 +163,16 @@ pub fn grid(base: &ExperimentConfig, opts: &SuiteOptions) -> Result<Vec<Entry>, 
                 let mut cfg = base.clone();
                 cfg.train.set = set.parse::<TrainingSet>()?;
                 cfg.test.towns = opts.split.towns().iter().map(|t| t.to_string()).collect();
+                if let Some(n) = opts.segments {
+                    for pass in &mut cfg.train.set.0 {
+                        let count = sim_proc::town::Town::from_spec(&pass.town)
+                            .map_err(|e| super::config::ConfigError::Town { spec: pass.town.clone(), message: e.to_string() })?
+                            .segments
+                            .len();
+                        pass.segments = Some((0..n.min(count)).collect());
+                    }
+                    cfg.test.segments = Some(n);
+                }
                 cfg.learner.strategy = method.strategy;
                 cfg.learner.model.tau = method.tau;
                 if variation > 0 {
@@ -194,6 +207,38 @@ pub struct SuiteRow {
     pub summary: Option<Summary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// Unfinished and its folder locked by a live run (a task of an array).
+    #[serde(skip)]
+    pub running: bool,
+}
+
+/// How many of a suite's experiments are done, running, failed, not started.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    pub done: usize,
+    pub running: usize,
+    pub failed: usize,
+    pub pending: usize,
+}
+
+impl SuiteResults {
+    pub fn counts(&self) -> Counts {
+        let mut c = Counts::default();
+        for r in &self.rows {
+            match (&r.summary, r.running, &r.error) {
+                (Some(_), _, _) => c.done += 1,
+                (None, true, _) => c.running += 1,
+                (None, false, Some(_)) => c.failed += 1,
+                (None, false, None) => c.pending += 1,
+            }
+        }
+        c
+    }
+
+    /// The grid indices of the experiments without a result (to submit).
+    pub fn unfinished(&self) -> Vec<usize> {
+        self.rows.iter().enumerate().filter(|(_, r)| r.summary.is_none() && !r.running).map(|(i, _)| i).collect()
+    }
 }
 
 /// The auto-pilot driving a test town itself (physics only): the reference
@@ -207,15 +252,17 @@ pub struct AutopilotRow {
     pub frames: usize,
 }
 
-/// Drives every segment of `town` with the auto-pilot (in-process physics).
-pub fn autopilot_reference(town: &str) -> Result<AutopilotRow, ExperimentError> {
+/// Drives every segment of `town` (the first `limit`, if given) with the
+/// auto-pilot (in-process physics).
+pub fn autopilot_reference(town: &str, limit: Option<usize>) -> Result<AutopilotRow, ExperimentError> {
     let t = Arc::new(
         sim_proc::town::Town::from_spec(town)
             .map_err(|e| super::config::ConfigError::Town { spec: town.into(), message: e.to_string() })?,
     );
     let config = sim_proc::world::WorldConfig::default();
     let (mut completed, mut steering) = (0, Vec::new());
-    for i in 0..t.segments.len() {
+    let count = limit.map_or(t.segments.len(), |n| n.min(t.segments.len()));
+    for i in 0..count {
         let mut seg = Vec::new();
         let r = sim_proc::drive::drive_segment(Arc::clone(&t), i, &config, |o| seg.push(o.state.steer))
             .map_err(|e| ExperimentError::Report(format!("auto-pilot on {town}: {e}")))?;
@@ -225,7 +272,7 @@ pub fn autopilot_reference(town: &str) -> Result<AutopilotRow, ExperimentError> 
     Ok(AutopilotRow {
         town: town.into(),
         completed,
-        segments: t.segments.len(),
+        segments: count,
         jumps_per_100: crate::metrics::jumps_per_100(steering.iter().map(Vec::as_slice)),
         frames: steering.iter().map(Vec::len).sum(),
     })
@@ -278,7 +325,7 @@ pub struct SuiteResults {
 /// Runs the grid under `root`, skipping finished experiments and going on
 /// past a failed one (it is listed as failed and rerun by the next resume);
 /// rewrites `suite.md`, `suite.json` and `suite-completed.png` after every
-/// experiment, so a suite that spans sessions has its tables as it goes.
+/// experiment, so a suite that runs for days has its tables as it goes.
 pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &SuiteOptions) -> Result<SuiteResults, ExperimentError> {
     let grid = grid(base, opts)?;
     if let Some(t) = opts.task.filter(|&t| t >= grid.len()) {
@@ -286,7 +333,14 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
     }
     std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
     let towns: Vec<String> = opts.split.towns().iter().map(|t| t.to_string()).collect();
-    let autopilot = towns.iter().map(|t| autopilot_reference(t)).collect::<Result<Vec<_>, _>>()?;
+    // One task of an array runs its experiment only; the collect step
+    // (`--status`) writes the tables.
+    let task_only = opts.task.is_some();
+    let autopilot = if task_only {
+        Vec::new()
+    } else {
+        towns.iter().map(|t| autopilot_reference(t, opts.segments)).collect::<Result<Vec<_>, _>>()?
+    };
     // A status report keeps the provenance of the suite that ran the experiments.
     let earlier = std::fs::read_to_string(root.join("suite.json"))
         .ok()
@@ -304,7 +358,11 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
         let dir = super::run_dir(&e.config, root);
         let summary = Summary::load(&dir.join("summary.json")).ok();
         let error = summary.is_none().then(|| std::fs::read_to_string(dir.join("failed.txt")).ok()).flatten();
-        SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary, error }
+        // Another process (a task of an array, a second suite) holds its lock.
+        let running = summary.is_none()
+            && dir.is_dir()
+            && matches!(crate::folder_lock::FolderLock::acquire(&dir), Err(crate::folder_lock::LockError::InUse { .. }));
+        SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary, error, running }
     };
     results.rows = grid.iter().map(load).collect();
     for (i, e) in grid.iter().enumerate() {
@@ -329,7 +387,12 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
             // Ctrl-C or SIGTERM stops the suite, not just this experiment
             // (which is rerun by the next resume; nothing marks it failed).
             Err(err @ ExperimentError::Runtime(crate::RuntimeError::Interrupted)) => {
-                write_outputs(&results, root)?;
+                if task_only {
+                    // A cancelled task of an array: the collect step lists it as failed.
+                    let _ = std::fs::write(dir.join("failed.txt"), "interrupted by a termination signal (a cancelled task); submit it again");
+                } else {
+                    write_outputs(&results, root)?;
+                }
                 return Err(err);
             }
             Err(err) => {
@@ -341,10 +404,14 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
                 results.rows[i].error = Some(text);
             }
         }
+        if !task_only {
+            write_outputs(&results, root)?;
+        }
+    }
+    if !task_only {
+        progress.log(grid.len(), "");
         write_outputs(&results, root)?;
     }
-    progress.log(grid.len(), "");
-    write_outputs(&results, root)?;
     Ok(results)
 }
 
@@ -431,7 +498,7 @@ pub fn markdown(r: &SuiteResults) -> String {
         let _ = writeln!(md, "{}|", "|---".repeat(5 + r.towns.len()));
         for row in r.rows.iter().filter(|row| row.variation == 0 && set_of(row) == Some(set)) {
             let Some(s) = &row.summary else {
-                let state = if row.error.is_some() { "failed" } else { "not run yet" };
+                let state = if row.error.is_some() { "failed" } else if row.running { "running" } else { "not run yet" };
                 let _ = writeln!(md, "| {} | {state} |", row.method.label);
                 continue;
             };
@@ -499,7 +566,9 @@ pub fn markdown(r: &SuiteResults) -> String {
 
 /// The training set of a row (from its summary, else from its name).
 fn set_of(row: &SuiteRow) -> Option<&'static str> {
-    let name = row.summary.as_ref().map_or(row.name.as_str(), |s| s.training_set.as_str());
+    // A smoke-size grid's sets name their segments (`town1@0`): the set is the same.
+    let bare = |s: &str| s.split(',').map(|p| p.split('@').next().unwrap_or(p)).collect::<Vec<_>>().join(",");
+    let name = bare(row.summary.as_ref().map_or(row.name.as_str(), |s| s.training_set.as_str()));
     TRAINING_SETS.iter().copied().find(|set| name == *set || name.split('_').nth(1) == Some(*set))
 }
 

@@ -1,4 +1,4 @@
-//! The tuning grid (learning.md, thesis table 4.1): learning rate, q, output
+//! The tuning grid (docs/tuning.md, thesis table 4.1): learning rate, q, output
 //! channels and epochs, times the prediction rules and the two orders of the
 //! training frames.
 
@@ -27,7 +27,7 @@ impl OrderKind {
 /// Which grid to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum GridSize {
-    /// learning.md's: 525 configurations x 5 prediction rules x 2 orders.
+    /// docs/tuning.md's: 525 configurations x 5 prediction rules x 2 orders.
     Full,
     /// 8 configurations x 2 orders: for tests and CI-sized data.
     Small,

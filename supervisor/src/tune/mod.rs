@@ -14,11 +14,11 @@ use learner_proc::input::{FeatureRange, InputCoder, InputError};
 use learner_proc::offline::{self, ErrorStats, EvalOptions, Order, Sample, TrainOptions};
 use learner_proc::params::{ModelParams, ParamError};
 use learner_proc::{LearnError, QHebbModel};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use grid::{Config, Grid, Group, OrderKind};
 
-/// Channels per input feature (learning.md: always 7).
+/// Channels per input feature (docs/tuning.md: always 7).
 pub const K_IN: usize = 7;
 
 #[derive(Debug, thiserror::Error)]
@@ -41,6 +41,78 @@ pub enum TuneError {
     Report(String),
     #[error("{path}: {source}")]
     Protocol { path: String, source: crate::experiment::protocol::ProtocolError },
+    #[error("{shard} of {count} shards have no results in {dir} (failed or not run: {missing:?}); run those shards again")]
+    MissingShards { dir: String, shard: usize, count: usize, missing: Vec<usize> },
+    #[error("{path}: a shard of another grid ({why}); every shard must run the collect step's arguments")]
+    ForeignShard { path: String, why: String },
+}
+
+/// Shard `index` of `count`: the grid's groups `g` with `g % count == index`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 0/8")?;
+        let (index, count): (usize, usize) = (k.trim().parse().map_err(|e| format!("{k}: {e}"))?, n.trim().parse().map_err(|e| format!("{n}: {e}"))?);
+        if count == 0 || index >= count {
+            return Err(format!("need 0 <= K < N, got {index}/{count}"));
+        }
+        Ok(Self { index, count })
+    }
+}
+
+/// What one `tune` invocation does with the grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Phase {
+    /// The whole grid here, then the report.
+    #[default]
+    Whole,
+    /// One shard's groups; their results go to `OUT/shards/K-of-N.json`.
+    Shard(Shard),
+    /// No training: the shards' results, then the report as `Whole` writes it.
+    Collect { shards: usize },
+}
+
+/// A shard's results, with what identifies the grid they belong to.
+#[derive(Debug, Serialize, Deserialize)]
+struct ShardFile {
+    index: usize,
+    count: usize,
+    /// Groups of the whole grid, and its description, to refuse a shard of another grid.
+    groups: usize,
+    grid: String,
+    /// (group index, its results), in grid order.
+    results: Vec<(usize, Vec<TuneResult>)>,
+}
+
+/// What a shard must share with the collect step: the grid, the
+/// training settings and the frames.
+fn identity(spec: &TuneSpec, split: &Split) -> String {
+    format!(
+        "{:?}; tau {}; steer range {:?}; seed {}; range {:?}; {} training and {} test frames; {}",
+        spec.grid,
+        spec.tau,
+        spec.steer_range,
+        spec.seed,
+        spec.range,
+        split.train.len(),
+        split.test.len(),
+        split.description
+    )
+}
+
+/// Whether shard `index` of `count` has written its results under `out`.
+pub fn shard_done(out: &std::path::Path, index: usize, count: usize) -> bool {
+    shard_path(out, index, count).is_file()
+}
+
+fn shard_path(out: &std::path::Path, index: usize, count: usize) -> std::path::PathBuf {
+    out.join("shards").join(format!("{index}-of-{count}.json"))
 }
 
 /// The frames to train and test on.
@@ -87,10 +159,12 @@ pub struct TuneSpec {
     pub threads: usize,
     pub range: FeatureRange,
     pub progress: bool,
+    /// Only this shard's groups (`None`: all).
+    pub shard: Option<Shard>,
 }
 
 /// One configuration's test error.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TuneResult {
     #[serde(flatten)]
     pub config: Config,
@@ -164,7 +238,19 @@ pub fn run_grid(spec: &TuneSpec, split: &Split) -> Result<Vec<TuneResult>, TuneE
         return Err(TuneError::Data("no test frames".into()));
     }
     let coder = InputCoder::new(K_IN, features, &spec.range)?;
-    let groups = spec.grid.groups();
+    Ok(run_groups(spec, split, &coder)?.into_iter().flat_map(|(_, r)| r).collect())
+}
+
+/// The grid's groups of `spec.shard` (all without one), each with its
+/// index in the whole grid and its results, in grid order.
+fn run_groups(spec: &TuneSpec, split: &Split, coder: &InputCoder) -> Result<Vec<(usize, Vec<TuneResult>)>, TuneError> {
+    let groups: Vec<(usize, Group)> = spec
+        .grid
+        .groups()
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| spec.shard.is_none_or(|s| i % s.count == s.index))
+        .collect();
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
     // Per group, its results once a thread has run it.
@@ -178,8 +264,8 @@ pub fn run_grid(spec: &TuneSpec, split: &Split) -> Result<Vec<TuneResult>, TuneE
             s.spawn(|_| {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(g) = groups.get(i) else { break };
-                    let r = run_group(g, &spec.grid.epochs, split, &coder, spec).map(|(r, _)| r);
+                    let Some((_, g)) = groups.get(i) else { break };
+                    let r = run_group(g, &spec.grid.epochs, split, coder, spec).map(|(r, _)| r);
                     if r.is_err() {
                         // No more groups are handed out; the error is reported below.
                         next.store(groups.len(), Ordering::Relaxed);
@@ -200,15 +286,46 @@ pub fn run_grid(spec: &TuneSpec, split: &Split) -> Result<Vec<TuneResult>, TuneE
     .map_err(|_| TuneError::Data("a tuning thread panicked".into()))?;
     bar.finish(finished.load(Ordering::Relaxed));
     let slots = slots.into_inner().map_err(|_| TuneError::Data("a tuning thread panicked".into()))?;
-    let mut results = Vec::with_capacity(spec.grid.len());
-    for slot in slots {
+    let mut results = Vec::with_capacity(groups.len());
+    for ((index, _), slot) in groups.iter().zip(slots) {
         match slot {
-            Some(Ok(r)) => results.extend(r),
+            Some(Ok(r)) => results.push((*index, r)),
             Some(Err(e)) => return Err(e),
             None => {}
         }
     }
     Ok(results)
+}
+
+/// The shards' results, merged in grid order: exactly what [`run_grid`]
+/// returns for the whole grid.
+fn collect_shards(out: &std::path::Path, count: usize, spec: &TuneSpec, split: &Split) -> Result<Vec<TuneResult>, TuneError> {
+    let groups = spec.grid.groups().len();
+    let grid = identity(spec, split);
+    let mut merged: Vec<Option<Vec<TuneResult>>> = (0..groups).map(|_| None).collect();
+    let mut missing = Vec::new();
+    for index in 0..count {
+        let path = shard_path(out, index, count);
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            missing.push(index);
+            continue;
+        };
+        let foreign = |why: String| TuneError::ForeignShard { path: path.display().to_string(), why };
+        let f: ShardFile = serde_json::from_str(&text).map_err(|e| foreign(e.to_string()))?;
+        if f.index != index || f.count != count || f.groups != groups || f.grid != grid {
+            return Err(foreign(format!("shard {}/{} of {} groups", f.index, f.count, f.groups)));
+        }
+        for (g, r) in f.results {
+            *merged.get_mut(g).ok_or_else(|| foreign(format!("group {g} past the grid's {groups}")))? = Some(r);
+        }
+    }
+    if !missing.is_empty() {
+        return Err(TuneError::MissingShards { dir: out.join("shards").display().to_string(), shard: missing.len(), count, missing });
+    }
+    merged.into_iter().enumerate().try_fold(Vec::new(), |mut all, (g, r)| {
+        all.extend(r.ok_or_else(|| TuneError::Data(format!("no shard holds group {g}")))?);
+        Ok(all)
+    })
 }
 
 /// Results of one order, best first (ties: grid order).
@@ -235,6 +352,16 @@ pub struct TuneJob {
     pub out: std::path::PathBuf,
     /// Where the chosen feature range is written (`None`: not written).
     pub range_file: Option<std::path::PathBuf>,
+    pub phase: Phase,
+}
+
+/// What [`tune`] produced.
+#[derive(Debug)]
+pub enum Tuned {
+    /// The whole grid's report (a whole run, or the collect step).
+    Report(Box<report::TuneReport>),
+    /// One shard's results file.
+    Shard(std::path::PathBuf),
 }
 
 fn load(paths: &[std::path::PathBuf]) -> Result<(Vec<Sample>, Vec<String>), TuneError> {
@@ -255,10 +382,11 @@ fn load(paths: &[std::path::PathBuf]) -> Result<(Vec<Sample>, Vec<String>), Tune
     Ok((samples, names))
 }
 
-/// Loads the recordings, tunes the feature range, runs the grid, compares
-/// the ranges on the best configuration, plots the top configurations and
-/// writes the report (and the chosen range).
-pub fn tune(job: &TuneJob) -> Result<report::TuneReport, TuneError> {
+/// Loads the recordings, tunes the feature range, runs the grid (or one
+/// shard of it, or collects the shards' results), compares the ranges on
+/// the best configuration, plots the top configurations and writes the
+/// report (and the chosen range).
+pub fn tune(job: &TuneJob) -> Result<Tuned, TuneError> {
     let t0 = std::time::Instant::now();
     let (data, train_data) = load(&job.data)?;
     let (split, test_data) = if job.test.is_empty() {
@@ -283,7 +411,27 @@ pub fn tune(job: &TuneJob) -> Result<report::TuneReport, TuneError> {
             choice.shared[1]
         );
     }
-    let results = run_grid(&spec, &split)?;
+    let results = match job.phase {
+        Phase::Whole => run_grid(&spec, &split)?,
+        Phase::Shard(shard) => {
+            let coder = InputCoder::new(K_IN, split.train.first().map_or(0, |s| s.features.len()), &spec.range)?;
+            let results = run_groups(&TuneSpec { shard: Some(shard), ..spec.clone() }, &split, &coder)?;
+            let file = ShardFile {
+                index: shard.index,
+                count: shard.count,
+                groups: spec.grid.groups().len(),
+                grid: identity(&spec, &split),
+                results,
+            };
+            let path = shard_path(&job.out, shard.index, shard.count);
+            let io = |what, source| TuneError::Io { what, path: path.display().to_string(), source };
+            std::fs::create_dir_all(path.parent().unwrap_or(&job.out)).map_err(|e| io("creating the folder of", e))?;
+            let text = serde_json::to_string(&file).map_err(|e| TuneError::Report(e.to_string()))?;
+            crate::experiment::write_atomic(&path, text.as_bytes()).map_err(|e| TuneError::Report(e.to_string()))?;
+            return Ok(Tuned::Shard(path));
+        }
+        Phase::Collect { shards } => collect_shards(&job.out, shards, &spec, &split)?,
+    };
     let labels: Vec<f32> = split.test.iter().map(|s| s.steering).collect();
     let zero_baseline = offline::score(&vec![None; labels.len()], &labels, EvalOptions::default().straight_band);
     let order = spec.grid.orders.first().copied().unwrap_or(OrderKind::Random);
@@ -358,5 +506,5 @@ pub fn tune(job: &TuneJob) -> Result<report::TuneReport, TuneError> {
         plots,
     };
     report.write(&job.out, job.top)?;
-    Ok(report)
+    Ok(Tuned::Report(Box::new(report)))
 }

@@ -1,4 +1,4 @@
-//! The GIST descriptor of `shared/docs/gist.md` (LMgist with FFT-friendly
+//! The GIST descriptor of docs/vision.md ("The descriptor") (LMgist with FFT-friendly
 //! padded sizes).
 //!
 //! [`Gist`] is the fast, allocation-free path used per frame;

@@ -1,4 +1,4 @@
-//! The formulas of `shared/docs/gist.md` that both implementations share:
+//! The formulas of docs/vision.md ("The descriptor") that both implementations share:
 //! sizes, symmetric padding, frequency grids, the filters and block edges.
 //! Kept in one place so the reference and the fast path cannot drift apart.
 

@@ -213,9 +213,11 @@ pub struct TuneArgs {
     /// Report folder.
     #[arg(long, default_value = "runs/tune")]
     out: PathBuf,
-    /// Where the chosen feature range is written.
-    #[arg(long, default_value = supervisor::feature_range::REPO_PATH)]
-    range_file: PathBuf,
+    /// Where the chosen feature range is written (default: OUT/feature-range.toml).
+    /// Adopting it for every later build is an explicit step:
+    /// --range-file config/feature-range.toml, or copy the file there.
+    #[arg(long)]
+    range_file: Option<PathBuf>,
     /// Do not write the feature range.
     #[arg(long)]
     no_write_range: bool,
@@ -302,7 +304,8 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
         plots: a.plots,
         out: a.out.clone(),
         // A shard writes no range: the collect step chooses it, as a whole run does.
-        range_file: (!a.no_write_range && a.shard.is_none()).then(|| a.range_file.clone()),
+        range_file: (!a.no_write_range && a.shard.is_none())
+            .then(|| a.range_file.clone().unwrap_or_else(|| a.out.join("feature-range.toml"))),
         phase: match (a.shard, a.collect, a.slurm.slurm) {
             (Some(s), _, _) => Phase::Shard(s),
             (None, Some(n), _) => Phase::Collect { shards: n },

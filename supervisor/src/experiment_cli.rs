@@ -287,7 +287,10 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
     if let Some(t) = a.task {
         let row = &results.rows[t];
         return match (&row.summary, &row.error) {
-            (Some(_), _) => Ok(println!("suite: task {t} ({}) done", row.name)),
+            (Some(_), _) => {
+                println!("suite: task {t} ({}) done", row.name);
+                Ok(())
+            }
             (None, e) => Err(anyhow::anyhow!("task {t} ({}) failed: {}", row.name, e.as_deref().unwrap_or("no summary"))),
         };
     }

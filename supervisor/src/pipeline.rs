@@ -635,7 +635,7 @@ impl Core {
         let mut out = Vec::new();
         while let Some(c) = ports.controls.receive()? {
             match c {
-                Ok(c) if !self.from_learner(ports, Receiver::<Control>::publisher_of(&c)) => {
+                Ok(c) if !self.sent_by_learner(ports, Receiver::<Control>::publisher_of(&c)) => {
                     self.report.impostor_controls += 1;
                     if self.report.impostor_controls == 1 {
                         tracing::warn!("refusing controls from a process that is not the learner this supervisor started");
@@ -664,7 +664,7 @@ impl Core {
     /// be in flight): iceoryx2's registry names the process behind every
     /// publisher. An unresolved publisher is refused and looked up again
     /// with its next sample.
-    fn from_learner(&mut self, ports: &Ports, id: PublisherId) -> bool {
+    fn sent_by_learner(&mut self, ports: &Ports, id: PublisherId) -> bool {
         let pid = match self.publishers.get(&id) {
             Some(&pid) => Some(pid),
             None => {

@@ -128,7 +128,7 @@ fn record_replay_and_tune_a_short_drive() {
     assert_eq!(maes(&report), maes(&collected));
     let tables = |dir: &std::path::Path| {
         let md = std::fs::read_to_string(dir.join("tune.md")).unwrap();
-        md.lines().filter(|l| !l.contains("wall") && !l.contains("threads") && !l.contains("range was written")).map(String::from).collect::<Vec<_>>()
+        md.lines().filter(|l| !l.is_empty() && !l.contains("wall") && !l.contains("threads") && !l.contains("range was written")).map(String::from).collect::<Vec<_>>()
     };
     assert_eq!(tables(&out), tables(&sharded.out));
 }

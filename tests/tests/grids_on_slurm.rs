@@ -105,10 +105,11 @@ impl Cluster {
                 .arg(format!("--log-file={}", d.join("munged.log").display()))
                 .arg(format!("--seed-file={}", d.join("munged.seed").display())),
         ));
-        cluster.wait_for("munge socket", || d.join("munge.sock").exists());
+        let start = Duration::from_secs(60);
+        cluster.wait_within("munge socket", start, || d.join("munge.sock").exists());
         cluster.daemons.push(spawn("slurmctld", Command::new("slurmctld").args(["-D", "-c", "-f"]).arg(&cluster.conf)));
         cluster.daemons.push(spawn("slurmd", Command::new("slurmd").args(["-D", "-f"]).arg(&cluster.conf)));
-        cluster.wait_for("the node to be idle", || {
+        cluster.wait_within("the node to be idle", start, || {
             cluster.cmd("sinfo").args(["-h", "-o", "%t"]).output().is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "idle")
         });
         Some(cluster)
@@ -121,10 +122,19 @@ impl Cluster {
         c
     }
 
-    fn wait_for(&self, what: &str, mut done: impl FnMut() -> bool) {
-        let deadline = Instant::now() + Duration::from_secs(600);
+    fn wait_for(&self, what: &str, done: impl FnMut() -> bool) {
+        self.wait_within(what, Duration::from_secs(600), done);
+    }
+
+    fn wait_within(&self, what: &str, limit: Duration, mut done: impl FnMut() -> bool) {
+        let deadline = Instant::now() + limit;
         while !done() {
-            assert!(Instant::now() < deadline, "gave up waiting for {what}; slurmctld.log:\n{}", self.log("slurmctld.log"));
+            assert!(
+                Instant::now() < deadline,
+                "gave up waiting for {what}; slurmctld.log:\n{}\nslurmd.log:\n{}",
+                self.log("slurmctld.log"),
+                self.log("slurmd.log")
+            );
             std::thread::sleep(Duration::from_millis(250));
         }
     }

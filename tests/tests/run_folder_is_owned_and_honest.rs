@@ -112,7 +112,8 @@ fn a_second_run_into_a_live_runs_folder_is_refused() {
 #[test]
 fn a_killed_run_never_looks_finished() {
     let runs = Runs::new();
-    let steps: [(&str, fn(&Path) -> bool); 3] = [
+    type Reached = fn(&Path) -> bool;
+    let steps: [(&str, Reached); 3] = [
         ("once its configuration is written", |d| d.join("run.toml").exists()),
         ("once its model is saved", |d| d.join("model.qhebb").exists()),
         ("once its first figure is written", |d| {

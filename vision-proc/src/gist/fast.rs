@@ -372,9 +372,12 @@ impl Gist {
                     // SAFETY: columns `c0..c1` (and their mirrors) belong to this part.
                     rows_to_columns(distinct, half, row_src, c0, c1, unsafe { spectrum.slice(c0 * nr..c1 * nr) });
                     for c in c0..c1 {
+                        // SAFETY: column `c` is one of this part's `c0..c1`.
                         let col = unsafe { spectrum.slice(c * nr..(c + 1) * nr) };
                         col_fwd.process_with_scratch(col, &mut s.fft);
                         if c >= 1 && nc - c >= half {
+                            // SAFETY: column `nc - c` is the mirror of this part's column `c`
+                            // (>= half, so no part owns it as a tile column).
                             let dst = unsafe { spectrum.slice((nc - c) * nr..(nc - c + 1) * nr) };
                             dst[0] = col[0].conj();
                             for r in 1..nr {

@@ -123,6 +123,7 @@ impl Prefilter {
                     let row = unsafe { img.slice(r * n..(r + 1) * n) };
                     col_pad.fill(src, row);
                     for (c, v) in distinct[sr * k1..(sr + 1) * k1].iter().enumerate() {
+                        // SAFETY: element `r` of column `c` belongs to this part (row `r` does).
                         unsafe { cols_s.set(c * n + r, *v) };
                     }
                 }
@@ -150,6 +151,7 @@ impl Prefilter {
                 for r in part_range(n, part, parts) {
                     // SAFETY: row `r` of `o` and element `r` of every column belong to this part.
                     inverse_row(&cols_s, r, n, k1, c2r, s);
+                    // SAFETY: row `r` of `o` belongs to this part.
                     let o = unsafe { o_s.slice(r * n..(r + 1) * n) };
                     for ((ov, &iv), &lv) in o.iter_mut().zip(&img[r * n..(r + 1) * n]).zip(&s.real[..n]) {
                         *ov = iv - lv;
@@ -159,6 +161,7 @@ impl Prefilter {
                     }
                     r2c.process_with_scratch(&mut s.real[..n], &mut s.spec[..n / 2 + 1], &mut s.fft).ok();
                     for c in 0..k1 {
+                        // SAFETY: element `r` of column `c` belongs to this part (row `r` does).
                         unsafe { cols_s.set(c * n + r, s.spec[c]) };
                     }
                 }
@@ -173,6 +176,7 @@ impl Prefilter {
                     inverse_row(&cols_s, r + w, n, k1, c2r, s);
                     let o = &o[(r + w) * n + w..(r + w) * n + w + cols];
                     let l = &s.real[w..w + cols];
+                    // SAFETY: output row `r` belongs to this part.
                     let dst = unsafe { out.slice(r * cols..(r + 1) * cols) };
                     for ((d, &ov), &lv) in dst.iter_mut().zip(o).zip(l) {
                         *d = ov / (0.2 + lv.abs().sqrt());

@@ -86,7 +86,7 @@ unsafe fn blocks_avx(cols: [&[Complex32]; 4], rows: usize, dst: &mut [Complex32]
     };
     let out = dst.as_mut_ptr().cast::<f64>();
     for j in (0..rows).step_by(4) {
-        // SAFETY (all below): in bounds by the caller's contract.
+        // SAFETY: rows `j..j + 4` of each column are in bounds by the caller's contract.
         let [a, b, c, d] = cols.map(|col| unsafe { _mm256_loadu_pd(col.as_ptr().add(j).cast::<f64>()) });
         let (ab_even, ab_odd) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
         let (cd_even, cd_odd) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
@@ -97,6 +97,7 @@ unsafe fn blocks_avx(cols: [&[Complex32]; 4], rows: usize, dst: &mut [Complex32]
             _mm256_permute2f128_pd::<0x31>(ab_odd, cd_odd),
         ];
         for (i, r) in row.into_iter().enumerate() {
+            // SAFETY: row `j + i` of `dst` has 4 values at `(j + i) * stride`, by the caller's contract.
             unsafe { _mm256_storeu_pd(out.add((j + i) * stride), r) };
         }
     }

@@ -54,6 +54,8 @@ pub(super) struct Shared<'a, T> {
 // SAFETY: access is through the unsafe methods, whose callers keep the
 // parts' elements disjoint.
 unsafe impl<T: Send> Send for Shared<'_, T> {}
+// SAFETY: shared references hand out elements only through the unsafe
+// methods, whose callers keep the parts' elements disjoint.
 unsafe impl<T: Send> Sync for Shared<'_, T> {}
 
 impl<'a, T> Shared<'a, T> {

@@ -97,7 +97,9 @@ pub(super) fn allowed_cpus() -> Vec<usize> {
         // SAFETY: a zeroed cpu_set_t is a valid empty set; the call only
         // writes into it.
         let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        // SAFETY: `set` is a valid cpu_set_t of the size passed; the call writes into it only.
         if unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } == 0 {
+            // SAFETY: `c` < CPU_SETSIZE, the size of `set`.
             return (0..libc::CPU_SETSIZE as usize).filter(|&c| unsafe { libc::CPU_ISSET(c, &set) }).collect();
         }
     }
@@ -108,12 +110,14 @@ pub(super) fn allowed_cpus() -> Vec<usize> {
 pub(super) fn pin_current_thread(cpu: usize) -> std::io::Result<()> {
     #[cfg(target_os = "linux")]
     {
-        // SAFETY: as above; the set names one CPU below CPU_SETSIZE.
+        // SAFETY: a zeroed cpu_set_t is a valid empty set.
         let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
         if cpu >= libc::CPU_SETSIZE as usize {
             return Err(std::io::Error::other(format!("CPU {cpu} out of range")));
         }
+        // SAFETY: `cpu` < CPU_SETSIZE (checked above), the size of `set`.
         unsafe { libc::CPU_SET(cpu, &mut set) };
+        // SAFETY: `set` is a valid cpu_set_t of the size passed; the call only reads it.
         if unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) } != 0 {
             return Err(std::io::Error::last_os_error());
         }

@@ -327,33 +327,21 @@ unsafe impl Message for CameraFrame {
     }
 }
 
-/// vision-proc -> learner-proc: the GIST features and their channel coding.
+/// vision-proc -> learner-proc: the GIST features of a frame.
 #[derive(Clone, Copy, ZeroCopySend)]
 #[type_name("qhebb::Features")]
 #[repr(C)]
 pub struct Features {
     pub header: Header,
     pub info: FrameInfo,
-    /// Channels per feature (K of the feature coding).
-    pub channels: u32,
-    /// Coding range of the features.
-    pub lo: f32,
-    pub hi: f32,
-    /// The 2048 GIST values.
+    /// The 2048 GIST values. Their channel coding is the learner's (its
+    /// K and feature range belong to the model it trains; docs/runtime.md).
     pub gist: [f32; GIST_LEN],
-    /// Channel coding, sparse: feature i activates channels `first[i] ..= first[i] + 2`
-    /// of its own block of `channels` with `values[i]`.
-    pub first: [u32; GIST_LEN],
-    pub values: [[f32; 3]; GIST_LEN],
 }
 
 impl fmt::Debug for Features {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("Features")
-            .field("header", &self.header)
-            .field("info", &self.info)
-            .field("channels", &self.channels)
-            .finish_non_exhaustive()
+        f.debug_struct("Features").field("header", &self.header).field("info", &self.info).finish_non_exhaustive()
     }
 }
 
@@ -372,20 +360,6 @@ unsafe impl Message for Features {
         self.info.check(Self::KIND, id)?;
         if self.gist.iter().any(|v| !v.is_finite()) {
             return Err(SchemaError::NonFinite { kind: Self::KIND, frame_id: id, field: "gist" });
-        }
-        if self.values.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(SchemaError::NonFinite { kind: Self::KIND, frame_id: id, field: "values" });
-        }
-        if self.channels < 3 {
-            return Err(SchemaError::OutOfRange {
-                kind: Self::KIND,
-                frame_id: id,
-                field: "channels",
-                value: self.channels as u64,
-            });
-        }
-        if let Some(&bad) = self.first.iter().find(|&&f| f > self.channels - 3) {
-            return Err(SchemaError::OutOfRange { kind: Self::KIND, frame_id: id, field: "first", value: bad as u64 });
         }
         Ok(())
     }

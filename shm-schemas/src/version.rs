@@ -10,7 +10,8 @@
 pub const SCHEMA_VERSION: u32 = match option_env!("QHEBB_SCHEMA_VERSION") {
     Some(s) => parse_u32(s),
     // 2: sub-stage stamps (physics, auto-pilot, GIST, predict, train, logged).
-    None => 2,
+    // 3: Features carries the GIST only (no channel coding).
+    None => 3,
 };
 
 /// `const` decimal parser for the build-time override (a bad value fails the build).

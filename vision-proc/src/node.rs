@@ -6,20 +6,11 @@ use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{stamp, CameraFrame, Features, MessageKind, Services, Stage, StageState, FRAME_HEIGHT, FRAME_WIDTH};
 
-use crate::channel::ChannelCoder;
 use crate::gist::{Gist, GistParams};
 
 /// `vision-proc serve`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServeArgs {
-    /// Channels per feature of the coding carried in the features message.
-    #[arg(long, default_value_t = 7)]
-    pub channels: usize,
-    /// Coding range of the features.
-    #[arg(long, default_value_t = 0.0)]
-    pub feature_lo: f32,
-    #[arg(long, default_value_t = 1.0)]
-    pub feature_hi: f32,
     /// GIST threads (the caller plus workers); 0: one per core. The result
     /// does not depend on it: each filter is computed whole by one thread.
     #[arg(long, default_value_t = 0)]
@@ -57,7 +48,6 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
         gist.set_pinned(true);
     }
     tracing::debug!("GIST on {} threads", gist.threads());
-    let coder = ChannelCoder::new(args.channels, args.feature_lo, args.feature_hi).map_err(err)?;
     // Warm-up before Ready (caches, page faults, the workers' first wake-up):
     // the first real-time frame missed its deadline without it. GIST keeps
     // no state between frames, so this changes no result.
@@ -87,16 +77,8 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
             header.stamps[stamp::VISION_RECEIVED] = received;
             msg.header = header;
             msg.info = frame.info;
-            msg.channels = args.channels as u32;
-            msg.lo = args.feature_lo;
-            msg.hi = args.feature_hi;
             gist.compute_rgb(&frame.pixels, &mut msg.gist).map_err(err)?;
             msg.header.stamps[stamp::GIST_DONE] = monotonic_ns();
-            for i in 0..msg.gist.len() {
-                let s = coder.encode(msg.gist[i]);
-                msg.first[i] = s.first;
-                msg.values[i] = s.values;
-            }
             drop(frame);
             msg.header.stamps[stamp::FEATURES_PUBLISHED] = monotonic_ns();
             loan.send()?;

@@ -233,17 +233,17 @@ pub fn run_group(
 /// progress bar on stderr. Results come in the grid's order whatever the
 /// scheduling, so a run is reproducible.
 pub fn run_grid(spec: &TuneSpec, split: &Split) -> Result<Vec<TuneResult>, TuneError> {
-    let features = split.train.first().map(|s| s.features.len()).ok_or_else(|| TuneError::Data("no training frames".into()))?;
-    if split.test.is_empty() {
-        return Err(TuneError::Data("no test frames".into()));
-    }
-    let coder = InputCoder::new(K_IN, features, &spec.range)?;
-    Ok(run_groups(spec, split, &coder)?.into_iter().flat_map(|(_, r)| r).collect())
+    Ok(run_groups(spec, split)?.into_iter().flat_map(|(_, r)| r).collect())
 }
 
 /// The grid's groups of `spec.shard` (all without one), each with its
 /// index in the whole grid and its results, in grid order.
-fn run_groups(spec: &TuneSpec, split: &Split, coder: &InputCoder) -> Result<Vec<(usize, Vec<TuneResult>)>, TuneError> {
+fn run_groups(spec: &TuneSpec, split: &Split) -> Result<Vec<(usize, Vec<TuneResult>)>, TuneError> {
+    let features = split.train.first().map(|s| s.features.len()).ok_or_else(|| TuneError::Data("no training frames".into()))?;
+    if split.test.is_empty() {
+        return Err(TuneError::Data("no test frames".into()));
+    }
+    let coder = &InputCoder::new(K_IN, features, &spec.range)?;
     let groups: Vec<(usize, Group)> = spec
         .grid
         .groups()
@@ -414,8 +414,7 @@ pub fn tune(job: &TuneJob) -> Result<Tuned, TuneError> {
     let results = match job.phase {
         Phase::Whole => run_grid(&spec, &split)?,
         Phase::Shard(shard) => {
-            let coder = InputCoder::new(K_IN, split.train.first().map_or(0, |s| s.features.len()), &spec.range)?;
-            let results = run_groups(&TuneSpec { shard: Some(shard), ..spec.clone() }, &split, &coder)?;
+            let results = run_groups(&TuneSpec { shard: Some(shard), ..spec.clone() }, &split)?;
             let file = ShardFile {
                 index: shard.index,
                 count: shard.count,

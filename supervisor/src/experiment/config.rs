@@ -159,6 +159,9 @@ pub struct TrainConfig {
     /// `--start-jitter`): a variation of a deterministic strategy by chance alone.
     #[serde(skip_serializing_if = "is_zero")]
     pub start_jitter: u64,
+    /// Only the first N segments of each pass (a smoke-size run; `None`: all).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub segments: Option<usize>,
 }
 
 fn is_zero(v: &u64) -> bool {
@@ -171,6 +174,7 @@ impl Default for TrainConfig {
             set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1, segments: None }]),
             weather: "clear".into(),
             start_jitter: 0,
+            segments: None,
         }
     }
 }

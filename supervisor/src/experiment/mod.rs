@@ -159,7 +159,8 @@ pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<Trai
         let drive = Drive { town: &pass.town, weather: &cfg.train.weather, start_jitter: cfg.train.start_jitter };
         let spec = run_spec(cfg, drive, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
-        let segments = pass.segment_list(pipeline.segments() as usize);
+        let mut segments = pass.segment_list(pipeline.segments() as usize);
+        segments.truncate(cfg.train.segments.unwrap_or(usize::MAX));
         if launch.progress {
             eprintln!("training on {} ({} segments x {})", pass.town, segments.len(), pass.repeats);
         }

@@ -163,16 +163,8 @@ pub fn grid(base: &ExperimentConfig, opts: &SuiteOptions) -> Result<Vec<Entry>, 
                 let mut cfg = base.clone();
                 cfg.train.set = set.parse::<TrainingSet>()?;
                 cfg.test.towns = opts.split.towns().iter().map(|t| t.to_string()).collect();
-                if let Some(n) = opts.segments {
-                    for pass in &mut cfg.train.set.0 {
-                        let count = sim_proc::town::Town::from_spec(&pass.town)
-                            .map_err(|e| super::config::ConfigError::Town { spec: pass.town.clone(), message: e.to_string() })?
-                            .segments
-                            .len();
-                        pass.segments = Some((0..n.min(count)).collect());
-                    }
-                    cfg.test.segments = Some(n);
-                }
+                cfg.train.segments = opts.segments;
+                cfg.test.segments = opts.segments;
                 cfg.learner.strategy = method.strategy;
                 cfg.learner.model.tau = method.tau;
                 if variation > 0 {
@@ -566,9 +558,7 @@ pub fn markdown(r: &SuiteResults) -> String {
 
 /// The training set of a row (from its summary, else from its name).
 fn set_of(row: &SuiteRow) -> Option<&'static str> {
-    // A smoke-size grid's sets name their segments (`town1@0`): the set is the same.
-    let bare = |s: &str| s.split(',').map(|p| p.split('@').next().unwrap_or(p)).collect::<Vec<_>>().join(",");
-    let name = bare(row.summary.as_ref().map_or(row.name.as_str(), |s| s.training_set.as_str()));
+    let name = row.summary.as_ref().map_or(row.name.as_str(), |s| s.training_set.as_str());
     TRAINING_SETS.iter().copied().find(|set| name == *set || name.split('_').nth(1) == Some(*set))
 }
 

@@ -5,7 +5,7 @@
 
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
@@ -296,12 +296,29 @@ pub fn shm_files(run_id: &str) -> Vec<String> {
 
 /// Nothing of the run is left: no file of its prefix in /dev/shm, root removed.
 pub fn assert_no_shm_left(report: &Value) {
-    let run_id = report["run_id"].as_str().expect("run_id");
-    let left = shm_files(run_id);
-    assert!(left.is_empty(), "files of run {run_id} left in /dev/shm: {left:?}");
     assert_eq!(report["cleanup"]["shm_files_left"], 0);
     assert_eq!(report["cleanup"]["root_removed"], true);
-    assert!(!Path::new(&format!("{}/qhebb-iox2-{run_id}", std::env::temp_dir().display())).exists());
+    assert_run_swept(report["run_id"].as_str().expect("run_id"));
+}
+
+/// Nothing of run `run_id` is left: no file of its prefix in /dev/shm, no root.
+pub fn assert_run_swept(run_id: &str) {
+    let left = shm_files(run_id);
+    assert!(left.is_empty(), "files of run {run_id} left in /dev/shm: {left:?}");
+    let root = std::env::temp_dir().join(format!("qhebb-iox2-{run_id}"));
+    assert!(!root.exists(), "{} is still there", root.display());
+}
+
+/// Waits until none of `pids` runs; how long that took, or `None` past `limit`.
+pub fn wait_gone(pids: &[i32], limit: Duration) -> Option<Duration> {
+    let t0 = Instant::now();
+    while pids.iter().any(|&p| alive(p)) {
+        if t0.elapsed() > limit {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Some(t0.elapsed())
 }
 
 /// Every one of the `frames` frames has an outcome (control or miss), none twice.

@@ -15,7 +15,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use e2e_tests::{alive, assert_no_shm_left, children_of, run_of, shm_files, signal, Drive};
+use e2e_tests::{alive, assert_no_shm_left, assert_run_swept, children_of, run_of, signal, wait_gone, Drive};
 
 const SEED: u64 = 23;
 
@@ -49,13 +49,6 @@ fn start(args: &[String]) -> Drive {
     Drive::spawn(&args.iter().map(String::as_str).collect::<Vec<_>>())
 }
 
-/// The killed run's files in /dev/shm and its root are gone.
-fn assert_swept(id: &str) {
-    assert!(shm_files(id).is_empty(), "left of killed run {id}: {:?}", shm_files(id));
-    let root = std::env::temp_dir().join(format!("qhebb-iox2-{id}"));
-    assert!(!root.exists(), "{} is still there", root.display());
-}
-
 #[test]
 fn supervisor_killed_mid_soak() {
     let total: f64 = env_or("QHEBB_CHAOS_S", 60.0);
@@ -85,7 +78,7 @@ fn supervisor_killed_mid_soak() {
         let ready_ms = t.elapsed().as_secs_f64() * 1e3;
         let id = run_of(soak.pid()).expect("the soak's run root names its supervisor");
         if let Some(old) = previous.take() {
-            assert_swept(&old);
+            assert_run_swept(&old);
         }
         if last {
             let done = soak.finish_within(Duration::from_secs_f64(left + 120.0));
@@ -110,12 +103,8 @@ fn supervisor_killed_mid_soak() {
         let children = children_of(soak.pid());
         assert_eq!(children.len(), 3, "sim, vision and learner run under the supervisor");
         signal(soak.pid(), libc::SIGKILL);
-        let killed = Instant::now();
-        while children.iter().any(|&c| alive(c)) {
-            assert!(killed.elapsed() < Duration::from_secs(2), "children {children:?} outlived their supervisor");
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        let gone_ms = killed.elapsed().as_secs_f64() * 1e3;
+        let gone = wait_gone(&children, Duration::from_secs(2));
+        let gone_ms = gone.unwrap_or_else(|| panic!("children {children:?} outlived their supervisor")).as_secs_f64() * 1e3;
         let status = soak.finish().status;
         assert_eq!(status.code(), None, "killed by a signal: {status}");
         assert!(!out.join("soak.json").exists(), "a killed soak looks finished");

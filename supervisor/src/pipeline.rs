@@ -9,12 +9,11 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use shm_schemas::clock::monotonic_ns;
-use shm_schemas::transport::Refused;
+use shm_schemas::transport::{PublisherId, Refused};
 use shm_schemas::{
     event, source, stamp, CameraFrame, Command, CommandKind, Control, Endpoint, FrameInfo, Features, Message,
     Receiver, Rejections, RunIdentity, SchemaError, Sender, Services, Stage, StageState, Status,
 };
-use shm_schemas::transport::PublisherId;
 
 use crate::children::{describe, ChildProc, ChildSpec, EXIT_SCHEMA_MISMATCH};
 use crate::cleanup;
@@ -557,10 +556,9 @@ impl Drop for Pipeline {
     }
 }
 
-/// `Interrupt` is any EINTR (SIGCONT, a profiler's signal), not a stop: a real
-/// SIGINT/SIGTERM comes back from the next wait as `TerminationRequest`.
-/// One wait of the cycle: a termination signal (the next wait after a
-/// SIGINT/SIGTERM) stops the run; anything else is a wake-up.
+/// One wait of the cycle: a termination signal stops the run; anything else,
+/// an EINTR included (SIGCONT, a profiler's signal), is a wake-up
+/// (`shm_schemas::node::wait`).
 fn wait(ws: &WaitSet<ipc::Service>, timeout: Duration) -> Result<(), RuntimeError> {
     match shm_schemas::node::wait(ws, timeout)? {
         shm_schemas::node::Wake::Terminate => Err(RuntimeError::Interrupted),

@@ -1,10 +1,13 @@
-//! learner-proc: thin command line over the `learner_proc` library.
+//! learner-proc: the learner node and a model inspector, a thin command
+//! line over the `qhebb` library.
+
+mod node;
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use learner_proc::{PredictionRule, QHebbModel};
+use qhebb::{PredictionRule, QHebbModel};
 
 #[derive(Parser)]
 #[command(name = "learner-proc", version, about = "qHebb steering learner and exploration strategies")]
@@ -16,11 +19,19 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run as the pipeline's learner node (started by the supervisor).
-    Serve(learner_proc::node::ServeArgs),
+    Serve(node::ServeArgs),
     /// Print a model file's parameters and statistics.
     Inspect {
         /// Model file written by the learner.
         model: PathBuf,
+    },
+    /// Write a model's linkage matrix as NumPy `linkage.npy` and its coding as `coding.json`.
+    Export {
+        /// Model file written by the learner.
+        model: PathBuf,
+        /// Folder for `linkage.npy` and `coding.json` (created).
+        #[arg(long, value_name = "DIR")]
+        npy: PathBuf,
     },
 }
 
@@ -56,8 +67,15 @@ fn main() -> std::process::ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Inspect { model } => inspect(&model),
+        Command::Export { model, npy } => {
+            let m = QHebbModel::load(&model).with_context(|| format!("exporting {}", model.display()))?;
+            for path in qhebb::export::export_npy(&m, &npy)? {
+                println!("{}", path.display());
+            }
+            Ok(())
+        }
         Command::Serve(a) => {
-            if let Err(e) = learner_proc::node::serve(&a) {
+            if let Err(e) = node::serve(&a) {
                 eprintln!("learner-proc: error: {e}");
                 std::process::exit(e.exit_code());
             }

@@ -9,10 +9,10 @@ use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{stamp, text, Command, CommandKind, Control, Features, MessageKind, Services, Stage, StageState};
 
-use crate::durability::{DieAt, Durable, Kind, Point, Record, Seen};
-use crate::learner::{FrameOutput, Learner, LearnerConfig};
-use crate::model::QHebbModel;
-use crate::strategy::{DriverMode, StrategyConfig};
+use qhebb::durability::{DieAt, Durable, Kind, Point, Record, Seen};
+use qhebb::learner::{FrameOutput, Learner, LearnerConfig};
+use qhebb::model::QHebbModel;
+use qhebb::strategy::{DriverMode, StrategyConfig};
 
 /// `learner-proc serve`.
 #[derive(Debug, Clone, clap::Args)]
@@ -71,10 +71,13 @@ fn load_config(args: &ServeArgs) -> Result<LearnerConfig, NodeError> {
 }
 
 fn build(config: &LearnerConfig, model: Option<&Path>) -> Result<Learner, NodeError> {
-    match model {
-        Some(p) => Learner::with_model(QHebbModel::load(p).map_err(err)?, config).map_err(err),
-        None => Learner::from_config(config).map_err(err),
-    }
+    let mut learner = match model {
+        Some(p) => Learner::with_model(QHebbModel::load(p).map_err(err)?, config).map_err(err)?,
+        None => Learner::from_config(config).map_err(err)?,
+    };
+    // Stamps that subtract from the other processes' stamps.
+    learner.set_clock(monotonic_ns);
+    Ok(learner)
 }
 
 /// Runs the node until a stop command or SIGINT/SIGTERM.
@@ -207,7 +210,7 @@ fn command(
     durable: &mut Option<Durable>,
     config: &LearnerConfig,
     cmd: &Command,
-) -> Result<Result<(), crate::PersistError>, NodeError> {
+) -> Result<Result<(), qhebb::PersistError>, NodeError> {
     let path = PathBuf::from(text(&cmd.text));
     match CommandKind::from_u32(cmd.kind) {
         Some(CommandKind::SaveModel) => return Ok(learner.model().save(&path)),

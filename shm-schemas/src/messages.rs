@@ -8,6 +8,8 @@
 
 use core::fmt;
 
+use bytemuck::AnyBitPattern;
+
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::error::SchemaError;
@@ -119,7 +121,7 @@ pub mod stamp {
 }
 
 /// Common header of every message.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, AnyBitPattern)]
 #[type_name("qhebb::Header")]
 #[repr(C)]
 pub struct Header {
@@ -165,12 +167,11 @@ impl Header {
 
 /// A shared-memory message.
 ///
-/// # Safety
-/// Implementors are `#[repr(C)]` and made only of integers, floats and
-/// arrays of them, so every bit pattern is a valid value: a loaned chunk of
-/// shared memory (mapped, hence initialised bytes) may be viewed as `Self`
-/// before the producer has written each field.
-pub unsafe trait Message: ZeroCopySend + fmt::Debug + Sized + 'static {
+/// [`AnyBitPattern`] (derived, so the compiler checks that every field is an
+/// integer, a float or an array of them) makes every bit pattern a valid
+/// value: a loaned chunk of shared memory (mapped, hence initialised bytes)
+/// may be viewed as `Self` before the producer has written each field.
+pub trait Message: ZeroCopySend + AnyBitPattern + fmt::Debug {
     const KIND: MessageKind;
     /// Whether a loaned chunk is zeroed before the producer writes it. The
     /// two big messages are written completely by their producers and skip it.
@@ -197,7 +198,7 @@ fn finite(kind: MessageKind, frame_id: u64, field: &'static str, v: f32) -> Resu
 }
 
 /// Vehicle state at the frame's time.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, AnyBitPattern)]
 #[type_name("qhebb::VehicleState")]
 #[repr(C)]
 pub struct VehicleState {
@@ -253,7 +254,7 @@ pub mod source {
 
 /// What every downstream message repeats about its frame, so that no stage
 /// needs an older message to interpret a newer one.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, AnyBitPattern)]
 #[type_name("qhebb::FrameInfo")]
 #[repr(C)]
 pub struct FrameInfo {
@@ -281,7 +282,7 @@ impl FrameInfo {
 }
 
 /// sim-proc -> vision-proc (and the supervisor): the hood-camera frame.
-#[derive(Clone, Copy, ZeroCopySend)]
+#[derive(Clone, Copy, ZeroCopySend, AnyBitPattern)]
 #[type_name("qhebb::CameraFrame")]
 #[repr(C)]
 pub struct CameraFrame {
@@ -303,8 +304,7 @@ impl fmt::Debug for CameraFrame {
     }
 }
 
-// SAFETY: integers, floats and arrays of them only.
-unsafe impl Message for CameraFrame {
+impl Message for CameraFrame {
     const KIND: MessageKind = MessageKind::Frame;
     const ZERO_ON_LOAN: bool = false;
     fn header(&self) -> &Header {
@@ -328,7 +328,7 @@ unsafe impl Message for CameraFrame {
 }
 
 /// vision-proc -> learner-proc: the GIST features of a frame.
-#[derive(Clone, Copy, ZeroCopySend)]
+#[derive(Clone, Copy, ZeroCopySend, AnyBitPattern)]
 #[type_name("qhebb::Features")]
 #[repr(C)]
 pub struct Features {
@@ -345,8 +345,7 @@ impl fmt::Debug for Features {
     }
 }
 
-// SAFETY: integers, floats and arrays of them only.
-unsafe impl Message for Features {
+impl Message for Features {
     const KIND: MessageKind = MessageKind::Features;
     const ZERO_ON_LOAN: bool = false;
     fn header(&self) -> &Header {
@@ -366,7 +365,7 @@ unsafe impl Message for Features {
 }
 
 /// learner-proc -> supervisor: the control for frame n.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, AnyBitPattern)]
 #[type_name("qhebb::Control")]
 #[repr(C)]
 pub struct Control {
@@ -388,8 +387,7 @@ pub struct Control {
     pub trained: u32,
 }
 
-// SAFETY: integers, floats and arrays of them only.
-unsafe impl Message for Control {
+impl Message for Control {
     const KIND: MessageKind = MessageKind::Control;
     fn header(&self) -> &Header {
         &self.header
@@ -434,7 +432,7 @@ impl CommandKind {
 }
 
 /// supervisor -> children.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, AnyBitPattern)]
 #[type_name("qhebb::Command")]
 #[repr(C)]
 pub struct Command {
@@ -473,8 +471,7 @@ impl Command {
     }
 }
 
-// SAFETY: integers, floats and arrays of them only.
-unsafe impl Message for Command {
+impl Message for Command {
     const KIND: MessageKind = MessageKind::Command;
     fn header(&self) -> &Header {
         &self.header
@@ -517,7 +514,7 @@ impl StageState {
 }
 
 /// children -> supervisor: readiness, counters, fatal errors.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, AnyBitPattern)]
 #[type_name("qhebb::Status")]
 #[repr(C)]
 pub struct Status {
@@ -555,8 +552,7 @@ impl Status {
     }
 }
 
-// SAFETY: integers, floats and arrays of them only.
-unsafe impl Message for Status {
+impl Message for Status {
     const KIND: MessageKind = MessageKind::Status;
     fn header(&self) -> &Header {
         &self.header
@@ -594,7 +590,7 @@ pub fn text(field: &[u8; TEXT_LEN]) -> String {
 }
 
 /// Tallies of rejected messages, kept by every receiver.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Rejections {
     pub nan: u64,
     pub header: u64,

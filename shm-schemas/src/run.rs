@@ -117,6 +117,26 @@ impl RunIdentity {
         Ok(config)
     }
 
+    /// Writes the run's iceoryx2 configuration where the `iox2` tools look
+    /// first, `ROOT/config/iceoryx2.toml` (they read `config/iceoryx2.toml`
+    /// under their working directory), so that `cd ROOT && iox2 service
+    /// list` lists this run's services. Returns the file.
+    pub fn write_iceoryx_config(&self) -> Result<PathBuf, TransportError> {
+        let text = toml::to_string(&self.iceoryx_config()?)
+            .map_err(|e| TransportError::Config(format!("iceoryx2 config as TOML: {e}")))?;
+        let dir = self.root.join("config");
+        let path = dir.join("iceoryx2.toml");
+        std::fs::create_dir_all(&dir)
+            .and_then(|()| std::fs::write(&path, text))
+            .map_err(|e| TransportError::Config(format!("cannot write {}: {e}", path.display())))?;
+        Ok(path)
+    }
+
+    /// The command that lists this run's services with the `iox2` tools.
+    pub fn iox2_command(&self) -> String {
+        format!("cd {} && iox2 service list", self.root.display())
+    }
+
     /// Paths in `dir` (normally /dev/shm) whose name starts with this run's prefix.
     pub fn files_in(&self, dir: &std::path::Path) -> Vec<PathBuf> {
         let prefix = self.prefix();
@@ -143,5 +163,17 @@ mod tests {
         let env = a.to_env();
         assert_eq!(env[0].1, format!("{:x}", a.run_id));
         assert!(a.iceoryx_config().is_ok());
+    }
+
+    #[test]
+    fn the_written_config_reads_back_as_the_run_s() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut run = RunIdentity::fresh();
+        run.root = dir.path().join("root");
+        let path = run.write_iceoryx_config().unwrap();
+        assert_eq!(path, run.root.join("config/iceoryx2.toml"));
+        let back: Config = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(back, run.iceoryx_config().unwrap());
+        assert!(run.iox2_command().ends_with("iox2 service list"));
     }
 }

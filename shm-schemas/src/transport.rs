@@ -157,11 +157,11 @@ impl<T: Message> Sender<T> {
         let mut sample =
             self.publisher.loan_uninit().map_err(|e| TransportError::iox(format!("loan on {}", self.topic), e))?;
         if T::ZERO_ON_LOAN {
-            // SAFETY: writes size_of::<T>() zero bytes into the loaned chunk.
-            unsafe { core::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1) };
+            sample.payload_mut().write(bytemuck::Zeroable::zeroed());
         }
-        // SAFETY: `T: Message` guarantees every bit pattern is a valid `T`,
-        // and the chunk is mapped (initialised) shared memory.
+        // SAFETY: `T: Message` implies `T: AnyBitPattern`, derived and so
+        // checked by the compiler: every bit pattern is a valid `T`, and the
+        // chunk is mapped (initialised) shared memory.
         let sample = unsafe { sample.assume_init() };
         Ok(Loan { sample, sender: self })
     }

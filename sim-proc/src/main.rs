@@ -1,5 +1,8 @@
 //! sim-proc: the simulated world (towns, physics, auto-pilot, hood camera).
-//! Thin binary: parse, dispatch to `sim_proc::cli`, report errors.
+//! Thin binary: parse, dispatch to `cli` (the world itself is the `sim` library), report errors.
+
+mod cli;
+mod node;
 
 use clap::{Parser, Subcommand};
 
@@ -10,17 +13,17 @@ struct Cli {
     command: Command,
 }
 
-/// One variant per subcommand; each body lives in `sim_proc::cli`.
+/// One variant per subcommand; each body lives in `cli`.
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Write a town's bird's-eye map (roads, props, numbered segments) as PNG.
-    Map(sim_proc::cli::MapArgs),
+    Map(cli::MapArgs),
     /// Let the auto-pilot drive segments (physics only) and write a per-frame CSV.
-    Drive(sim_proc::cli::DriveArgs),
+    Drive(cli::DriveArgs),
     /// Render the hood-camera frame at a segment's start (PNG).
-    Render(sim_proc::render::RenderArgs),
+    Render(cli::RenderArgs),
     /// Run as the pipeline's simulator node (started by the supervisor).
-    Serve(sim_proc::node::ServeArgs),
+    Serve(node::ServeArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -30,11 +33,11 @@ fn main() -> std::process::ExitCode {
 
 fn run(cli: &Cli) -> anyhow::Result<()> {
     match &cli.command {
-        Command::Map(a) => sim_proc::cli::run_map(a)?,
-        Command::Drive(a) => sim_proc::cli::run_drive(a)?,
-        Command::Render(a) => sim_proc::render::run_render(a)?,
+        Command::Map(a) => cli::run_map(a)?,
+        Command::Drive(a) => cli::run_drive(a)?,
+        Command::Render(a) => cli::run_render(a)?,
         Command::Serve(a) => {
-            if let Err(e) = sim_proc::node::serve(a) {
+            if let Err(e) = node::serve(a) {
                 eprintln!("sim-proc: error: {e}");
                 std::process::exit(e.exit_code());
             }

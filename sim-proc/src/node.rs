@@ -12,9 +12,9 @@ use shm_schemas::{
     StageState, VehicleState, FRAME_HEIGHT, FRAME_WIDTH,
 };
 
-use crate::render::{Renderer, VehiclePose, Weather};
-use crate::town::Town;
-use crate::world::{Event, World, WorldConfig};
+use sim::render::{Renderer, VehiclePose, Weather};
+use sim::town::Town;
+use sim::world::{Event, World, WorldConfig};
 
 /// `sim-proc serve`.
 #[derive(Debug, Clone, clap::Args)]
@@ -25,11 +25,11 @@ pub struct ServeArgs {
     /// Weather preset of the rendered frames.
     #[arg(long, default_value = "clear")]
     pub weather: Weather,
-    /// Speak this schema version instead of the built one (tests of the schema check).
     /// Seed of a random offset of every segment's start pose (0: none;
     /// docs/sim.md, "Start-pose jitter").
     #[arg(long, default_value_t = 0)]
     pub start_jitter: u64,
+    /// Speak this schema version instead of the built one (tests of the schema check).
     #[arg(long, hide = true)]
     pub schema_version: Option<u32>,
 }

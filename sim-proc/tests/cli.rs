@@ -33,7 +33,7 @@ fn drive_one_segment_writes_csv_and_summary() {
     assert_eq!(stdout.lines().last(), Some("completed 1 of 1 segments"), "{stdout}");
     let csv = std::fs::read_to_string(&out).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some(sim_proc::drive::CSV_HEADER));
+    assert_eq!(lines.next(), Some(sim::drive::CSV_HEADER));
     let rows: Vec<&str> = lines.collect();
     assert!(rows.len() > 50);
     assert!(rows.last().unwrap().ends_with("completed"));

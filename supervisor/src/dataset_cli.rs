@@ -4,13 +4,13 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use learner_proc::learner::LearnerConfig;
-use learner_proc::params::PredictionRule;
-use learner_proc::strategy::StrategyConfig;
-use supervisor::dataset::record::{record as record_drive, RecordSpec};
-use supervisor::dataset::replay::{self, ReplaySpec};
-use supervisor::tune::grid::{Grid, GridSize, OrderKind};
-use supervisor::tune::{self, Phase, TuneJob, TuneSpec, Tuned};
+use qhebb::learner::LearnerConfig;
+use qhebb::params::PredictionRule;
+use qhebb::strategy::StrategyConfig;
+use lab::dataset::record::{record as record_drive, RecordSpec};
+use lab::dataset::replay::{self, ReplaySpec};
+use lab::tune::grid::{Grid, GridSize, OrderKind};
+use lab::tune::{self, Phase, TuneJob, TuneSpec, Tuned};
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct RecordArgs {
@@ -108,7 +108,7 @@ pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
             let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             LearnerConfig::from_toml(&text)?
         }
-        None => LearnerConfig { feature_range: supervisor::feature_range::default_range(), ..LearnerConfig::default() },
+        None => LearnerConfig { feature_range: lab::feature_range::default_range(), ..LearnerConfig::default() },
     };
     if let Some(s) = &a.strategy {
         learner.strategy = s.parse::<StrategyConfig>()?;
@@ -227,7 +227,7 @@ pub struct TuneArgs {
     /// write its results to OUT/shards/K-of-N.json; `--collect N` then
     /// writes the report. One task of a job array.
     #[arg(long, conflicts_with = "collect")]
-    shard: Option<supervisor::tune::Shard>,
+    shard: Option<lab::tune::Shard>,
     /// Train nothing: merge the N shards' results in OUT/shards and write the
     /// report (and the range) as a whole run does.
     #[arg(long)]
@@ -272,7 +272,7 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
     }
     anyhow::ensure!(!grid.is_empty(), "the grid is empty");
     let steer_range =
-        a.steer_range.unwrap_or_else(|| supervisor::experiment::config::ExperimentConfig::default().learner.model.steer_range);
+        a.steer_range.unwrap_or_else(|| lab::experiment::config::ExperimentConfig::default().learner.model.steer_range);
     if a.slurm.slurm {
         anyhow::ensure!(a.shard.is_none() && a.collect.is_none(), "--slurm submits the shards and the collect step itself");
         anyhow::ensure!(a.shards >= 1, "--shards must be at least 1");
@@ -281,7 +281,7 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
         if pending.is_empty() {
             println!("tune: every shard of {} has its results; collecting here", a.out.display());
         } else {
-            let task = format!("{}/{count}", supervisor::slurm::TASK);
+            let task = format!("{}/{count}", lab::slurm::TASK);
             return a.slurm.submit("qhebb-tune", &a.out.join("slurm"), pending, &["--shards"], &["--shard", &task], &["--collect", &count]);
         }
     }

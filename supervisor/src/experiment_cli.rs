@@ -4,10 +4,10 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use learner_proc::strategy::StrategyConfig;
-use supervisor::experiment::config::{ExperimentConfig, TrainingSet};
-use supervisor::experiment::protocol::Split;
-use supervisor::experiment::{self, report::Report, suite, Launch};
+use qhebb::strategy::StrategyConfig;
+use lab::experiment::config::{ExperimentConfig, TrainingSet};
+use lab::experiment::protocol::Split;
+use lab::experiment::{self, report::Report, suite, Launch};
 
 /// Options shared by the experiment commands.
 #[derive(clap::Args, Debug, Clone)]
@@ -281,7 +281,7 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
         let c = results.counts();
         anyhow::ensure!(c.running == 0, "{} experiments of {} are running; submit once they end", c.running, root.display());
         let name = format!("qhebb-suite-{}", a.split);
-        return a.slurm.submit(&name, &root.join("slurm"), results.unfinished(), &[], &["--task", supervisor::slurm::TASK], &["--status"]);
+        return a.slurm.submit(&name, &root.join("slurm"), results.unfinished(), &[], &["--task", lab::slurm::TASK], &["--status"]);
     }
     let results = suite::run_suite(&cfg, &root, &a.args.launch(), &opts).context("running the suite")?;
     if let Some(t) = a.task {

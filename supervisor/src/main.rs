@@ -7,7 +7,7 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use shm_schemas::Stage;
-use supervisor::{Flow, Mode, Pipeline, RunSpec, RuntimeError};
+use runtime::{Flow, Mode, Pipeline, RunSpec, RuntimeError};
 
 mod dataset_cli;
 mod experiment_cli;
@@ -112,6 +112,7 @@ fn fail(e: &anyhow::Error) -> ExitCode {
 
 fn main() -> ExitCode {
     shm_schemas::logging::init("info");
+    runtime::provenance::set_build(env!("QHEBB_COMMIT"), env!("QHEBB_RUSTC"));
     let done = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
     let result = match Cli::parse().command {
         Cmd::Drive(a) => drive(a),
@@ -146,6 +147,7 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     let mut pipeline = Pipeline::start(spec).context("starting the pipeline")?;
     let run = pipeline.run();
     eprintln!("supervisor: run {:x} prefix {} root {}", run.run_id, run.prefix(), run.root.display());
+    eprintln!("supervisor: iox2: {}", run.iox2_command());
     let pids: Vec<String> = pipeline.pids().iter().map(|(s, p)| format!("{s}={p}")).collect();
     eprintln!("supervisor: running pids {}", pids.join(" "));
     let outcome = pipeline.drive(a.frames, &mut |_| Flow::Continue);

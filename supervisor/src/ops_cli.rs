@@ -1,14 +1,14 @@
 //! `supervisor soak` and `supervisor profile`: command lines over
-//! `supervisor::soak` and `supervisor::profile` (docs/soak.md, docs/profile.md).
+//! `lab::soak` and `lab::profile` (docs/soak.md, docs/profile.md).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::Context;
-use supervisor::soak::{self, SoakOptions};
-use supervisor::profile;
-use supervisor::RunSpec;
+use lab::soak::{self, SoakOptions};
+use lab::profile;
+use runtime::RunSpec;
 
 /// What both commands run.
 #[derive(clap::Args)]
@@ -88,7 +88,7 @@ pub fn soak(a: &SoakArgs) -> anyhow::Result<ExitCode> {
         interval_s: a.interval_s,
         pause_s: a.pause_s,
         kill_share: a.kill_share,
-        restart: supervisor::RestartPolicy::default(),
+        restart: runtime::RestartPolicy::default(),
         quiet_tail: (duration / 4).min(Duration::from_secs(10)),
         sample_every: Duration::from_millis(500),
         out: a.pipeline.out.clone(),

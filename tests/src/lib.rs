@@ -1,6 +1,7 @@
 //! Helpers shared by the end-to-end tests: locate the workspace's built
 //! binaries (build them first: `cargo build --workspace --bins`), run the
 //! supervisor in the background, signal its children, read its JSON report
+//! (as the runtime's own report type: a renamed or missing field fails)
 //! and check what a run must leave behind (nothing).
 
 use std::collections::BTreeMap;
@@ -11,7 +12,8 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use serde_json::Value;
+pub use runtime::soak_report::{FaultKind, SoakReport};
+pub use runtime::RunReport;
 
 /// How long any run of a test may take before the test gives up (and kills it).
 pub const RUN_TIMEOUT: Duration = Duration::from_secs(120);
@@ -94,12 +96,12 @@ pub struct Finished {
     pub stderr: String,
     pub stdout: String,
     /// The JSON report, if the supervisor wrote one.
-    pub report: Option<Value>,
+    pub report: Option<RunReport>,
 }
 
 impl Finished {
     /// The report, or a panic that shows the supervisor's log.
-    pub fn report(&self) -> &Value {
+    pub fn report(&self) -> &RunReport {
         self.report.as_ref().unwrap_or_else(|| panic!("no report written ({}): {}", self.status, self.stderr))
     }
 
@@ -211,7 +213,9 @@ impl Drive {
         for r in self.readers.drain(..) {
             let _ = r.join();
         }
-        let report = self.json.as_ref().and_then(|j| std::fs::read_to_string(j).ok()).and_then(|t| serde_json::from_str(&t).ok());
+        let report = self.json.as_ref().and_then(|j| std::fs::read_to_string(j).ok()).map(|t| {
+            serde_json::from_str(&t).unwrap_or_else(|e| panic!("the report is not a RunReport ({e}): {t}"))
+        });
         Finished { status, stderr: join(&self.stderr), stdout: join(&self.stdout), report }
     }
 }
@@ -295,10 +299,10 @@ pub fn shm_files(run_id: &str) -> Vec<String> {
 }
 
 /// Nothing of the run is left: no file of its prefix in /dev/shm, root removed.
-pub fn assert_no_shm_left(report: &Value) {
-    assert_eq!(report["cleanup"]["shm_files_left"], 0);
-    assert_eq!(report["cleanup"]["root_removed"], true);
-    assert_run_swept(report["run_id"].as_str().expect("run_id"));
+pub fn assert_no_shm_left(report: &RunReport) {
+    assert_eq!(report.cleanup.shm_files_left, 0);
+    assert!(report.cleanup.root_removed);
+    assert_run_swept(&report.run_id);
 }
 
 /// Nothing of run `run_id` is left: no file of its prefix in /dev/shm, no root.
@@ -322,22 +326,23 @@ pub fn wait_gone(pids: &[i32], limit: Duration) -> Option<Duration> {
 }
 
 /// Every one of the `frames` frames has an outcome (control or miss), none twice.
-pub fn assert_all_accounted(report: &Value, frames: u64) {
-    assert_eq!(report["frames_accounted"], frames, "frames accounted");
-    let outcomes = outcomes(report);
+pub fn assert_all_accounted(report: &RunReport, frames: u64) {
+    assert_eq!(report.frames_accounted, frames, "frames accounted");
+    let outcomes = &report.outcomes;
     assert_eq!(outcomes.len() as u64, frames, "{outcomes}");
     assert!(outcomes.chars().all(|c| c == 'c' || c == 'm'), "{outcomes}");
-    let (c, m) = (report["controlled"].as_u64().expect("controlled"), report["misses"].as_u64().expect("misses"));
-    assert_eq!(c + m, frames);
-    assert_eq!(outcomes.matches('m').count() as u64, m);
+    assert_eq!(report.controlled + report.misses, frames);
+    assert_eq!(outcomes.matches('m').count() as u64, report.misses);
 }
 
-/// The outcome of each frame: `c` controlled, `m` missed (fallback).
-pub fn outcomes(report: &Value) -> &str {
-    report["outcomes"].as_str().expect("outcomes")
+/// A per-stage count (`restarts`, `hang_kills`, `misses_by_stage`): a stage
+/// that never restarted is absent from its map.
+pub fn by_stage<V: Copy + TryInto<u64>>(counts: &BTreeMap<String, V>, stage: &str) -> u64 {
+    counts.get(stage).map_or(0, |&v| v.try_into().unwrap_or(u64::MAX))
 }
 
-/// A per-stage counter of the report (`restarts`, `hang_kills`, `misses_by_stage`), 0 when absent.
-pub fn by_stage(report: &Value, field: &str, stage: &str) -> u64 {
-    report[field][stage].as_u64().unwrap_or(0)
+/// The soak report a soak wrote into its folder.
+pub fn soak_report(dir: &std::path::Path) -> SoakReport {
+    let text = std::fs::read_to_string(dir.join("soak.json")).expect("soak.json");
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("soak.json is not a SoakReport ({e}): {text}"))
 }

@@ -12,18 +12,13 @@
 
 use std::time::Duration;
 
-use e2e_tests::{assert_all_accounted, assert_no_shm_left, by_stage, monotonic_ns, outcomes, signal, Drive, Finished};
+use e2e_tests::{assert_all_accounted, assert_no_shm_left, by_stage, monotonic_ns, signal, Drive, Finished};
 
 const FRAMES: u64 = 20;
 const PERIOD_MS: u64 = 300;
 const STOP: Duration = Duration::from_millis(1500);
 /// Time from a deadline to its detection, allowing for a loaded machine.
 const DETECTION_SLACK_NS: u64 = 30_000_000;
-
-/// A timestamp of a miss event (CLOCK_MONOTONIC ns).
-fn ns(event: &serde_json::Value, key: &str) -> u64 {
-    event[key].as_u64().unwrap_or_else(|| panic!("miss event without {key}: {event}"))
-}
 
 /// Stops vision for [`STOP`] about four frames into the run; returns the run
 /// and the monotonic times of the stop and of the continue.
@@ -47,23 +42,23 @@ fn assert_detected_and_recovered(run: &Finished, stop_ns: u64) {
     run.assert_success();
     let r = run.report();
     assert_all_accounted(r, FRAMES);
-    let o = outcomes(r);
+    let o = r.outcomes.as_str();
     let period_ns = PERIOD_MS * 1_000_000;
-    let events = r["miss_events"].as_array().expect("miss_events");
+    let events = &r.miss_events;
     let first = events
         .iter()
-        .find(|e| ns(e, "detected_ns") >= stop_ns)
+        .find(|e| e.detected_ns >= stop_ns)
         .unwrap_or_else(|| panic!("no miss detected after the stop: {o}"));
     // The frame vision held at the stop is due within one period of it (at
     // most one more if vision had just finished its frame); the miss is seen
     // at its deadline.
-    let (deadline, detected) = (ns(first, "deadline_ns"), ns(first, "detected_ns"));
+    let (deadline, detected) = (first.deadline_ns, first.detected_ns);
     assert!(deadline <= stop_ns + 2 * period_ns, "first miss due {} ms after the stop", (deadline - stop_ns) / 1_000_000);
     assert!(detected - deadline <= DETECTION_SLACK_NS, "miss detected {} ms after its deadline", (detected - deadline) / 1_000_000);
-    assert_eq!(first["stage"], "vision", "{first}");
+    assert_eq!(first.stage, "vision", "{first:?}");
     eprintln!(
         "first miss: frame {} due {} ms after the stop, detected {:.2} ms after its deadline",
-        first["frame_id"],
+        first.frame_id,
         (deadline - stop_ns) / 1_000_000,
         (detected - deadline) as f64 / 1e6
     );
@@ -79,24 +74,24 @@ fn stopped_stage_misses_then_recovers() {
     let (run, stop_ns, cont_ns) = stop_vision(5_000);
     assert_detected_and_recovered(&run, stop_ns);
     let r = run.report();
-    let (o, period_ns) = (outcomes(r), PERIOD_MS * 1_000_000);
-    let events = r["miss_events"].as_array().expect("miss_events");
+    let (o, period_ns) = (r.outcomes.as_str(), PERIOD_MS * 1_000_000);
+    let events = &r.miss_events;
     // Every frame due while vision was stopped missed, blamed on vision.
     let during: Vec<_> =
-        events.iter().filter(|e| ns(e, "deadline_ns") > stop_ns + period_ns && ns(e, "deadline_ns") < cont_ns).collect();
+        events.iter().filter(|e| e.deadline_ns > stop_ns + period_ns && e.deadline_ns < cont_ns).collect();
     let due_while_stopped = (cont_ns - stop_ns) / period_ns - 1;
     assert!(during.len() as u64 >= due_while_stopped, "{} misses while stopped, {due_while_stopped} frames due: {o}", during.len());
-    assert!(during.iter().all(|e| e["stage"] == "vision"), "{during:?}");
+    assert!(during.iter().all(|e| e.stage == "vision"), "{during:?}");
     // After SIGCONT vision finishes a frame whose deadline has passed: its
     // control comes in late, and that frame's miss event keeps its spans. A
     // control is late when it arrives after the tick that follows its step,
     // so its cycle (step sent to control received) is longer than a period.
-    let late: Vec<f64> = events.iter().filter_map(|e| e["late_spans_us"]["cycle"].as_f64()).collect();
+    let late: Vec<f64> = events.iter().filter_map(|e| e.late_spans_us.as_ref()?.get("cycle").copied()).collect();
     assert!(!late.is_empty(), "no miss event has a late control's spans: {events:?}");
     assert!(late.iter().all(|&us| us > (PERIOD_MS * 1000) as f64), "a late cycle shorter than the period: {late:?}");
     for stage in ["sim", "vision", "learner"] {
-        assert_eq!(by_stage(r, "hang_kills", stage), 0, "{stage} killed although the stop was shorter than --hang-ms");
-        assert_eq!(by_stage(r, "restarts", stage), 0, "{stage} restarted: {}", run.stderr);
+        assert_eq!(by_stage(&r.hang_kills, stage), 0, "{stage} killed although the stop was shorter than --hang-ms");
+        assert_eq!(by_stage(&r.restarts, stage), 0, "{stage} restarted: {}", run.stderr);
     }
 }
 
@@ -105,6 +100,6 @@ fn stopped_stage_past_hang_timeout_is_restarted() {
     let (run, stop_ns, _) = stop_vision(600);
     assert_detected_and_recovered(&run, stop_ns);
     let r = run.report();
-    assert_eq!(by_stage(r, "hang_kills", "vision"), 1, "{}", r["hang_kills"]);
-    assert_eq!(by_stage(r, "restarts", "vision"), 1, "{}", r["restarts"]);
+    assert_eq!(by_stage(&r.hang_kills, "vision"), 1, "{:?}", r.hang_kills);
+    assert_eq!(by_stage(&r.restarts, "vision"), 1, "{:?}", r.restarts);
 }

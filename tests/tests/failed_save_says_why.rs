@@ -13,7 +13,7 @@ fn failed_save_says_why() {
     assert!(run.stderr.contains("No such file or directory"), "the learner's cause is reported: {}", run.stderr);
     assert!(!run.stderr.contains("within 10 s"), "the cause, not a timeout: {}", run.stderr);
     let r = run.report();
-    assert_eq!(r["frames_accounted"], 20, "{r}");
-    assert_eq!(by_stage(r, "restarts", "learner"), 0, "a failed save is not fatal: {}", run.stderr);
+    assert_eq!(r.frames_accounted, 20, "{r}");
+    assert_eq!(by_stage(&r.restarts, "learner"), 0, "a failed save is not fatal: {}", run.stderr);
     assert!(!model.exists());
 }

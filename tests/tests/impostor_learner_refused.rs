@@ -45,8 +45,8 @@ fn impostor_learner_refused() {
     run.assert_success();
     let r = run.report();
     assert_all_accounted(r, FRAMES.parse().unwrap());
-    assert!(r["impostor_controls"].as_u64().unwrap() > 0, "the impostor never published: {}", run.stderr);
-    assert_eq!(r["late_controls"], 0, "{r}");
-    assert_eq!(r["trained_frames"], clean.report()["trained_frames"], "the impostor's controls changed the run");
+    assert!(r.impostor_controls > 0, "the impostor never published: {}", run.stderr);
+    assert_eq!(r.late_controls, 0, "{r}");
+    assert_eq!(r.trained_frames, clean.report().trained_frames, "the impostor's controls changed the run");
     assert!(run.stdout.contains("controls refused: not from the learner"), "{}", run.stdout);
 }

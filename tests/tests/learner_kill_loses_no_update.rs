@@ -96,18 +96,18 @@ fn learner_kill_loses_no_update() {
         assert_no_shm_left(r);
     }
     let r = killed.report();
-    assert_eq!(by_stage(plain.report(), "restarts", "learner"), 0);
-    let restarts = by_stage(r, "restarts", "learner");
-    assert!(restarts >= 4, "the injected deaths restart the learner: {}; {}", r["restarts"], killed.stderr);
+    assert_eq!(by_stage(&plain.report().restarts, "learner"), 0);
+    let restarts = by_stage(&r.restarts, "learner");
+    assert!(restarts >= 4, "the injected deaths restart the learner: {:?}; {}", r.restarts, killed.stderr);
     eprintln!(
         "killed run: learner restarts {restarts}, misses {}, late controls {}, re-delivered {}: {}",
-        r["misses"], r["late_controls"], r["redelivered"], r["outcomes"]
+        r.misses, r.late_controls, r.redelivered, r.outcomes
     );
-    assert!(r["redelivered"].as_u64().unwrap_or(0) >= 2, "a learner dead between features and control gets them again");
+    assert!(r.redelivered >= 2, "a learner dead between features and control gets them again");
     assert_eq!(killed_model.len(), reference_model.len());
     let differ = killed_model.iter().zip(&reference_model).filter(|(a, b)| a != b).count();
     assert!(differ == 0, "{differ} bytes of the model differ from the uninterrupted run's");
-    let trained = plain.report()["trained_frames"].as_u64().unwrap_or(0);
+    let trained = plain.report().trained_frames;
     eprintln!("uninterrupted run: {trained} of {FRAMES} frames trained; models equal");
     assert!(trained >= 40, "a model with updates to lose: {trained} trained");
 }

@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use e2e_tests::{assert_all_accounted, assert_no_shm_left, by_stage, outcomes, signal, Drive};
+use e2e_tests::{assert_all_accounted, assert_no_shm_left, by_stage, signal, Drive};
 
 const FRAMES: u64 = 45;
 
@@ -18,16 +18,16 @@ fn restarts_killed(stage: &str) {
     run.assert_success();
     let r = run.report();
     assert_all_accounted(r, FRAMES);
-    assert!(by_stage(r, "restarts", stage) >= 1, "{stage} not restarted: {}", r["restarts"]);
+    assert!(by_stage(&r.restarts, stage) >= 1, "{stage} not restarted: {:?}", r.restarts);
     for other in ["sim", "vision", "learner"].into_iter().filter(|s| *s != stage) {
-        assert_eq!(by_stage(r, "restarts", other), 0, "{other} restarted: {}", r["restarts"]);
+        assert_eq!(by_stage(&r.restarts, other), 0, "{other} restarted: {:?}", r.restarts);
     }
-    let o = outcomes(r);
-    eprintln!("{stage} killed: restarts {}, misses {}: {o}", r["restarts"], r["misses"]);
+    let o = r.outcomes.as_str();
+    eprintln!("{stage} killed: restarts {:?}, misses {}: {o}", r.restarts, r.misses);
     // Every frame the dead stage cost is counted as a miss. A learner does
     // its work in ~0.2 ms, so it may be killed and back before the next
     // frame's features arrive: then no frame is lost and no miss is due.
-    let misses = r["misses"].as_u64().expect("misses");
+    let misses = r.misses;
     assert_eq!(misses, o.matches('m').count() as u64, "misses and outcomes disagree: {o}");
     if stage == "vision" {
         assert!(misses > 0, "vision takes tens of ms a frame: its death must cost a frame: {o}");

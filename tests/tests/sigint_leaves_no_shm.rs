@@ -15,13 +15,13 @@ fn sigint_leaves_no_shm() {
     let run = drive.finish();
     assert_eq!(run.status.code(), Some(130), "{}", run.stderr);
     let r = run.report();
-    assert_eq!(r["run_id"], run_id.as_str());
-    assert_eq!(r["interrupted"], true);
+    assert_eq!(r.run_id, run_id);
+    assert!(r.interrupted);
     // The time the interrupted run lasted is counted (it ran 1.5 s at least).
-    let wall = r["wall_s"].as_f64().expect("wall_s");
+    let wall = r.wall_s;
     assert!(wall >= 1.0, "wall_s {wall}: {}", run.stderr);
-    assert!(r["frames_per_s"].as_f64().expect("frames_per_s") > 0.0, "{r}");
-    assert_eq!(r["cleanup"]["killed_at_stop"].as_array().expect("killed_at_stop").len(), 0, "{}", run.stderr);
+    assert!(r.frames_per_s > 0.0, "{r}");
+    assert!(r.cleanup.killed_at_stop.is_empty(), "{}", run.stderr);
     assert_no_shm_left(r);
     for (stage, pid) in pids {
         // SAFETY: kill(pid, 0) only probes.

@@ -7,7 +7,7 @@
 
 use std::process::Command;
 
-use e2e_tests::{assert_no_shm_left, bin_dir};
+use e2e_tests::{assert_no_shm_left, bin_dir, by_stage, soak_report, FaultKind};
 
 #[test]
 fn soak_survives_chaos() {
@@ -23,19 +23,18 @@ fn soak_survives_chaos() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     eprintln!("{stdout}");
     assert!(out.status.success(), "soak failed ({}):\n{stdout}\n{stderr}", out.status);
-    let text = std::fs::read_to_string(dir.path().join("soak.json")).expect("soak.json");
-    let r: serde_json::Value = serde_json::from_str(&text).expect("soak.json parses");
-    let faults = r["faults"].as_array().expect("faults");
-    let kills = faults.iter().filter(|f| f["kind"] == "kill").count();
+    let r = soak_report(dir.path());
+    let faults = &r.faults;
+    let kills = faults.iter().filter(|f| f.kind == FaultKind::Kill).count();
     assert!(kills >= 5, "{kills} kills of {} faults", faults.len());
-    assert!(faults.iter().all(|f| f["recovery_ms"].is_number()), "a fault without recovery: {faults:?}");
-    assert!(r["failures"].as_array().is_some_and(|f| f.is_empty()), "{}", r["failures"]);
-    assert!(r["growth"].as_array().is_some_and(|g| g.iter().all(|g| g["ok"] == true)));
-    assert!(r["samples"].as_array().is_some_and(|s| s.len() >= 40), "sampled every 0.5 s");
-    let run = &r["run"];
-    let restarts: u64 = ["sim", "vision", "learner"].iter().map(|s| run["restarts"][s].as_u64().unwrap_or(0)).sum();
+    assert!(faults.iter().all(|f| f.recovery_ms.is_some()), "a fault without recovery: {faults:?}");
+    assert!(r.failures.is_empty(), "{:?}", r.failures);
+    assert!(r.growth.iter().all(|g| g.ok), "{:?}", r.growth);
+    assert!(r.samples.len() >= 40, "sampled every 0.5 s");
+    let run = &r.run;
+    let restarts: u64 = ["sim", "vision", "learner"].iter().map(|s| by_stage(&run.restarts, s)).sum();
     assert!(restarts >= kills as u64, "every kill restarts a child: {restarts} restarts, {kills} kills");
-    assert_eq!(run["frames_accounted"], r["frames"]);
+    assert_eq!(run.frames_accounted, r.frames);
     assert!(stdout.contains("PASSED"), "{stdout}");
     assert!(dir.path().join("soak_resources.png").is_file());
     assert_no_shm_left(run);

@@ -15,7 +15,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use e2e_tests::{alive, assert_no_shm_left, assert_run_swept, children_of, run_of, signal, wait_gone, Drive};
+use e2e_tests::{alive, assert_no_shm_left, assert_run_swept, children_of, run_of, signal, soak_report, wait_gone, Drive};
 
 const SEED: u64 = 23;
 
@@ -83,12 +83,10 @@ fn supervisor_killed_mid_soak() {
         if last {
             let done = soak.finish_within(Duration::from_secs_f64(left + 120.0));
             assert!(done.status.success(), "the last soak failed ({}):\n{}\n{}", done.status, done.stdout, done.stderr);
-            let text = std::fs::read_to_string(out.join("soak.json")).expect("soak.json");
-            let r: serde_json::Value = serde_json::from_str(&text).expect("soak.json parses");
-            let faults = r["faults"].as_array().expect("faults");
-            assert!(faults.iter().all(|f| f["recovery_ms"].is_number()), "a fault without recovery: {faults:?}");
-            assert!(r["failures"].as_array().is_some_and(|f| f.is_empty()), "{}", r["failures"]);
-            assert_no_shm_left(&r["run"]);
+            let r = soak_report(&out);
+            assert!(r.faults.iter().all(|f| f.recovery_ms.is_some()), "a fault without recovery: {:?}", r.faults);
+            assert!(r.failures.is_empty(), "{:?}", r.failures);
+            assert_no_shm_left(&r.run);
             eprintln!(
                 "harness: incarnation {i} (run {id}): ready in {ready_ms:.0} ms, ran {:.0} s to its end: {}",
                 t.elapsed().as_secs_f64(),

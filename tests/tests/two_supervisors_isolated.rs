@@ -16,13 +16,13 @@ fn two_supervisors_isolated() {
         let run = drive.finish();
         run.assert_success();
         let r = run.report();
-        assert_eq!(r["run_id"], id.as_str());
+        assert_eq!(&r.run_id, id);
         assert_all_accounted(r, FRAMES);
-        for (stage, rej) in r["rejected"].as_object().expect("rejected") {
-            assert_eq!(rej["header"], 0, "{stage} refused foreign headers in run {id}");
+        for (stage, rej) in &r.rejected {
+            assert_eq!(rej.header, 0, "{stage} refused foreign headers in run {id}");
         }
-        for (topic, rej) in r["refused"].as_object().expect("refused") {
-            assert_eq!(rej["header"], 0, "the supervisor refused foreign {topic} headers in run {id}");
+        for (topic, rej) in &r.refused {
+            assert_eq!(rej.header, 0, "the supervisor refused foreign {topic} headers in run {id}");
         }
         assert_no_shm_left(r);
     }

@@ -1,12 +1,14 @@
 //! `vision-proc`: GIST of image files and feature statistics (the IPC node
 //! comes as another subcommand).
 
+mod node;
+
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
-use vision_proc::feature_stats;
-use vision_proc::gist::{Gist, GistParams};
-use vision_proc::image_io::load_rgb;
+use vision::feature_stats;
+use vision::gist::{Gist, GistParams};
+use vision::image_io::load_rgb;
 
 #[derive(Parser)]
 #[command(version, about = "Camera frame -> GIST descriptor -> perception")]
@@ -21,7 +23,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run as the pipeline's vision node (started by the supervisor).
-    Serve(vision_proc::node::ServeArgs),
+    Serve(node::ServeArgs),
     /// Print the GIST descriptor of an image, one value per line.
     Gist {
         image: PathBuf,
@@ -31,6 +33,7 @@ enum Command {
     },
     /// Per-feature min/max/mean/std over images and the suggested coding range.
     FeatureStats {
+        /// The images (PNG), at least one.
         #[arg(required = true)]
         images: Vec<PathBuf>,
         /// Print the whole summary as JSON.
@@ -54,7 +57,7 @@ fn run(cli: Cli) -> Result<()> {
     };
     match cli.command {
         Command::Serve(a) => {
-            if let Err(e) = vision_proc::node::serve(&a, &params) {
+            if let Err(e) = node::serve(&a, &params) {
                 eprintln!("vision-proc: error: {e}");
                 std::process::exit(e.exit_code());
             }

@@ -6,7 +6,7 @@ use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{stamp, CameraFrame, Features, MessageKind, Services, Stage, StageState, FRAME_HEIGHT, FRAME_WIDTH};
 
-use crate::gist::{Gist, GistParams};
+use vision::gist::{Gist, GistParams};
 
 /// `vision-proc serve`.
 #[derive(Debug, Clone, clap::Args)]
@@ -51,7 +51,7 @@ pub fn serve(args: &ServeArgs, params: &GistParams) -> Result<(), NodeError> {
     // Warm-up before Ready (caches, page faults, the workers' first wake-up):
     // the first real-time frame missed its deadline without it. GIST keeps
     // no state between frames, so this changes no result.
-    let warm = crate::testimage::road_scene(FRAME_HEIGHT, FRAME_WIDTH, 0.0, 1);
+    let warm = vision::testimage::road_scene(FRAME_HEIGHT, FRAME_WIDTH, 0.0, 1);
     let mut scratch = vec![0f32; gist.n_features()];
     for _ in 0..2 {
         gist.compute_rgb(&warm, &mut scratch).map_err(err)?;

@@ -1,7 +1,7 @@
 //! Bad input through the library and the binary: clear errors, never NaN.
 
 use std::process::Command;
-use vision_proc::gist::{Gist, GistError, GistParams};
+use vision::gist::{Gist, GistError, GistParams};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_vision-proc"))
@@ -33,11 +33,11 @@ fn sizes_are_checked() {
 fn any_size_works_and_is_finite() {
     let params = GistParams { orientations_per_scale: vec![8, 4], blocks: 4, ..GistParams::default() };
     let (rows, cols) = (97, 61);
-    let frame = vision_proc::testimage::noise(rows, cols, 5);
+    let frame = vision::testimage::noise(rows, cols, 5);
     let mut gist = Gist::new(&params, rows, cols).expect("plan");
     let mut out = vec![0.0; gist.n_features()];
     gist.compute_rgb(&frame, &mut out).expect("gist");
-    let want = vision_proc::gist::reference::gist(&params, &frame, rows, cols).expect("reference");
+    let want = vision::gist::reference::gist(&params, &frame, rows, cols).expect("reference");
     let num: f32 = out.iter().zip(&want).map(|(a, b)| (a - b).powi(2)).sum();
     let den: f32 = want.iter().map(|b| b * b).sum();
     assert!(out.iter().all(|v| v.is_finite()));
@@ -62,7 +62,7 @@ fn cli_prints_lines_and_json() {
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("road.png");
     let (rows, cols) = (120, 160);
-    let rgb = vision_proc::testimage::road_scene(rows, cols, 0.2, 1);
+    let rgb = vision::testimage::road_scene(rows, cols, 0.2, 1);
     image::RgbImage::from_raw(cols as u32, rows as u32, rgb).expect("buffer").save(&path).expect("save");
     let p = path.to_str().expect("utf-8");
     let lines = bin().args(["gist", p]).output().expect("run");

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use super::{load_world_config, CliError};
-use crate::drive::{drive_segment, write_csv_row, SteeringStats, CSV_HEADER};
-use crate::town::Town;
+use sim::drive::{drive_segment, write_csv_row, SteeringStats, CSV_HEADER};
+use sim::town::Town;
 
 #[derive(Debug, clap::Args)]
 pub struct DriveArgs {
@@ -44,7 +44,7 @@ pub fn run_drive(args: &DriveArgs) -> Result<(), CliError> {
     let (mut turns, mut straights) = (Vec::new(), Vec::new());
     for &i in &segments {
         let mut io_err = None;
-        let straight = town.segments[i].kind == crate::town::SegmentKind::Straight;
+        let straight = town.segments[i].kind == sim::town::SegmentKind::Straight;
         let result = drive_segment(Arc::clone(&town), i, &config, |o| {
             if straight { &mut straights } else { &mut turns }.push(o.state.steer);
             if io_err.is_none() {

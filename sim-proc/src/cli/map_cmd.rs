@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use super::CliError;
-use crate::town::Town;
+use sim::town::Town;
 
 #[derive(Debug, clap::Args)]
 pub struct MapArgs {
@@ -17,7 +17,7 @@ pub struct MapArgs {
 
 pub fn run_map(args: &MapArgs) -> Result<(), CliError> {
     let town = Town::from_spec(&args.town)?;
-    crate::map::write_map(&town, &args.out)?;
+    sim::map::write_map(&town, &args.out)?;
     println!("wrote {} ({} segments) to {}", town.name, town.segments.len(), args.out.display());
     // The numbers drawn on the map, spelled out: what a training set's
     // `TOWN@SEGMENTS` selection picks.

@@ -4,14 +4,16 @@
 
 mod drive_cmd;
 mod map_cmd;
+mod render_cmd;
 
 pub use drive_cmd::{run_drive, DriveArgs};
 pub use map_cmd::{run_map, MapArgs};
+pub use render_cmd::{run_render, RenderArgs};
 
 use std::path::{Path, PathBuf};
 
-use crate::town::TownError;
-use crate::world::{SimError, WorldConfig};
+use sim::town::TownError;
+use sim::world::{SimError, WorldConfig};
 
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
@@ -20,7 +22,7 @@ pub enum CliError {
     #[error(transparent)]
     Sim(#[from] SimError),
     #[error(transparent)]
-    Raster(#[from] crate::raster::RasterError),
+    Raster(#[from] sim::raster::RasterError),
     #[error("cannot read config {path}: {source}")]
     ReadConfig { path: PathBuf, source: std::io::Error },
     #[error("bad config {path}: {source}")]

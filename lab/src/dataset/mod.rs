@@ -1,0 +1,139 @@
+//! Recordings of what the pipeline sees (datasets.md): camera frames, GIST
+//! features, the auto-pilot's steering and the vehicle state, in MCAP with
+//! one JSON schema per channel (Foxglove opens them). `record` drives the
+//! auto-pilot through the pipeline and writes every n-th frame; `replay`
+//! feeds a recording back through vision and learner; `tune` trains on it.
+
+pub mod reader;
+pub mod record;
+pub mod replay;
+pub mod schema;
+pub mod tap;
+pub mod writer;
+
+use std::path::PathBuf;
+
+use qhebb::offline::Sample;
+use serde::{Deserialize, Serialize};
+use shm_schemas::{FrameInfo, VehicleState};
+
+pub use reader::{read, Damage, Recording};
+pub use writer::RecordingWriter;
+
+use schema::{StateMsg, SteeringMsg};
+
+/// Simulated frame rate of the pipeline (one step = 50 ms).
+pub const SIM_HZ: u32 = 20;
+
+/// What a recording holds, stored in its `qhebb.recording` metadata record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordingMeta {
+    pub town: String,
+    /// One pass per weather, in this order.
+    pub weathers: Vec<String>,
+    /// Every `stride`-th simulated frame is recorded: `SIM_HZ / stride` Hz.
+    pub stride: u32,
+    pub schema_version: u32,
+}
+
+impl RecordingMeta {
+    /// Recorded frames per simulated second.
+    pub fn hz(&self) -> f64 {
+        f64::from(SIM_HZ) / f64::from(self.stride.max(1))
+    }
+
+    /// Log time of recorded frame `index` (ns): recorded frames are
+    /// `stride` simulated steps apart.
+    pub fn log_time_ns(&self, index: u64) -> u64 {
+        index * u64::from(self.stride.max(1)) * 1_000_000_000 / u64::from(SIM_HZ)
+    }
+
+    pub(crate) fn to_map(&self) -> std::collections::BTreeMap<String, String> {
+        [
+            ("town", self.town.clone()),
+            ("weathers", self.weathers.join(",")),
+            ("stride", self.stride.to_string()),
+            ("hz", format!("{}", self.hz())),
+            ("sim_hz", SIM_HZ.to_string()),
+            ("schema_version", self.schema_version.to_string()),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
+    }
+
+    pub(crate) fn from_map(m: &std::collections::BTreeMap<String, String>) -> Option<Self> {
+        Some(Self {
+            town: m.get("town")?.clone(),
+            weathers: m.get("weathers")?.split(',').filter(|s| !s.is_empty()).map(String::from).collect(),
+            stride: m.get("stride")?.parse().ok()?,
+            schema_version: m.get("schema_version")?.parse().ok()?,
+        })
+    }
+}
+
+/// One recorded frame, complete (all four channels).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedFrame {
+    pub state: StateMsg,
+    pub steering: SteeringMsg,
+    pub gist: Vec<f32>,
+    /// RGB pixels, row-major (`FRAME_BYTES`); `None` when read without images.
+    pub image: Option<Vec<u8>>,
+}
+
+impl RecordedFrame {
+    /// Recorded frame index (0-based over the whole recording).
+    pub fn index(&self) -> u64 {
+        self.state.frame
+    }
+
+    /// The frame's information as the simulator published it.
+    pub fn info(&self) -> FrameInfo {
+        let s = &self.state;
+        FrameInfo {
+            state: VehicleState {
+                x: s.x,
+                y: s.y,
+                heading: s.heading,
+                speed: s.speed,
+                lateral_offset: s.lateral_offset,
+                progress: s.progress,
+            },
+            autopilot: self.steering.autopilot,
+            applied: self.steering.applied,
+            applied_source: self.steering.applied_source,
+            segment: s.segment,
+            events: s.events,
+            weather: s.weather.parse::<sim::render::Weather>().map_or(0, |w| w as u32),
+        }
+    }
+
+    /// The offline training sample: features and the auto-pilot's steering.
+    pub fn sample(&self) -> Sample {
+        Sample { features: self.gist.clone(), steering: self.steering.autopilot }
+    }
+}
+
+/// Why a recording cannot be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: not an MCAP file (no MCAP magic at byte 0)")]
+    NotMcap { path: PathBuf },
+    #[error("{path}: no `{}` metadata record before the first frame: not a qhebb recording", schema::METADATA_NAME)]
+    NoMetadata { path: PathBuf },
+    #[error("{path}: {damage}; nothing usable before it")]
+    Unusable { path: PathBuf, damage: Damage },
+    #[error("{path}: no complete frame")]
+    Empty { path: PathBuf },
+    #[error("writing {path}: {detail}")]
+    Write { path: PathBuf, detail: String },
+    #[error("frame image: {0}")]
+    Image(String),
+    #[error("recording: {0}")]
+    Pipeline(#[from] runtime::RuntimeError),
+    #[error("recording: {0}")]
+    Invalid(String),
+}

@@ -1,0 +1,200 @@
+//! `supervisor replay`: a recording fed back through the real vision and
+//! learner processes. The `replay-source` binary takes sim-proc's place in
+//! the pipeline (`RunSpec::binaries`): on each step command it publishes the
+//! next recorded camera frame with its recorded state and auto-pilot
+//! steering. The supervisor drives as many frames as the recording holds,
+//! scores the learner's predictions against the auto-pilot's steering and
+//! compares vision's GIST features with the recorded ones.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use qhebb::learner::LearnerConfig;
+use qhebb::offline::{score, ErrorStats, EvalOptions};
+use serde::Serialize;
+use shm_schemas::clock::monotonic_ns;
+use shm_schemas::node::{NodeError, NodeLink};
+use shm_schemas::{stamp, CameraFrame, Command, CommandKind, MessageKind, Services, Stage, StageState};
+
+use super::reader::FrameStream;
+use super::tap::Tap;
+use super::{read, DatasetError, RecordedFrame};
+use runtime::config::{Mode, RunSpec};
+use runtime::pipeline::{Flow, FrameRecord, Outcome, Pipeline};
+
+/// The binary that stands in for sim-proc.
+pub const SOURCE_BINARY: &str = "replay-source";
+
+/// `replay-source serve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SourceArgs {
+    /// The recording to publish.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Town of the run (the pipeline passes it; the recording's own is used).
+    #[arg(long)]
+    pub town: Option<String>,
+    /// Speak this schema version instead of the built one.
+    #[arg(long, hide = true)]
+    pub schema_version: Option<u32>,
+}
+
+fn node_err(e: impl std::error::Error + Send + Sync + 'static) -> NodeError {
+    NodeError::stage(Stage::Sim, e)
+}
+
+/// Runs the replay source until a stop command or SIGINT/SIGTERM. Past the
+/// recording's end (or its damage) the last frame is repeated.
+pub fn serve_source(args: &SourceArgs) -> Result<(), NodeError> {
+    let bytes = std::fs::read(&args.data).map_err(node_err)?;
+    let mut stream = FrameStream::new(&bytes, &args.data, true).map_err(node_err)?;
+    let mut link = NodeLink::join(Stage::Sim, args.schema_version)?;
+    let frames = link.endpoint.sender::<CameraFrame>(&Services::FRAME)?;
+    // A replay is one sequence: segment requests are not followed.
+    link.segments = 1;
+    let ws = link.endpoint.waitset()?;
+    let _guard = link.attach(&ws, link.commands.listener())?;
+    link.report(StageState::Ready, "")?;
+    let mut last: Option<RecordedFrame> = None;
+    let mut step = |cmd: &Command| -> Result<(), NodeError> {
+        if cmd.kind != CommandKind::Step as u32 {
+            return Ok(());
+        }
+        let received = monotonic_ns();
+        match stream.next() {
+            Some(Ok(f)) => last = Some(f),
+            Some(Err(d)) => tracing::warn!("{}: {d}; repeating the last frame", args.data.display()),
+            None => {}
+        }
+        let Some(f) = &last else {
+            return Err(node_err(std::io::Error::other("the recording has no complete frame")));
+        };
+        let mut loan = frames.loan()?;
+        let msg = loan.msg();
+        let mut header = link.header_after(MessageKind::Frame, &cmd.header);
+        header.sim_time_ns = f.state.sim_time_ns;
+        header.stamps[stamp::SIM_RECEIVED] = received;
+        msg.header = header;
+        msg.info = f.info();
+        msg.width = shm_schemas::FRAME_WIDTH as u32;
+        msg.height = shm_schemas::FRAME_HEIGHT as u32;
+        if let Some(px) = &f.image {
+            msg.pixels.copy_from_slice(px);
+        }
+        msg.header.stamps[stamp::FRAME_PUBLISHED] = monotonic_ns();
+        loan.send()?;
+        link.count_processed();
+        Ok(())
+    };
+    while link.next_turn(&ws, &mut step)? {}
+    let _ = link.report(StageState::Stopping, "");
+    Ok(())
+}
+
+/// How the learner is set up for a replay.
+#[derive(Debug, Clone)]
+pub struct ReplaySpec {
+    pub data: PathBuf,
+    /// Learner configuration; its strategy trains online while the recording plays.
+    pub learner: LearnerConfig,
+    /// Start from this model, frozen (nothing is trained): scores a saved model.
+    pub model: Option<PathBuf>,
+    pub bin_dir: Option<PathBuf>,
+    /// Where the learner's configuration is written for learner-proc.
+    pub work_dir: PathBuf,
+}
+
+/// What a replay measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReplayResult {
+    pub frames: u64,
+    pub controlled: u64,
+    pub misses: u64,
+    pub trained: u64,
+    /// The learner's prediction for each frame (before it trained on the
+    /// frame) against the recorded auto-pilot steering.
+    pub errors: ErrorStats,
+    /// Frames whose replayed GIST features were compared with the recorded ones.
+    pub gist_compared: u64,
+    /// Largest absolute difference between replayed and recorded features.
+    pub gist_max_abs_diff: f64,
+    pub wall_s: f64,
+    pub frames_per_s: f64,
+    /// Damage of the recording, when only the frames before it were replayed.
+    pub damage: Option<String>,
+}
+
+/// Replays `spec.data` through vision and learner.
+pub fn replay(spec: &ReplaySpec) -> Result<ReplayResult, DatasetError> {
+    let rec = read(&spec.data, false)?;
+    let data = std::path::absolute(&spec.data).map_err(|source| DatasetError::Io { path: spec.data.clone(), source })?;
+    std::fs::create_dir_all(&spec.work_dir).map_err(|source| DatasetError::Io { path: spec.work_dir.clone(), source })?;
+    let learner_toml = spec.work_dir.join("learner.toml");
+    let text = toml::to_string_pretty(&spec.learner).map_err(|e| DatasetError::Invalid(e.to_string()))?;
+    std::fs::write(&learner_toml, text).map_err(|source| DatasetError::Io { path: learner_toml.clone(), source })?;
+    let mut run = RunSpec {
+        mode: Mode::Lockstep,
+        town: rec.meta.town.clone(),
+        strategy: spec.learner.strategy.to_string(),
+        learner_config: Some(learner_toml),
+        bin_dir: spec.bin_dir.clone(),
+        ..RunSpec::default()
+    };
+    run.binaries.insert(Stage::Sim, SOURCE_BINARY.into());
+    run.child_args.insert(Stage::Sim, vec![format!("--data={}", data.display())]);
+    if let Some(m) = &spec.model {
+        run.child_args.insert(Stage::Learner, vec![format!("--model={}", m.display()), "--frozen".into()]);
+    }
+    let t0 = Instant::now();
+    let mut pipeline = Pipeline::start(run)?;
+    let tap = Tap::open(pipeline.run())?;
+    let n = rec.frames.len();
+    let (mut predictions, mut labels) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut compared, mut max_diff) = (0u64, 0.0f64);
+    let mut tap_error = None;
+    let mut observer = |r: &FrameRecord| -> Flow {
+        if let Outcome::Controlled(c) = r.outcome {
+            predictions.push((c.has_prediction != 0).then_some(c.predicted));
+            labels.push(c.label);
+        }
+        match tap.take(r.frame_id) {
+            Ok(Some((_, gist))) => {
+                if let Some(f) = rec.frames.get(r.frame_id as usize) {
+                    compared += 1;
+                    let d = gist.iter().zip(&f.gist).map(|(a, b)| f64::from((a - b).abs())).fold(0.0, f64::max);
+                    max_diff = max_diff.max(d);
+                }
+            }
+            Ok(None) => {}
+            Err(e) => {
+                tap_error.get_or_insert(e);
+            }
+        }
+        Flow::Continue
+    };
+    pipeline.drive(n as u64, &mut observer)?;
+    drop(tap);
+    let report = pipeline.finish();
+    if let Some(e) = tap_error {
+        return Err(e);
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    Ok(ReplayResult {
+        frames: n as u64,
+        controlled: report.controlled,
+        misses: report.misses,
+        trained: report.trained_frames,
+        errors: score(&predictions, &labels, EvalOptions::default().straight_band),
+        gist_compared: compared,
+        gist_max_abs_diff: max_diff,
+        wall_s,
+        frames_per_s: report.frames_per_s,
+        damage: rec.damage.map(|d| d.to_string()),
+    })
+}
+
+/// The work folder of a replay of `data` under `out`.
+pub fn work_dir(out: &Path, data: &Path) -> PathBuf {
+    let stem = data.file_stem().map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
+    out.join(format!("replay-{stem}"))
+}

@@ -1,0 +1,130 @@
+//! The held-out protocol (docs/protocol.md): training, validation and test
+//! towns are three disjoint sets. Every choice beyond the thesis' own
+//! parameters is made on validation towns (validation suites and `tune`);
+//! the test towns are driven only by the test suite, once the choice is fixed.
+
+use std::fmt;
+
+use sim::town::TownSpec;
+
+/// The training towns (the thesis' training sets are town1, 4 x town1, town4).
+pub const TRAINING_TOWNS: [&str; 2] = ["town1", "town4"];
+
+/// Generated validation towns: four of each style, seeds published here and
+/// in docs/protocol.md.
+pub const VALIDATION_TOWNS: [&str; 8] =
+    ["urban:101", "urban:102", "urban:103", "urban:104", "rural:201", "rural:202", "rural:203", "rural:204"];
+
+/// The test towns: the thesis' two and two generated towns of each style.
+pub const TEST_TOWNS: [&str; 6] = ["town2", "town7", "urban:301", "urban:302", "rural:401", "rural:402"];
+
+/// Which of the protocol's sets a town belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    Training,
+    Validation,
+    Test,
+}
+
+impl Split {
+    /// The towns of the set.
+    pub fn towns(self) -> &'static [&'static str] {
+        match self {
+            Split::Training => &TRAINING_TOWNS,
+            Split::Validation => &VALIDATION_TOWNS,
+            Split::Test => &TEST_TOWNS,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Split::Training => "training",
+            Split::Validation => "validation",
+            Split::Test => "test",
+        }
+    }
+}
+
+impl fmt::Display for Split {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Split {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "validation" => Ok(Split::Validation),
+            "test" => Ok(Split::Test),
+            other => Err(format!("unknown split {other:?}: validation or test")),
+        }
+    }
+}
+
+/// A town spec in one spelling (`Urban:0301` and `urban:301` are one town);
+/// an unparsable spec is kept as written (the town builder refuses it later).
+fn canonical(town: &str) -> String {
+    town.parse::<TownSpec>().map_or_else(|_| town.trim().to_ascii_lowercase(), |t| t.to_string())
+}
+
+/// The set `town` belongs to; `None` for a town outside the protocol.
+pub fn split_of(town: &str) -> Option<Split> {
+    let town = canonical(town);
+    [Split::Training, Split::Validation, Split::Test].into_iter().find(|s| s.towns().iter().any(|t| *t == town))
+}
+
+/// Why a run would break the protocol.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ProtocolError {
+    #[error("{use_} must not see test town {town:?}: the test towns ({}) are kept for the test suite; use validation towns ({})", TEST_TOWNS.join(", "), VALIDATION_TOWNS.join(", "))]
+    TestTown { use_: &'static str, town: String },
+}
+
+/// Refuses any test town among `towns`, which `use_` (a validation run,
+/// `tune`, a training set) would see.
+pub fn refuse_test_towns<'a>(use_: &'static str, towns: impl IntoIterator<Item = &'a str>) -> Result<(), ProtocolError> {
+    match towns.into_iter().find(|t| split_of(t) == Some(Split::Test)) {
+        Some(town) => Err(ProtocolError::TestTown { use_, town: town.to_string() }),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_three_sets_are_disjoint() {
+        for s in [Split::Training, Split::Validation, Split::Test] {
+            for t in s.towns() {
+                assert_eq!(split_of(t), Some(s), "{t}");
+            }
+        }
+        let all: Vec<&str> = TRAINING_TOWNS.iter().chain(&VALIDATION_TOWNS).chain(&TEST_TOWNS).copied().collect();
+        let unique: std::collections::HashSet<String> = all.iter().map(|t| canonical(t)).collect();
+        assert_eq!(unique.len(), all.len());
+    }
+
+    #[test]
+    fn a_test_town_is_refused_in_any_spelling() {
+        assert!(refuse_test_towns("tune", ["town1", "urban:101"]).is_ok());
+        for t in ["town2", "TOWN7", " urban:0301", "Rural:402"] {
+            let e = refuse_test_towns("a validation run", ["town1", t]).unwrap_err();
+            assert!(e.to_string().contains("validation towns"), "{e}");
+        }
+        assert_eq!(split_of("urban:999"), None);
+    }
+
+    /// The generated towns of the protocol exist, and the auto-pilot
+    /// completes every segment of them (a test a model fails is the model's).
+    #[test]
+    fn every_protocol_town_builds_and_the_autopilot_completes_it() {
+        for t in VALIDATION_TOWNS.iter().chain(&TEST_TOWNS) {
+            let row = crate::experiment::suite::autopilot_reference(t, None).unwrap_or_else(|e| panic!("{t}: {e}"));
+            assert!(row.segments >= 8, "{t}");
+            assert_eq!(row.completed, row.segments, "{t}");
+        }
+    }
+}

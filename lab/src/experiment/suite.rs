@@ -1,0 +1,742 @@
+//! The thesis grid: every strategy on every training set, tested on one
+//! split of the protocol (validation or test towns), with variations by
+//! chance, the tables the thesis reports, a figure, progress with ETA and
+//! resume (a finished experiment leaves `summary.json`; it is not run again).
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+
+use qhebb::strategy::{NoiseKind, SiphonLearning, StrategyConfig};
+use serde::{Deserialize, Serialize};
+
+use super::config::{ExperimentConfig, TrainingSet};
+use super::protocol::{refuse_test_towns, Split};
+use super::report::Summary;
+use super::{run, ExperimentError, Launch};
+use crate::plot::{Chart, Style};
+use crate::progress::Progress;
+
+/// A strategy of the grid with its training threshold.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Method {
+    pub label: &'static str,
+    /// The family the method belongs to (auto-pilot, noisy, guided, siphon,
+    /// siphon-corrections), for "the best row of each family".
+    pub family: &'static str,
+    #[serde(skip)]
+    pub strategy: StrategyConfig,
+    pub tau: f32,
+}
+
+impl Method {
+    /// Whether the strategy draws random numbers (its variations differ by
+    /// learner seed; the others by start-pose jitter).
+    pub fn is_random(&self) -> bool {
+        matches!(self.strategy, StrategyConfig::Noisy { .. })
+    }
+}
+
+/// The methods of the thesis comparison (docs/learning-impl.md strategies table), the
+/// thesis' own values, in its units.
+pub fn methods() -> Vec<Method> {
+    use StrategyConfig::*;
+    let noisy = |noise| Noisy { noise, hold: 1 };
+    let siphon = StrategyConfig::siphon;
+    let corrections = |t_low, t_high| Siphon { t_low, t_high, learning: SiphonLearning::Corrections };
+    let m = |label, family, strategy, tau| Method { label, family, strategy, tau };
+    vec![
+        m("autopilot tau 0.1", "autopilot", Autopilot, 0.1),
+        m("autopilot tau 0.01", "autopilot", Autopilot, 0.01),
+        m("noisy U(-0.1,0.1)", "noisy", noisy(NoiseKind::Uniform { r: 0.1 }), 0.1),
+        m("noisy U(-0.25,0.25)", "noisy", noisy(NoiseKind::Uniform { r: 0.25 }), 0.1),
+        m("noisy N(0,0.251^2)", "noisy", noisy(NoiseKind::Gaussian { sigma: 0.251 }), 0.1),
+        m("guided equal", "guided", GuidedEqual, 0.1),
+        m("guided logistic", "guided", GuidedLogistic { k: 20.0, e0: 0.2 }, 0.1),
+        m("siphon 0.01/0.15", "siphon", siphon(0.01, 0.15), 0.01),
+        m("siphon 0.01/0.40", "siphon", siphon(0.01, 0.40), 0.01),
+        m("siphon 0.05/0.15", "siphon", siphon(0.05, 0.15), 0.05),
+        m("siphon 0.05/0.40", "siphon", siphon(0.05, 0.40), 0.05),
+        // Beyond the thesis: siphon that learns only from the take-overs.
+        m("siphon-corrections 0.01/0.15", "siphon-corrections", corrections(0.01, 0.15), 0.01),
+        m("siphon-corrections 0.05/0.15", "siphon-corrections", corrections(0.05, 0.15), 0.05),
+    ]
+}
+
+/// The training sets of the thesis.
+pub const TRAINING_SETS: [&str; 3] = ["town1", "4xtown1", "town4"];
+
+/// What a suite runs.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SuiteOptions {
+    /// Whose towns the frozen models drive.
+    pub split: Split,
+    /// Runs per (method, training set); variation 0 is the plain run.
+    pub variations: u32,
+    /// Run nothing: rewrite the tables and figure from the experiments
+    /// that finished (another suite may still be running them).
+    pub status_only: bool,
+    /// Run only the grid's experiment of this index (0-based, in grid
+    /// order), for one task of a scheduler's array; `--status` collects.
+    pub task: Option<usize>,
+    /// The methods that get variations v > 0, by family (`siphon`,
+    /// `noisy`, ...) or label; `None`: all of them.
+    pub vary: Option<Vec<String>>,
+    /// Only these methods (families or labels); `None`: the whole grid.
+    /// A part of the grid, e.g. the siphon rows of a chosen configuration.
+    pub methods: Option<Vec<String>>,
+    /// Only these training sets; `None`: all of `TRAINING_SETS`.
+    pub sets: Option<Vec<String>>,
+    /// Only the first N segments of every training and test town (a
+    /// smoke-size grid, e.g. to try a cluster); `None`: all.
+    pub segments: Option<usize>,
+}
+
+/// Whether `x` names `m`, by family or label.
+fn named(x: &str, m: &Method) -> bool {
+    x == m.family || x == m.label
+}
+
+/// Whether `m` is named in `list` (`None` names all).
+fn names(list: &Option<Vec<String>>, m: &Method) -> bool {
+    list.as_ref().is_none_or(|v| v.iter().any(|x| named(x, m)))
+}
+
+impl SuiteOptions {
+    /// Whether `m` is run in variations beyond the plain run.
+    fn varies(&self, m: &Method) -> bool {
+        names(&self.vary, m)
+    }
+
+    /// Names in `--methods`/`--vary` that match no method, and sets in
+    /// `--train-sets` that are not the thesis': a typo would run nothing.
+    fn check(&self) -> Result<(), ExperimentError> {
+        let all = methods();
+        for x in self.methods.iter().chain(&self.vary).flatten() {
+            if !all.iter().any(|m| named(x, m)) {
+                return Err(ExperimentError::Report(format!("no method or family `{x}` in the grid (suite.md lists the labels)")));
+            }
+        }
+        for x in self.sets.iter().flatten() {
+            if !TRAINING_SETS.contains(&x.as_str()) {
+                return Err(ExperimentError::Report(format!("`{x}` is not a training set of the grid ({})", TRAINING_SETS.join(", "))));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for SuiteOptions {
+    fn default() -> Self {
+        Self { split: Split::Test, variations: 1, status_only: false, task: None, vary: None, methods: None, sets: None, segments: None }
+    }
+}
+
+/// One experiment of the grid.
+#[derive(Debug, Clone)]
+pub struct Entry {
+    pub method: Method,
+    pub variation: u32,
+    pub config: ExperimentConfig,
+}
+
+/// The folder a split's suite writes under `out`.
+pub fn suite_dir(out: &Path, split: Split) -> std::path::PathBuf {
+    match split {
+        Split::Test => out.join("suite"),
+        _ => out.join(format!("suite-{split}")),
+    }
+}
+
+/// One experiment configuration per (variation, training set, method), from
+/// `base`, tested on the split's towns. Variation v > 0 changes the learner
+/// seed of a random strategy and the start-pose jitter of the others.
+pub fn grid(base: &ExperimentConfig, opts: &SuiteOptions) -> Result<Vec<Entry>, ExperimentError> {
+    opts.check()?;
+    let mut out = Vec::new();
+    for variation in 0..opts.variations.max(1) {
+        for set in TRAINING_SETS.into_iter().filter(|s| opts.sets.as_ref().is_none_or(|v| v.iter().any(|x| x == s))) {
+            for method in methods().into_iter().filter(|m| names(&opts.methods, m)) {
+                if variation > 0 && !opts.varies(&method) {
+                    continue;
+                }
+                let mut cfg = base.clone();
+                cfg.train.set = set.parse::<TrainingSet>()?;
+                cfg.test.towns = opts.split.towns().iter().map(|t| t.to_string()).collect();
+                cfg.train.segments = opts.segments;
+                cfg.test.segments = opts.segments;
+                cfg.learner.strategy = method.strategy;
+                cfg.learner.model.tau = method.tau;
+                if variation > 0 {
+                    if method.is_random() {
+                        cfg.learner.seed = base.learner.seed + u64::from(variation);
+                    } else {
+                        cfg.train.start_jitter = u64::from(variation);
+                    }
+                }
+                cfg.name = None;
+                let name = cfg.default_name();
+                cfg.name = Some(if variation == 0 { name } else { format!("{name}_v{variation}") });
+                if opts.split == Split::Validation {
+                    let train: Vec<String> = cfg.train.set.passes().map(String::from).collect();
+                    let towns = train.iter().chain(&cfg.test.towns).map(String::as_str);
+                    refuse_test_towns("a validation suite", towns).map_err(|e| ExperimentError::Report(e.to_string()))?;
+                }
+                out.push(Entry { method, variation, config: cfg });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// One experiment's place in the suite's results.
+#[derive(Debug, Clone, Serialize)]
+pub struct SuiteRow {
+    pub method: Method,
+    pub variation: u32,
+    pub name: String,
+    /// `None`: the experiment failed (its error is in `error`) or has not run.
+    pub summary: Option<Summary>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// Unfinished and its folder locked by a live run (a task of an array).
+    #[serde(skip)]
+    pub running: bool,
+}
+
+/// How many of a suite's experiments are done, running, failed, not started.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    pub done: usize,
+    pub running: usize,
+    pub failed: usize,
+    pub pending: usize,
+}
+
+impl SuiteResults {
+    pub fn counts(&self) -> Counts {
+        let mut c = Counts::default();
+        for r in &self.rows {
+            match (&r.summary, r.running, &r.error) {
+                (Some(_), _, _) => c.done += 1,
+                (None, true, _) => c.running += 1,
+                (None, false, Some(_)) => c.failed += 1,
+                (None, false, None) => c.pending += 1,
+            }
+        }
+        c
+    }
+
+    /// The grid indices of the experiments without a result (to submit).
+    pub fn unfinished(&self) -> Vec<usize> {
+        self.rows.iter().enumerate().filter(|(_, r)| r.summary.is_none() && !r.running).map(|(i, _)| i).collect()
+    }
+}
+
+/// The auto-pilot driving a test town itself (physics only): the reference
+/// for completion and steering jumps.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct AutopilotRow {
+    pub town: String,
+    pub completed: usize,
+    pub segments: usize,
+    pub jumps_per_100: Option<f64>,
+    pub frames: usize,
+}
+
+/// Drives every segment of `town` (the first `limit`, if given) with the
+/// auto-pilot (in-process physics).
+pub fn autopilot_reference(town: &str, limit: Option<usize>) -> Result<AutopilotRow, ExperimentError> {
+    let t = Arc::new(
+        sim::town::Town::from_spec(town)
+            .map_err(|e| super::config::ConfigError::Town { spec: town.into(), message: e.to_string() })?,
+    );
+    let config = sim::world::WorldConfig::default();
+    let (mut completed, mut steering) = (0, Vec::new());
+    let count = limit.map_or(t.segments.len(), |n| n.min(t.segments.len()));
+    for i in 0..count {
+        let mut seg = Vec::new();
+        let r = sim::drive::drive_segment(Arc::clone(&t), i, &config, |o| seg.push(o.state.steer))
+            .map_err(|e| ExperimentError::Report(format!("auto-pilot on {town}: {e}")))?;
+        completed += usize::from(r.completed());
+        steering.push(seg);
+    }
+    Ok(AutopilotRow {
+        town: town.into(),
+        completed,
+        segments: count,
+        jumps_per_100: crate::metrics::jumps_per_100(steering.iter().map(Vec::as_slice)),
+        frames: steering.iter().map(Vec::len).sum(),
+    })
+}
+
+/// Where and from what a suite's results came.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Provenance {
+    pub commit: String,
+    pub date: String,
+    pub machine: String,
+}
+
+impl Provenance {
+    pub fn current() -> Self {
+        let cmd = |prog: &str, args: &[&str]| {
+            std::process::Command::new(prog)
+                .args(args)
+                .output()
+                .ok()
+                .filter(|o| o.status.success())
+                .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+                .unwrap_or_else(|| "unknown".into())
+        };
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|c| c.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()))
+            .unwrap_or_else(|| "unknown CPU".into());
+        let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+        Self {
+            commit: cmd("git", &["rev-parse", "--short", "HEAD"]),
+            date: cmd("date", &["-u", "+%Y-%m-%d %H:%M UTC"]),
+            machine: format!("{cpu}, {cores} cores"),
+        }
+    }
+}
+
+/// Everything a suite writes to `suite.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SuiteResults {
+    pub split: Split,
+    pub towns: Vec<String>,
+    /// The model every row shares (output coding, learning rate, decoder).
+    pub model: String,
+    pub provenance: Provenance,
+    pub autopilot: Vec<AutopilotRow>,
+    pub rows: Vec<SuiteRow>,
+}
+
+/// Runs the grid under `root`, skipping finished experiments and going on
+/// past a failed one (it is listed as failed and rerun by the next resume);
+/// rewrites `suite.md`, `suite.json` and `suite-completed.png` after every
+/// experiment, so a suite that runs for days has its tables as it goes.
+pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &SuiteOptions) -> Result<SuiteResults, ExperimentError> {
+    let grid = grid(base, opts)?;
+    if let Some(t) = opts.task.filter(|&t| t >= grid.len()) {
+        return Err(ExperimentError::Report(format!("task {t} is outside the grid's {} experiments (0..={})", grid.len(), grid.len() - 1)));
+    }
+    std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
+    let towns: Vec<String> = opts.split.towns().iter().map(|t| t.to_string()).collect();
+    // One task of an array runs its experiment only; the collect step
+    // (`--status`) writes the tables.
+    let task_only = opts.task.is_some();
+    let autopilot = if task_only {
+        Vec::new()
+    } else {
+        towns.iter().map(|t| autopilot_reference(t, opts.segments)).collect::<Result<Vec<_>, _>>()?
+    };
+    // A status report keeps the provenance of the suite that ran the experiments.
+    let earlier = std::fs::read_to_string(root.join("suite.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| serde_json::from_value::<Provenance>(v["provenance"].clone()).ok());
+    let provenance = match earlier {
+        Some(p) if opts.status_only => p,
+        _ => Provenance::current(),
+    };
+    let model = model_line(base);
+    let mut results = SuiteResults { split: opts.split, towns, model, provenance, autopilot, rows: Vec::new() };
+    let mut progress = Progress::new("suite", grid.len(), launch.progress);
+    // Every row as it stands (finished or not yet), in grid order.
+    let load = |e: &Entry| {
+        let dir = super::run_dir(&e.config, root);
+        let summary = Summary::load(&dir.join("summary.json")).ok();
+        let error = summary.is_none().then(|| std::fs::read_to_string(dir.join("failed.txt")).ok()).flatten();
+        // Another process (a task of an array, a second suite) holds its lock.
+        let running = summary.is_none()
+            && dir.is_dir()
+            && matches!(runtime::folder_lock::FolderLock::acquire(&dir), Err(runtime::folder_lock::LockError::InUse { .. }));
+        SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary, error, running }
+    };
+    results.rows = grid.iter().map(load).collect();
+    for (i, e) in grid.iter().enumerate() {
+        if opts.status_only {
+            break;
+        }
+        if opts.task.is_some_and(|t| t != i) {
+            continue;
+        }
+        if results.rows[i].summary.is_some() {
+            progress.skip();
+            continue;
+        }
+        progress.log(i, &format!("{} on {} (variation {})", e.method.label, e.config.train.set, e.variation));
+        let dir = super::run_dir(&e.config, root);
+        // The suite reruns only what has no summary: a failed or interrupted experiment's folder.
+        match run(&e.config, &dir, &Launch { replace: true, ..launch.clone() }) {
+            Ok(report) => {
+                results.rows[i].summary = Some(report.summary);
+                results.rows[i].error = None;
+            }
+            // Ctrl-C or SIGTERM stops the suite, not just this experiment
+            // (which is rerun by the next resume; nothing marks it failed).
+            Err(err @ ExperimentError::Runtime(runtime::RuntimeError::Interrupted)) => {
+                if task_only {
+                    // A cancelled task of an array: the collect step lists it as failed.
+                    let _ = std::fs::write(dir.join("failed.txt"), "interrupted by a termination signal (a cancelled task); submit it again");
+                } else {
+                    write_outputs(&results, root)?;
+                }
+                return Err(err);
+            }
+            Err(err) => {
+                let text = format!("{err:#}");
+                if launch.progress {
+                    eprintln!("suite: {} failed: {text}", results.rows[i].name);
+                }
+                let _ = std::fs::write(dir.join("failed.txt"), &text);
+                results.rows[i].error = Some(text);
+            }
+        }
+        if !task_only {
+            write_outputs(&results, root)?;
+        }
+    }
+    if !task_only {
+        progress.log(grid.len(), "");
+        write_outputs(&results, root)?;
+    }
+    Ok(results)
+}
+
+/// The shared model settings, as the tables' header gives them.
+fn model_line(base: &ExperimentConfig) -> String {
+    let m = &base.learner.model;
+    let rule = match m.prediction {
+        qhebb::PredictionRule::Coherence { kappa } => format!("coherence kappa {kappa}"),
+        qhebb::PredictionRule::Plain => "plain C x".into(),
+    };
+    format!(
+        "K {} output channels over [{}, {}], {} input channels x {} features, gamma {}, q {}, prediction {rule}",
+        m.k_out, m.steer_range[0], m.steer_range[1], m.k_in, m.features, m.gamma, m.q
+    )
+}
+
+/// `suite.md`, `suite.json` and `suite-completed.png` from `results`.
+pub fn write_outputs(results: &SuiteResults, root: &Path) -> Result<(), ExperimentError> {
+    super::write_atomic(&root.join("suite.md"), markdown(results).as_bytes())?;
+    let json = serde_json::to_string_pretty(results).map_err(|e| ExperimentError::Report(e.to_string()))?;
+    super::write_atomic(&root.join("suite.json"), json.as_bytes())?;
+    let p = root.join("suite-completed.png");
+    completed_chart(results).save(&p).map_err(|e| ExperimentError::Report(format!("{}: {e}", p.display())))
+}
+
+fn f3(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:.3}"))
+}
+
+fn f1(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:.1}"))
+}
+
+/// Frames-weighted mean of the towns' jumps per 100 frames.
+fn mean_jumps(s: &Summary) -> Option<f64> {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for t in &s.towns {
+        if let Some(j) = t.jumps_per_100 {
+            sum += j * t.frames as f64;
+            n += t.frames;
+        }
+    }
+    (n > 0).then(|| sum / n as f64)
+}
+
+fn completed_total(s: &Summary) -> (usize, usize) {
+    (s.towns.iter().map(|t| t.completed).sum(), s.towns.iter().map(|t| t.segments).sum())
+}
+
+/// The suite's report: provenance, the auto-pilot's reference, per training
+/// set a table of completed segments per test town (variation 0), the
+/// per-town metrics, and the variations as mean and range.
+pub fn markdown(r: &SuiteResults) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# The thesis grid on the {} towns\n", r.split);
+    let _ = writeln!(
+        md,
+        "Commit `{}`, {}, {}. Test towns: {}. Steering in the thesis' units ([-1, 1], docs/sim.md); \
+         a jump is a frame-to-frame change of the steering above {} (docs/protocol.md).\n",
+        r.provenance.commit,
+        r.provenance.date,
+        r.provenance.machine,
+        r.towns.join(", "),
+        crate::metrics::JUMP
+    );
+    let _ = writeln!(md, "Model: {}.\n", r.model);
+    let done = r.rows.iter().filter(|row| row.summary.is_some()).count();
+    let failed: Vec<&str> = r.rows.iter().filter(|row| row.error.is_some()).map(|row| row.name.as_str()).collect();
+    let _ = writeln!(md, "{done} of {} experiments finished.", r.rows.len());
+    if !failed.is_empty() {
+        let _ = writeln!(md, " Failed (rerun on resume): {}.", failed.join(", "));
+    }
+    let _ = writeln!(md, "\n## The auto-pilot driving itself\n\n| town | completed | jumps/100 | frames |\n|---|---|---|---|");
+    for a in &r.autopilot {
+        let _ = writeln!(md, "| {} | {} of {} | {} | {} |", a.town, a.completed, a.segments, f1(a.jumps_per_100), a.frames);
+    }
+    for set in TRAINING_SETS.into_iter().filter(|&set| r.rows.iter().any(|row| set_of(row) == Some(set))) {
+        let _ = writeln!(md, "\n## Trained on {set}: completed segments\n");
+        let _ = write!(md, "| method | trained frames | take-overs |");
+        for t in &r.towns {
+            let _ = write!(md, " {t} |");
+        }
+        let _ = writeln!(md, " all | jumps/100 |");
+        let _ = writeln!(md, "{}|", "|---".repeat(5 + r.towns.len()));
+        for row in r.rows.iter().filter(|row| row.variation == 0 && set_of(row) == Some(set)) {
+            let Some(s) = &row.summary else {
+                let state = if row.error.is_some() { "failed" } else if row.running { "running" } else { "not run yet" };
+                let _ = writeln!(md, "| {} | {state} |", row.method.label);
+                continue;
+            };
+            let _ = write!(md, "| {} | {} | {} |", row.method.label, s.trained_frames, s.takeovers);
+            for t in &s.towns {
+                let _ = write!(md, " {}/{} |", t.completed, t.segments);
+            }
+            let (c, n) = completed_total(s);
+            let _ = writeln!(md, " {c}/{n} | {} |", f1(mean_jumps(s)));
+        }
+    }
+    let _ = writeln!(md, "\n## Metrics per test town (variation 0)\n");
+    let _ = writeln!(md, "| method | training set | test town | completed | mu_delta (m) | ASLD | MRDG | jumps/100 |\n|---|---|---|---|---|---|---|---|");
+    for row in r.rows.iter().filter(|row| row.variation == 0) {
+        let Some(s) = &row.summary else { continue };
+        for t in &s.towns {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {}/{} | {} | {} | {} | {} |",
+                row.method.label,
+                s.training_set,
+                t.town,
+                t.completed,
+                t.segments,
+                f3(t.mu_delta),
+                f3(t.asld),
+                f3(t.mrdg),
+                f1(t.jumps_per_100)
+            );
+        }
+    }
+    if r.rows.iter().any(|row| row.variation > 0) {
+        let _ = writeln!(md, "\n## Variations: completed test segments (all towns), mean and range\n");
+        let _ = writeln!(md, "| method | training set | runs | completed mean | min | max | trained frames mean | jumps/100 mean |\n|---|---|---|---|---|---|---|---|");
+        for set in TRAINING_SETS {
+            for m in methods() {
+                let runs: Vec<&Summary> = r
+                    .rows
+                    .iter()
+                    .filter(|row| row.method.label == m.label && set_of(row) == Some(set))
+                    .filter_map(|row| row.summary.as_ref())
+                    .collect();
+                if runs.len() < 2 {
+                    continue;
+                }
+                let completed: Vec<usize> = runs.iter().map(|s| completed_total(s).0).collect();
+                let n = runs.len() as f64;
+                let mean = completed.iter().sum::<usize>() as f64 / n;
+                let trained = runs.iter().map(|s| s.trained_frames as f64).sum::<f64>() / n;
+                let jumps = runs.iter().filter_map(|s| mean_jumps(s)).sum::<f64>() / n;
+                let total = completed_total(runs[0]).1;
+                let _ = writeln!(
+                    md,
+                    "| {} | {set} | {} | {mean:.1}/{total} | {} | {} | {trained:.0} | {jumps:.1} |",
+                    m.label,
+                    runs.len(),
+                    completed.iter().min().unwrap_or(&0),
+                    completed.iter().max().unwrap_or(&0)
+                );
+            }
+        }
+    }
+    md
+}
+
+/// The training set of a row (from its summary, else from its name).
+fn set_of(row: &SuiteRow) -> Option<&'static str> {
+    let name = row.summary.as_ref().map_or(row.name.as_str(), |s| s.training_set.as_str());
+    TRAINING_SETS.iter().copied().find(|set| name == *set || name.split('_').nth(1) == Some(*set))
+}
+
+/// Completed test segments (all test towns together) per method, one bar
+/// series per training set (variation 0).
+pub fn completed_chart(r: &SuiteResults) -> Chart {
+    let mut chart = Chart::new("completed test segments per method (x: method index, see suite.md)", "method", "completed");
+    for (k, set) in TRAINING_SETS.into_iter().enumerate() {
+        // The three training sets side by side around each method's index.
+        let dx = (k as f64 - 1.0) * 0.28;
+        let pts: Vec<[f64; 2]> = r
+            .rows
+            .iter()
+            .filter(|row| row.variation == 0 && set_of(row) == Some(set))
+            .enumerate()
+            .filter_map(|(i, row)| row.summary.as_ref().map(|s| [i as f64 + dx, completed_total(s).0 as f64]))
+            .collect();
+        chart = chart.with(set, pts, Style::Bars);
+    }
+    chart.width = 1100;
+    chart
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::report::TownRow;
+    use std::collections::HashSet;
+
+    #[test]
+    fn the_grid_gives_every_experiment_its_own_folder() {
+        let opts = SuiteOptions { split: Split::Test, variations: 3, ..SuiteOptions::default() };
+        let grid = grid(&ExperimentConfig::default(), &opts).unwrap();
+        assert_eq!(grid.len(), 3 * methods().len() * TRAINING_SETS.len());
+        let names: HashSet<_> = grid.iter().map(|e| e.config.name.clone().unwrap()).collect();
+        assert_eq!(names.len(), grid.len(), "two experiments share a run folder");
+        // Variations differ by seed (random strategies) or start-pose jitter.
+        let v1: Vec<&Entry> = grid.iter().filter(|e| e.variation == 1).collect();
+        assert!(v1.iter().all(|e| e.config.learner.seed != 1 || e.config.train.start_jitter != 0));
+        assert!(grid.iter().all(|e| e.config.test.towns.len() == Split::Test.towns().len()));
+        // Variations for some methods only: the plain grid, then those.
+        let some = SuiteOptions { vary: Some(vec!["siphon".into(), "guided equal".into()]), ..opts };
+        let grid = super::grid(&ExperimentConfig::default(), &some).unwrap();
+        let varied = |e: &&Entry| e.variation > 0;
+        assert_eq!(grid.iter().filter(varied).count(), 2 * 3 * 5, "four siphon methods and guided equal, 3 sets, 2 variations");
+        assert!(grid.iter().filter(varied).all(|e| e.method.family == "siphon" || e.method.label == "guided equal"));
+    }
+
+    #[test]
+    fn a_part_of_the_grid_runs_only_the_named_methods_and_sets() {
+        let opts = SuiteOptions {
+            methods: Some(vec!["siphon".into(), "guided equal".into()]),
+            sets: Some(vec!["town1".into()]),
+            variations: 3,
+            vary: Some(vec!["siphon 0.05/0.40".into()]),
+            ..SuiteOptions::default()
+        };
+        let grid = grid(&ExperimentConfig::default(), &opts).unwrap();
+        assert_eq!(grid.len(), 5 + 2, "four siphon methods and guided equal on town1, then two variations of one");
+        assert!(grid.iter().all(|e| e.config.train.set.to_string() == "town1"));
+        assert!(grid.iter().all(|e| e.method.family == "siphon" || e.method.label == "guided equal"));
+        // A misspelt name or set is refused, not silently an empty grid.
+        for bad in [
+            SuiteOptions { methods: Some(vec!["siphn".into()]), ..SuiteOptions::default() },
+            SuiteOptions { vary: Some(vec!["siphon 0.5/0.4".into()]), ..SuiteOptions::default() },
+            SuiteOptions { sets: Some(vec!["town2".into()]), ..SuiteOptions::default() },
+        ] {
+            assert!(super::grid(&ExperimentConfig::default(), &bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn a_validation_suite_never_sees_a_test_town() {
+        let grid = grid(&ExperimentConfig::default(), &SuiteOptions { split: Split::Validation, ..SuiteOptions::default() }).unwrap();
+        for e in &grid {
+            for t in &e.config.test.towns {
+                assert_eq!(super::super::protocol::split_of(t), Some(Split::Validation), "{t}");
+            }
+        }
+    }
+
+    fn summary(name: &str, set: &str, completed: usize, towns: &[&str]) -> Summary {
+        let town = |t: &str| TownRow {
+            town: t.into(),
+            completed,
+            segments: 10,
+            mu_delta: Some(0.3),
+            asld: Some(0.5),
+            mrdg: Some(0.1),
+            frames: 100,
+            misses: 0,
+            outcomes: vec!["completed".into(); 10],
+            jumps_per_100: Some(2.0),
+            autopilot_jumps_per_100: Some(1.0),
+        };
+        Summary {
+            name: name.into(),
+            strategy: "x".into(),
+            training_set: set.into(),
+            train_frames: 1000,
+            trained_frames: 7,
+            takeovers: 0,
+            train_misses: 0,
+            towns: towns.iter().map(|t| town(t)).collect(),
+            wall_s: 1.0,
+            render_adapters: Vec::new(),
+            provenance: None,
+        }
+    }
+
+    /// Every experiment already has its summary (an interrupted suite that
+    /// had in fact finished): nothing is launched (the binaries' directory
+    /// does not exist), and the tables and figure are written from the summaries.
+    #[test]
+    fn a_resumed_suite_runs_nothing_that_finished() {
+        let root = tempfile::tempdir().unwrap();
+        let base = ExperimentConfig::default();
+        let opts = SuiteOptions { split: Split::Test, variations: 2, ..SuiteOptions::default() };
+        let grid = grid(&base, &opts).unwrap();
+        for (i, e) in grid.iter().enumerate() {
+            let dir = crate::experiment::run_dir(&e.config, root.path());
+            std::fs::create_dir_all(&dir).unwrap();
+            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), i % 11, Split::Test.towns());
+            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
+        }
+        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
+        let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
+        assert_eq!(results.rows.len(), grid.len());
+        assert!(results.rows.iter().all(|r| r.summary.is_some() && r.error.is_none()));
+        let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
+        // One completed-segments row per method and training set, for variation 0.
+        let rows = md.lines().filter(|l| l.starts_with("| ") && l.ends_with("|") && l.contains(" | 7 | 0 |")).count();
+        assert_eq!(rows, methods().len() * TRAINING_SETS.len(), "{md}");
+        assert!(md.contains("siphon-corrections 0.05/0.15"), "{md}");
+        assert!(md.contains("## Variations"), "{md}");
+        assert!(md.contains("## The auto-pilot driving itself"), "{md}");
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root.path().join("suite.json")).unwrap()).unwrap();
+        assert_eq!(json["rows"].as_array().unwrap().len(), grid.len());
+        assert_eq!(json["autopilot"].as_array().unwrap().len(), Split::Test.towns().len());
+        assert!(root.path().join("suite-completed.png").metadata().unwrap().len() > 0);
+    }
+
+    /// An experiment that cannot start (no binaries) is listed as failed,
+    /// the suite goes on, and the tables say so; nothing is marked done.
+    #[test]
+    fn a_failed_experiment_is_listed_not_counted() {
+        let root = tempfile::tempdir().unwrap();
+        let base = ExperimentConfig::default();
+        let opts = SuiteOptions::default();
+        let grid = grid(&base, &opts).unwrap();
+        // All but the first have finished.
+        for e in &grid[1..] {
+            let dir = crate::experiment::run_dir(&e.config, root.path());
+            std::fs::create_dir_all(&dir).unwrap();
+            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), 3, Split::Test.towns());
+            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
+        }
+        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
+        let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
+        assert!(results.rows[0].summary.is_none() && results.rows[0].error.is_some());
+        let first = crate::experiment::run_dir(&grid[0].config, root.path());
+        assert!(first.join("failed.txt").exists() && !first.join("summary.json").exists());
+        let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
+        assert!(md.contains(&format!("{} of {} experiments finished", grid.len() - 1, grid.len())), "{md}");
+        assert!(md.contains("| autopilot tau 0.1 | failed |"), "{md}");
+        // One task of an array runs its own experiment only; past the grid, an error.
+        let task = SuiteOptions { task: Some(1), ..opts.clone() };
+        let r = run_suite(&base, root.path(), &launch, &task).unwrap();
+        assert!(r.rows[0].summary.is_none() && r.rows[0].error.is_some() && r.rows[1].summary.is_some());
+        let past = SuiteOptions { task: Some(grid.len()), ..opts.clone() };
+        assert!(run_suite(&base, root.path(), &launch, &past).unwrap_err().to_string().contains("outside the grid"));
+        // A status report runs nothing and lists the failure from its folder.
+        let status = run_suite(&base, root.path(), &launch, &SuiteOptions { status_only: true, ..opts.clone() }).unwrap();
+        assert!(status.rows[0].summary.is_none() && status.rows[0].error.is_some());
+        std::fs::remove_file(first.join("failed.txt")).unwrap();
+        let status = run_suite(&base, root.path(), &launch, &SuiteOptions { status_only: true, ..opts.clone() }).unwrap();
+        assert!(status.rows[0].error.is_none() && !first.join("failed.txt").exists());
+        let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
+        assert!(md.contains("| autopilot tau 0.1 | not run yet |"), "{md}");
+    }
+}

@@ -1,0 +1,20 @@
+//! The lab above the runtime: the thesis' experiments and their metrics,
+//! reports and figures, recorded datasets and offline tuning, soak and
+//! latency-profile drivers, and cluster grids (docs/experiments.md).
+//!
+//! It drives the pipeline through the `runtime` crate and uses the process
+//! libraries (`sim`, `vision`, `qhebb`) in-process for what is not a run:
+//! maps, figures, offline training.
+
+pub mod dataset;
+pub mod experiment;
+pub mod feature_range;
+pub mod metrics;
+mod output;
+pub mod plot;
+pub mod procfs;
+pub mod profile;
+pub mod progress;
+pub mod slurm;
+pub mod soak;
+pub mod tune;

@@ -1,0 +1,131 @@
+//! Recordings written and read back, then truncated and corrupted: the
+//! reader names where the damage is and keeps the frames before it.
+
+use std::path::Path;
+
+use lab::dataset::reader::DamageKind;
+use lab::dataset::schema::{StateMsg, SteeringMsg};
+use lab::dataset::{read, DatasetError, RecordedFrame, RecordingMeta, RecordingWriter};
+
+const FRAMES: u64 = 24;
+
+fn frame(i: u64) -> RecordedFrame {
+    let info = shm_schemas::FrameInfo { autopilot: (i as f32 * 0.37).sin() * 0.2, segment: (i / 10) as u32, ..Default::default() };
+    // A smooth image that changes with i: PNG keeps it small but not trivial.
+    let image: Vec<u8> = (0..shm_schemas::FRAME_BYTES).map(|b| ((b / 3 % 500) as u64 * 7 + b as u64 / 1500 + i * 13) as u8).collect();
+    RecordedFrame {
+        state: StateMsg::new(i, 0, "clear", i * 100_000_000, &info),
+        steering: SteeringMsg { frame: i, autopilot: info.autopilot, applied: info.autopilot, applied_source: 0 },
+        gist: (0..2048).map(|j| ((i * 2048 + j) as f32 * 0.001).sin().abs() * 0.1).collect(),
+        image: Some(image),
+    }
+}
+
+fn write(path: &Path) -> Vec<RecordedFrame> {
+    let meta = RecordingMeta { town: "town1".into(), weathers: vec!["clear".into()], stride: 2, schema_version: shm_schemas::SCHEMA_VERSION };
+    // Small chunks: a few frames each, so that damage costs a few frames.
+    let mut w = RecordingWriter::with_chunk_size(path, &meta, 64 * 1024).unwrap();
+    let frames: Vec<RecordedFrame> = (0..FRAMES).map(frame).collect();
+    for f in &frames {
+        w.write(f, None).unwrap();
+    }
+    assert_eq!(w.finish().unwrap(), FRAMES);
+    frames
+}
+
+#[test]
+fn round_trip_keeps_every_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("r.mcap");
+    let frames = write(&p);
+    let rec = read(&p, true).unwrap();
+    assert!(rec.damage.is_none(), "{:?}", rec.damage);
+    assert_eq!(rec.meta.town, "town1");
+    assert_eq!(rec.meta.hz(), 10.0);
+    assert_eq!(rec.frames, frames);
+    // Without images the rest is the same.
+    let light = read(&p, false).unwrap();
+    assert!(light.frames.iter().all(|f| f.image.is_none()));
+    assert_eq!(light.frames.iter().map(|f| &f.gist).collect::<Vec<_>>(), frames.iter().map(|f| &f.gist).collect::<Vec<_>>());
+}
+
+#[test]
+fn truncated_recording_names_the_offset_and_keeps_earlier_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("r.mcap");
+    let frames = write(&p);
+    let bytes = std::fs::read(&p).unwrap();
+    for cut in [bytes.len() / 2, bytes.len() * 3 / 4, bytes.len() - 1] {
+        let t = dir.path().join(format!("cut{cut}.mcap"));
+        std::fs::write(&t, &bytes[..cut]).unwrap();
+        let rec = read(&t, true).unwrap();
+        let d = rec.damage.clone().expect("damage reported");
+        assert!(d.offset as usize <= cut, "damage at {} beyond the cut {cut}", d.offset);
+        assert_eq!(d.frames, rec.frames.len());
+        let text = d.to_string();
+        assert!(text.contains(&format!("byte {}", d.offset)) && text.contains("truncated"), "{text}");
+        assert!(!rec.frames.is_empty() && rec.frames.len() as u64 <= FRAMES);
+        assert_eq!(rec.frames[..], frames[..rec.frames.len()], "frames before the damage differ");
+        if cut < bytes.len() / 2 + 1 {
+            assert!(rec.frames.len() < FRAMES as usize, "a cut in the middle lost nothing");
+        }
+    }
+}
+
+#[test]
+fn corrupt_chunk_is_detected_by_its_crc() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("r.mcap");
+    let frames = write(&p);
+    let mut bytes = std::fs::read(&p).unwrap();
+    let at = bytes.len() / 2;
+    bytes[at] ^= 0x5a;
+    let c = dir.path().join("corrupt.mcap");
+    std::fs::write(&c, &bytes).unwrap();
+    let rec = read(&c, true).unwrap();
+    let d = rec.damage.clone().expect("damage reported");
+    assert!(matches!(d.kind, DamageKind::ChunkCrc { .. }), "{d}");
+    assert!((d.offset as usize) < at);
+    assert!(d.to_string().contains(&format!("corrupt chunk at byte {}", d.offset)), "{d}");
+    assert!(rec.frames.len() < FRAMES as usize);
+    assert_eq!(rec.frames[..], frames[..rec.frames.len()]);
+}
+
+#[test]
+fn unusable_files_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("r.mcap");
+    write(&p);
+    let bytes = std::fs::read(&p).unwrap();
+    let not = dir.path().join("not.mcap");
+    std::fs::write(&not, b"hello, not a recording").unwrap();
+    assert!(matches!(read(&not, false), Err(DatasetError::NotMcap { .. })));
+    // Cut inside the first chunk: nothing before the damage.
+    let early = dir.path().join("early.mcap");
+    std::fs::write(&early, &bytes[..2000]).unwrap();
+    match read(&early, false) {
+        Err(e @ DatasetError::Unusable { .. }) => assert!(e.to_string().contains("truncated at byte"), "{e}"),
+        other => panic!("expected an unusable recording, got {other:?}"),
+    }
+    assert!(matches!(read(&dir.path().join("missing.mcap"), false), Err(DatasetError::Io { .. })));
+}
+
+#[test]
+fn standard_mcap_readers_accept_the_file() {
+    // What Foxglove relies on: the summary (schemas, channels, indexes) and
+    // every message readable by the reference reader.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("r.mcap");
+    write(&p);
+    let bytes = std::fs::read(&p).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+    assert_eq!(summary.channels.len(), 4);
+    let topics: Vec<&str> = summary.channels.values().map(|c| c.topic.as_str()).collect();
+    for t in ["/camera/image", "/vehicle/state", "/autopilot/steering", "/vision/gist"] {
+        assert!(topics.contains(&t), "{topics:?}");
+    }
+    assert!(summary.channels.values().all(|c| c.message_encoding == "json" && c.schema.as_ref().is_some_and(|s| s.encoding == "jsonschema")));
+    let messages = mcap::MessageStream::new(&bytes).unwrap().collect::<Result<Vec<_>, _>>().unwrap();
+    assert_eq!(messages.len() as u64, 4 * FRAMES);
+    assert_eq!(summary.stats.map(|s| s.message_count), Some(4 * FRAMES));
+}

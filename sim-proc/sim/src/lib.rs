@@ -1,0 +1,17 @@
+//! The simulated world: procedural towns, rapier car physics, the PID
+//! auto-pilot and the wgpu hood camera. An algorithm library: no IPC and no
+//! command line; the `sim-proc` binary puts it on the pipeline's bus.
+/// Planar polylines: routes (f32) and meshes (f64).
+pub mod geometry;
+pub mod render;
+pub mod scene;
+pub mod town;
+/// Canvas, thick lines and a 5x7 font for bird's-eye maps and report plots
+/// (the map and the lab's plots both draw with it).
+pub mod raster;
+/// The per-frame simulation API (physics, auto-pilot, events).
+pub mod world;
+/// Bird's-eye town maps.
+pub mod map;
+/// Auto-pilot drives over segments (physics only).
+pub mod drive;

@@ -1,0 +1,162 @@
+//! Bird's-eye map of a town: roads, junctions, props and the numbered
+//! segments (start disc with its number, route line, end square).
+
+use std::path::Path;
+
+use crate::raster::{Canvas, RasterError, Rgb};
+use crate::geometry::route::offset_along_normals;
+use crate::town::{PropKind, Town};
+
+const GRASS: Rgb = [118, 160, 88];
+const ASPHALT: Rgb = [70, 70, 74];
+const SIDEWALK: Rgb = [175, 172, 165];
+const MARKING: Rgb = [235, 235, 235];
+const BUILDING: Rgb = [150, 120, 100];
+const BARN: Rgb = [150, 45, 40];
+const TREE: Rgb = [40, 100, 40];
+const POLE: Rgb = [30, 30, 30];
+const FENCE: Rgb = [110, 80, 50];
+const FIELD: Rgb = [190, 175, 90];
+/// Distinct route colours, cycled by segment index.
+const ROUTE: [Rgb; 6] = [[230, 40, 40], [40, 90, 230], [240, 160, 20], [200, 40, 200], [20, 200, 220], [250, 250, 60]];
+
+/// Longest image side (pixels); the scale is at most 2 px per metre.
+const MAX_SIDE: f32 = 2400.0;
+
+/// World-to-pixel transform of a map (y flipped so north is up); reports
+/// draw driven routes over a map with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Pixels per metre.
+    pub scale: f32,
+    min: [f32; 2],
+    max_y: f32,
+}
+
+impl View {
+    /// Pixel position of the world point `p`.
+    pub fn px(&self, p: [f32; 2]) -> [f32; 2] {
+        [(p[0] - self.min[0]) * self.scale, (self.max_y - p[1]) * self.scale]
+    }
+
+    /// Pixel positions of a world polyline.
+    pub fn line(&self, pts: &[[f32; 2]]) -> Vec<[f32; 2]> {
+        pts.iter().map(|&p| self.px(p)).collect()
+    }
+}
+
+/// Draws the map of `town`: roads, props and the numbered segments.
+pub fn render_map(town: &Town) -> Canvas {
+    let (mut c, view) = base_map(town);
+    let (scale, h) = (view.scale, c.height());
+    draw_segments(&mut c, &view, town, scale);
+    let title = format!("{} ({} segments)", town.name, town.segments.len());
+    c.text(8, i64::from(h) - 22, &title, 2, [0, 0, 0]);
+    c
+}
+
+/// Draws roads and props only, and returns the transform for overlays.
+pub fn base_map(town: &Town) -> (Canvas, View) {
+    let size = town.bounds.size();
+    let scale = (MAX_SIDE / size[0].max(size[1])).min(2.0);
+    let view = View { scale, min: town.bounds.min, max_y: town.bounds.max[1] };
+    let (w, h) = ((size[0] * scale).ceil() as u32 + 1, (size[1] * scale).ceil() as u32 + 1);
+    let mut c = Canvas::new(w, h, GRASS);
+
+    for prop in &town.props {
+        if let PropKind::Field { w, d } = prop.kind {
+            fill_rotated_rect(&mut c, &view, prop.position, w, d, prop.yaw, FIELD);
+        }
+    }
+    for road in &town.roads {
+        if let Some(sw) = road.sidewalk {
+            c.polyline(&view.line(&road.centerline), 2.0 * (road.half_width() + sw.width) * scale, SIDEWALK);
+        }
+    }
+    for j in &town.junctions {
+        if let Some(sw) = j.sidewalk {
+            let r = j.outline.iter().map(|p| (p[0] - j.center[0]).abs()).fold(0.0, f32::max) + sw.width;
+            fill_rotated_rect(&mut c, &view, j.center, 2.0 * r, 2.0 * r, 0.0, SIDEWALK);
+        }
+    }
+    for road in &town.roads {
+        c.polyline(&view.line(&road.centerline), 2.0 * road.paved_half_width() * scale, ASPHALT);
+    }
+    for j in &town.junctions {
+        let r = j.outline.iter().map(|p| (p[0] - j.center[0]).abs()).fold(0.0, f32::max);
+        fill_rotated_rect(&mut c, &view, j.center, 2.0 * r, 2.0 * r, 0.0, ASPHALT);
+    }
+    let mark_w = (0.3 * scale).max(1.0);
+    for road in &town.roads {
+        c.polyline(&view.line(&road.centerline), mark_w, MARKING);
+        for off in [road.half_width(), -road.half_width()] {
+            c.polyline(&view.line(&offset_along_normals(&road.centerline, off)), mark_w, MARKING);
+        }
+    }
+    for prop in &town.props {
+        match prop.kind {
+            PropKind::Building { w, d, .. } => fill_rotated_rect(&mut c, &view, prop.position, w, d, prop.yaw, BUILDING),
+            PropKind::Barn { w, d, .. } => fill_rotated_rect(&mut c, &view, prop.position, w, d, prop.yaw, BARN),
+            PropKind::Tree { crown_radius, .. } => {
+                let p = view.px(prop.position);
+                c.disc(p[0], p[1], (crown_radius * scale).max(1.5), TREE);
+            }
+            PropKind::Pole { .. } => {
+                let p = view.px(prop.position);
+                c.disc(p[0], p[1], (0.4 * scale).max(1.0), POLE);
+            }
+            PropKind::Fence { length, .. } => {
+                let (s, co) = prop.yaw.sin_cos();
+                let [x, y] = prop.position;
+                let a = [x - 0.5 * length * co, y - 0.5 * length * s];
+                let b = [x + 0.5 * length * co, y + 0.5 * length * s];
+                c.line(view.px(a), view.px(b), (0.4 * scale).max(1.0), FENCE);
+            }
+            PropKind::Field { .. } => {}
+        }
+    }
+    (c, view)
+}
+
+fn draw_segments(c: &mut Canvas, view: &View, town: &Town, scale: f32) {
+    let label_scale = if scale >= 1.5 { 3 } else { 2 };
+    for (i, seg) in town.segments.iter().enumerate() {
+        let col = ROUTE[i % ROUTE.len()];
+        c.polyline(&view.line(&seg.route), (1.2 * scale).max(2.0), col);
+        let end = view.px([seg.end.x, seg.end.y]);
+        let r = (2.0 * scale).max(3.0) as i64;
+        c.fill_rect(end[0] as i64 - r, end[1] as i64 - r, end[0] as i64 + r, end[1] as i64 + r, col);
+        let start = view.px([seg.start.x, seg.start.y]);
+        c.disc(start[0], start[1], (2.5 * scale).max(4.0), col);
+        let label = i.to_string();
+        let tw = Canvas::text_width(&label, label_scale);
+        let th = 7 * i64::from(label_scale);
+        let (lx, ly) = (start[0] as i64 + 6, start[1] as i64 - th - 6);
+        c.fill_rect(lx - 2, ly - 2, lx + tw + 2, ly + th + 2, [255, 255, 255]);
+        c.text(lx, ly, &label, label_scale, [0, 0, 0]);
+    }
+}
+
+/// Draws the map of `town` and writes it as PNG.
+pub fn write_map(town: &Town, path: &Path) -> Result<(), RasterError> {
+    render_map(town).save_png(path)
+}
+
+/// Fills a rectangle `w` x `d` metres centred at `center`, rotated by `yaw`.
+fn fill_rotated_rect(c: &mut Canvas, view: &View, center: [f32; 2], w: f32, d: f32, yaw: f32, col: Rgb) {
+    let p = view.px(center);
+    let (hw, hd) = (0.5 * w * view.scale, 0.5 * d * view.scale);
+    let r = (hw * hw + hd * hd).sqrt().ceil() as i64;
+    // Pixel y points south, so the rotation is mirrored.
+    let (s, co) = (-yaw).sin_cos();
+    let (cx, cy) = (p[0] as i64, p[1] as i64);
+    for y in cy - r..=cy + r {
+        for x in cx - r..=cx + r {
+            let (dx, dy) = (x as f32 + 0.5 - p[0], y as f32 + 0.5 - p[1]);
+            let (lx, ly) = (co * dx + s * dy, -s * dx + co * dy);
+            if lx.abs() <= hw && ly.abs() <= hd {
+                c.put(x, y, col);
+            }
+        }
+    }
+}

@@ -1,0 +1,146 @@
+//! The auto-pilot completes every segment (physics only), and the
+//! simulation is deterministic.
+
+use std::sync::Arc;
+
+use sim::drive::drive_segment;
+use sim::town::Town;
+use sim::world::{Event, World, WorldConfig};
+
+fn drive_all(spec: &str, config: &WorldConfig) -> Vec<String> {
+    let town = Arc::new(Town::from_spec(spec).expect(spec));
+    let mut failures = Vec::new();
+    for i in 0..town.segments.len() {
+        let r = drive_segment(Arc::clone(&town), i, config, |_| {}).expect("drive");
+        if !r.completed() {
+            failures.push(format!(
+                "{spec} segment {i} ({}): {:?} at frame {}, max route distance {:.2}",
+                town.segments[i].kind.name(),
+                r.end_events,
+                r.frames,
+                r.max_route_distance
+            ));
+        }
+    }
+    failures
+}
+
+#[test]
+fn autopilot_completes_canonical_towns() {
+    let cfg = WorldConfig::default();
+    let failures: Vec<String> = ["town1", "town2", "town4", "town7"].iter().flat_map(|s| drive_all(s, &cfg)).collect();
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+fn autopilot_completes_20_generated_towns_per_style() {
+    let cfg = WorldConfig::default();
+    let failures: Vec<String> = (0..20u64)
+        .flat_map(|s| [format!("urban:{s}"), format!("rural:{s}")])
+        .flat_map(|spec| drive_all(&spec, &cfg))
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+fn autopilot_holds_the_target_speed() {
+    let town = Arc::new(Town::from_spec("town2").unwrap());
+    let straight = town.segments.iter().position(|s| s.kind == sim::town::SegmentKind::Straight).unwrap();
+    let mut speeds = Vec::new();
+    drive_segment(town, straight, &WorldConfig::default(), |o| speeds.push(o.state.speed * 3.6)).unwrap();
+    let late = &speeds[speeds.len() / 2..];
+    for v in late {
+        assert!((v - 20.0).abs() < 1.5, "speed {v} km/h, want about 20");
+    }
+}
+
+/// The auto-pilot's commands are in the thesis' units (docs/sim.md,
+/// "Steering in the thesis' units"): bursts beyond siphon's t_high 0.4 and
+/// near the maximum in turns, nothing on straights.
+#[test]
+fn autopilot_steering_reaches_the_thesis_thresholds_in_turns_only() {
+    let town = Arc::new(Town::from_spec("town1").unwrap());
+    let (mut turns, mut straights) = (Vec::new(), Vec::new());
+    for (i, seg) in town.segments.iter().enumerate() {
+        let straight = seg.kind == sim::town::SegmentKind::Straight;
+        drive_segment(Arc::clone(&town), i, &WorldConfig::default(), |o| {
+            if straight { &mut straights } else { &mut turns }.push(o.state.steer)
+        })
+        .unwrap();
+    }
+    let t = sim::drive::SteeringStats::of(&turns);
+    let s = sim::drive::SteeringStats::of(&straights);
+    assert!(t.above_0_4 > 0.01 && t.max > 0.9, "turns: {t}");
+    assert!(t.p50 < 0.1, "turns are mostly small commands between the bursts: {t}");
+    assert!(s.max < 0.05, "straights: {s}");
+}
+
+#[test]
+fn start_jitter_moves_the_start_pose_by_seed_within_its_bounds() {
+    let town = Town::from_spec("town2").unwrap();
+    let at = |seed| World::new(&town, 3, &WorldConfig { start_jitter: seed, ..WorldConfig::default() }).unwrap().state().pose;
+    let plain = at(0);
+    assert_eq!(plain, town.segments[3].start);
+    assert_eq!(at(5), at(5), "the same seed gives the same pose");
+    assert_ne!(at(5), at(6));
+    for seed in 1..20 {
+        let p = at(seed);
+        let d = ((p.x - plain.x).powi(2) + (p.y - plain.y).powi(2)).sqrt();
+        assert!(d <= 0.5 + 1e-4 && (p.yaw - plain.yaw).abs() <= 3f32.to_radians() + 1e-5, "seed {seed}: {p:?}");
+    }
+}
+
+/// A fixed, non-trivial steering sequence.
+fn wiggle(frame: usize) -> f32 {
+    0.3 * ((frame as f32) * 0.21).sin()
+}
+
+#[test]
+fn same_steering_gives_bit_identical_states_and_reset_equals_fresh() {
+    let town = Town::from_spec("town1").unwrap();
+    let cfg = WorldConfig::default();
+    let run = |w: &mut World| -> Vec<u32> {
+        let mut bits = Vec::new();
+        for f in 0..120 {
+            if w.is_done() {
+                break;
+            }
+            let s = w.step(wiggle(f)).unwrap().state;
+            bits.extend([s.pose.x.to_bits(), s.pose.y.to_bits(), s.pose.yaw.to_bits(), s.speed.to_bits()]);
+        }
+        bits
+    };
+    let mut a = World::new(&town, 1, &cfg).unwrap();
+    let mut b = World::new(&town, 1, &cfg).unwrap();
+    let ra = run(&mut a);
+    assert_eq!(ra, run(&mut b));
+    // Drive another segment, reset back: must equal a fresh world.
+    a.reset_to_segment(3).unwrap();
+    run(&mut a);
+    a.reset_to_segment(1).unwrap();
+    assert_eq!(ra, run(&mut a));
+}
+
+#[test]
+fn steering_hard_off_the_route_raises_an_event() {
+    let town = Town::from_spec("town1").unwrap();
+    let mut w = World::new(&town, 0, &WorldConfig::default()).unwrap();
+    let mut events = Vec::new();
+    while !w.is_done() {
+        events = w.step(-1.0).unwrap().events;
+    }
+    assert!(
+        events.iter().any(|e| matches!(e, Event::Collision { .. } | Event::OffRoad { .. })),
+        "full right lock should hit a curb or leave the road, got {events:?}"
+    );
+    assert!(w.step(0.0).is_err(), "stepping a finished segment is an error");
+}
+
+#[test]
+fn config_rejects_long_substeps_and_bad_segment() {
+    let town = Town::from_spec("town2").unwrap();
+    let cfg = WorldConfig { substeps: 2, ..WorldConfig::default() };
+    assert!(World::new(&town, 0, &cfg).is_err());
+    let err = World::new(&town, 99, &WorldConfig::default()).err().expect("out of range").to_string();
+    assert!(err.contains("99") && err.contains("valid"), "{err}");
+}

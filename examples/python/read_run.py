@@ -46,15 +46,20 @@ def main(run_dir: Path, export_dir: Path, recording: Path) -> None:
     topics = Counter()
     first_gist = None
     first_png = None
+    first_time = None
     with open(recording, "rb") as f:
         for _schema, channel, message in make_reader(f).iter_messages():
             topics[channel.topic] += 1
+            if first_time is None:
+                first_time = message.log_time
             if channel.topic == "/vision/gist" and first_gist is None:
                 first_gist = np.asarray(json.loads(message.data)["gist"], dtype=np.float32)
             if channel.topic == "/camera/image" and first_png is None:
                 first_png = base64.b64decode(json.loads(message.data)["data"])
     for topic, n in sorted(topics.items()):
         print("messages", topic, n)
+    if first_time is not None:
+        print("first_log_time_s", first_time // 1_000_000_000)
     if first_gist is not None:
         print("gist_length", first_gist.size)
     if first_png is not None:

@@ -35,9 +35,9 @@ pub struct RecordArgs {
     /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
-    /// No progress lines on stderr.
-    #[arg(long)]
-    quiet: bool,
+    /// Chunk compression: none or zstd (every MCAP reader, and `replay`, reads both).
+    #[arg(long, default_value = "none", value_parser = ["none", "zstd"])]
+    compression: String,
 }
 
 /// `supervisor record`.
@@ -48,7 +48,8 @@ pub fn record(a: &RecordArgs) -> anyhow::Result<()> {
         spec.max_frames_per_segment = m;
     }
     spec.bin_dir = a.bin_dir.clone();
-    spec.progress = !a.quiet;
+    spec.progress = !crate::quiet();
+    spec.zstd = a.compression == "zstd";
     let s = record_drive(&spec).context("recording")?;
     let simulated: u64 = s.passes.iter().map(|p| p.simulated_frames).sum();
     for p in &s.passes {
@@ -221,8 +222,6 @@ pub struct TuneArgs {
     /// Do not write the feature range.
     #[arg(long)]
     no_write_range: bool,
-    #[arg(long)]
-    quiet: bool,
     /// Run only shard K of N of the grid (its groups g with g % N == K) and
     /// write its results to OUT/shards/K-of-N.json; `--collect N` then
     /// writes the report. One task of a job array.
@@ -297,7 +296,7 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
             seed: a.seed,
             threads,
             range: Default::default(),
-            progress: !a.quiet,
+            progress: !crate::quiet(),
             shard: None,
         },
         top: a.top,

@@ -27,13 +27,13 @@ pub struct ExperimentArgs {
     /// Steering range the output channels cover, LO,HI (e.g. -0.3,0.3).
     #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
     steer_range: Option<[f32; 2]>,
-    /// Weather of the training drives.
+    /// Weather of the training drives: clear, cloudy, wet, wet-cloudy, rain, sunset or fog.
     #[arg(long)]
     train_weather: Option<String>,
-    /// Test towns, comma separated.
-    #[arg(long)]
-    test_towns: Option<String>,
-    /// Weather of the test drives.
+    /// Test towns, comma separated: town1, town2, town4, town7, urban:SEED, rural:SEED.
+    #[arg(long, value_delimiter = ',')]
+    test_towns: Vec<String>,
+    /// Weather of the test drives: clear, cloudy, wet, wet-cloudy, rain, sunset or fog.
     #[arg(long)]
     test_weather: Option<String>,
     /// Seed of the learner's random draws.
@@ -48,9 +48,6 @@ pub struct ExperimentArgs {
     /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
-    /// No progress lines on stderr.
-    #[arg(long)]
-    quiet: bool,
     /// Replace an earlier run in the run folder (without it, a folder that
     /// holds a run.toml is refused; `suite` reruns only unfinished runs).
     #[arg(long)]
@@ -87,8 +84,8 @@ impl ExperimentArgs {
         if let Some(w) = &self.train_weather {
             cfg.train.weather = w.clone();
         }
-        if let Some(t) = &self.test_towns {
-            cfg.test.towns = t.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+        if !self.test_towns.is_empty() {
+            cfg.test.towns = self.test_towns.iter().map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
         }
         if let Some(w) = &self.test_weather {
             cfg.test.weather = w.clone();
@@ -104,7 +101,7 @@ impl ExperimentArgs {
     }
 
     fn launch(&self) -> Launch {
-        Launch { bin_dir: self.bin_dir.clone(), progress: !self.quiet, replace: self.force }
+        Launch { bin_dir: self.bin_dir.clone(), progress: !crate::quiet(), replace: self.force }
     }
 }
 
@@ -252,7 +249,7 @@ pub struct SuiteArgs {
 pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
     // The thesis grid: the thesis' values unless a --config says otherwise.
     let cfg = a.args.config_over(ExperimentConfig::thesis())?;
-    anyhow::ensure!(a.args.test_towns.is_none(), "suite: the test towns are the split's (--split validation|test), not --test-towns");
+    anyhow::ensure!(a.args.test_towns.is_empty(), "suite: the test towns are the split's (--split validation|test), not --test-towns");
     anyhow::ensure!(a.args.train_set.is_none(), "suite: the training sets are the grid's (--sets), not --train-set");
     anyhow::ensure!(
         a.args.strategy.is_none() && a.args.tau.is_none(),

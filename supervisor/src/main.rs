@@ -1,4 +1,5 @@
-//! `supervisor`: thin CLI over the supervisor library.
+//! `supervisor`: the one entry point, a thin command line over the
+//! `runtime` library (the pipeline) and the `lab` (experiments and the rest).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -17,8 +18,18 @@ mod slurm_cli;
 #[derive(Parser)]
 #[command(name = "supervisor", version, about = "Launches and watches the car stack's processes")]
 struct Cli {
+    /// No progress lines, and only warnings and errors in the log (RUST_LOG still decides when set).
+    #[arg(long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Cmd,
+}
+
+/// `--quiet` of this invocation, for the commands' progress lines.
+static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+fn quiet() -> bool {
+    QUIET.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 #[derive(Subcommand)]
@@ -111,10 +122,12 @@ fn fail(e: &anyhow::Error) -> ExitCode {
 }
 
 fn main() -> ExitCode {
-    shm_schemas::logging::init("info");
+    let cli = Cli::parse();
+    QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
+    shm_schemas::logging::init(if cli.quiet { "warn" } else { "info" });
     runtime::provenance::set_build(env!("QHEBB_COMMIT"), env!("QHEBB_RUSTC"));
     let done = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
-    let result = match Cli::parse().command {
+    let result = match cli.command {
         Cmd::Drive(a) => drive(a),
         Cmd::Run(a) => done(experiment_cli::run(&a)),
         Cmd::Train(a) => done(experiment_cli::train(&a)),

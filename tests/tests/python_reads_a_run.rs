@@ -77,10 +77,14 @@ fn python_reads_a_run() {
         .find_map(|l| l.strip_prefix("recording: ")?.split_once(" (")?.1.split_once(" frames").map(|(n, _)| n.to_string()))
         .unwrap_or_else(|| panic!("no frame count: {recorded}"));
     assert!(frames.parse::<u64>().unwrap() > 0);
-    for topic in ["/camera/image", "/vehicle/state", "/autopilot/steering", "/vision/gist"] {
+    for topic in ["/camera/image", "/vehicle/state", "/autopilot/steering", "/vision/gist", "/tf"] {
         let line = stdout.lines().find(|l| l.starts_with(&format!("messages {topic} "))).unwrap_or_else(|| panic!("no {topic}: {stdout}"));
         assert_eq!(line, format!("messages {topic} {frames}"));
     }
     assert_eq!(py["gist_length"], "2048");
+    // Real log times: within a day of now.
+    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs();
+    let first: u64 = py["first_log_time_s"].parse().unwrap();
+    assert!(first.abs_diff(now) < 86_400, "first log time {first} s, now {now} s");
     assert_eq!(py["first_frame_png"], "yes");
 }

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "replay-source", about = "Publishes a recording's frames in place of sim-proc")]
+#[command(name = "replay-source", version, about = "Publishes a recording's frames in place of sim-proc")]
 struct Cli {
     #[command(subcommand)]
     command: Cmd,

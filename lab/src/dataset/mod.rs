@@ -34,6 +34,10 @@ pub struct RecordingMeta {
     /// Every `stride`-th simulated frame is recorded: `SIM_HZ / stride` Hz.
     pub stride: u32,
     pub schema_version: u32,
+    /// Wall-clock time of the first recorded frame (ns since the Unix
+    /// epoch): the log times are real times, so that tools show when a drive
+    /// was recorded. 0 in recordings made before it was stored.
+    pub start_unix_ns: u64,
 }
 
 impl RecordingMeta {
@@ -45,7 +49,12 @@ impl RecordingMeta {
     /// Log time of recorded frame `index` (ns): recorded frames are
     /// `stride` simulated steps apart.
     pub fn log_time_ns(&self, index: u64) -> u64 {
-        index * u64::from(self.stride.max(1)) * 1_000_000_000 / u64::from(SIM_HZ)
+        self.start_unix_ns + index * u64::from(self.stride.max(1)) * 1_000_000_000 / u64::from(SIM_HZ)
+    }
+
+    /// Now, in ns since the Unix epoch (for [`RecordingMeta::start_unix_ns`]).
+    pub fn now_unix_ns() -> u64 {
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64)
     }
 
     pub(crate) fn to_map(&self) -> std::collections::BTreeMap<String, String> {
@@ -56,6 +65,7 @@ impl RecordingMeta {
             ("hz", format!("{}", self.hz())),
             ("sim_hz", SIM_HZ.to_string()),
             ("schema_version", self.schema_version.to_string()),
+            ("start_unix_ns", self.start_unix_ns.to_string()),
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
@@ -68,6 +78,7 @@ impl RecordingMeta {
             weathers: m.get("weathers")?.split(',').filter(|s| !s.is_empty()).map(String::from).collect(),
             stride: m.get("stride")?.parse().ok()?,
             schema_version: m.get("schema_version")?.parse().ok()?,
+            start_unix_ns: m.get("start_unix_ns").map_or(Some(0), |v| v.parse().ok())?,
         })
     }
 }

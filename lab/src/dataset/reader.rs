@@ -1,10 +1,15 @@
-//! Reads a recording record by record, knowing the byte offset of each, so
-//! that a truncated or corrupt file gives an error that says where, and the
-//! complete frames before the damage stay usable. Chunk CRCs are checked
-//! before a chunk's messages are used.
+//! Reads a recording record by record from the file (streaming: one record
+//! in memory at a time), knowing the byte offset of each, so that a
+//! truncated or corrupt file gives an error that says where, and the
+//! complete frames before the damage stay usable. Chunks may be compressed
+//! (zstd, as other MCAP tools re-save a file); the `mcap` crate decompresses
+//! them and checks their CRCs, and a chunk's messages are used only once the
+//! whole chunk checked out.
 
 use std::collections::{BTreeMap, VecDeque};
 use std::fmt;
+use std::fs::File;
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
@@ -82,8 +87,7 @@ impl Recording {
 /// Damage is not an error as long as a complete frame came before it: it is
 /// returned in [`Recording::damage`] and logged.
 pub fn read(path: &Path, images: bool) -> Result<Recording, DatasetError> {
-    let bytes = std::fs::read(path).map_err(|source| DatasetError::Io { path: path.to_path_buf(), source })?;
-    let mut stream = FrameStream::new(&bytes, path, images)?;
+    let mut stream = FrameStream::open(path, images)?;
     let mut frames = Vec::new();
     let mut damage = None;
     for f in stream.by_ref() {
@@ -122,9 +126,12 @@ struct Partial {
 
 /// Iterates a recording's complete frames in order; the first damage ends
 /// the iteration as `Some(Err(damage))`.
-pub struct FrameStream<'a> {
-    buf: &'a [u8],
-    pos: usize,
+pub struct FrameStream {
+    file: BufReader<File>,
+    path: PathBuf,
+    /// The file's length and the offset of the next record.
+    len: u64,
+    pos: u64,
     images: bool,
     done: bool,
     topics: BTreeMap<u16, String>,
@@ -164,15 +171,22 @@ fn decode_png(png: &[u8]) -> Result<Vec<u8>, String> {
     Ok(raw)
 }
 
-impl<'a> FrameStream<'a> {
-    /// A stream over the bytes of a recording (`path` names it in errors).
-    pub fn new(buf: &'a [u8], path: &Path, images: bool) -> Result<Self, DatasetError> {
-        if buf.len() < mcap::MAGIC.len() || &buf[..mcap::MAGIC.len()] != mcap::MAGIC {
+impl FrameStream {
+    /// A stream over the recording at `path`.
+    pub fn open(path: &Path, images: bool) -> Result<Self, DatasetError> {
+        let io = |source| DatasetError::Io { path: path.to_path_buf(), source };
+        let file = File::open(path).map_err(io)?;
+        let len = file.metadata().map_err(io)?.len();
+        let mut file = BufReader::with_capacity(1 << 20, file);
+        let mut magic = [0u8; 8];
+        if len < magic.len() as u64 || file.read_exact(&mut magic).is_err() || magic != *mcap::MAGIC {
             return Err(DatasetError::NotMcap { path: path.to_path_buf() });
         }
         Ok(Self {
-            buf,
-            pos: mcap::MAGIC.len(),
+            file,
+            path: path.to_path_buf(),
+            len,
+            pos: mcap::MAGIC.len() as u64,
             images,
             done: false,
             topics: BTreeMap::new(),
@@ -184,43 +198,54 @@ impl<'a> FrameStream<'a> {
         })
     }
 
-    fn damage(&mut self, offset: usize, kind: DamageKind) -> Damage {
+    fn damage(&mut self, offset: u64, kind: DamageKind) -> Damage {
         self.done = true;
-        Damage { offset: offset as u64, messages: self.messages, frames: self.frames, kind }
+        Damage { offset, messages: self.messages, frames: self.frames, kind }
+    }
+
+    /// `n` bytes from the file; a read error (the file changed under us) is
+    /// reported as a truncation where it happened.
+    fn bytes(&mut self, at: u64, record: &'static str, n: u64) -> Result<Vec<u8>, Damage> {
+        let mut buf = vec![0u8; n as usize];
+        if let Err(e) = self.file.read_exact(&mut buf) {
+            tracing::warn!("{}: reading {n} bytes at {at}: {e}", self.path.display());
+            let available = self.len.saturating_sub(at);
+            return Err(self.damage(at, DamageKind::Truncated { record, needed: n, available }));
+        }
+        Ok(buf)
     }
 
     /// Reads one top-level record; messages go to `pending`.
     fn next_record(&mut self) -> Result<(), Damage> {
-        let len = self.buf.len();
         let at = self.pos;
-        if at == len {
+        if at == self.len {
             return Err(self.damage(at, DamageKind::NoFooter));
         }
-        let left = (len - at) as u64;
+        let left = self.len - at;
         if left < 9 {
             return Err(self.damage(at, DamageKind::Truncated { record: "next", needed: 9, available: left }));
         }
-        let opcode = self.buf[at];
-        let mut size = [0u8; 8];
-        size.copy_from_slice(&self.buf[at + 1..at + 9]);
-        let body_len = u64::from_le_bytes(size);
+        let head = self.bytes(at, "next", 9)?;
+        let opcode = head[0];
+        let body_len = u64::from_le_bytes(head[1..9].try_into().expect("8 bytes"));
         let record = record_name(opcode);
         if body_len > left - 9 {
             return Err(self.damage(at, DamageKind::Truncated { record, needed: body_len + 9, available: left }));
         }
-        let body = &self.buf[at + 9..at + 9 + body_len as usize];
-        self.pos = at + 9 + body_len as usize;
-        let parsed = mcap::parse_record(opcode, body);
+        let body = self.bytes(at, record, body_len)?;
+        self.pos = at + 9 + body_len;
+        let parsed = mcap::parse_record(opcode, &body);
         let rec = match parsed {
             Ok(r) => r,
             Err(e) => return Err(self.damage(at, DamageKind::BadRecord { record, detail: e.to_string() })),
         };
         match rec {
             Record::Footer(_) => {
-                let rest = &self.buf[self.pos..];
-                if rest != mcap::MAGIC {
-                    let kind = DamageKind::Truncated { record: "end magic", needed: mcap::MAGIC.len() as u64, available: rest.len() as u64 };
-                    return Err(self.damage(self.pos, kind));
+                let (pos, rest) = (self.pos, self.len - self.pos);
+                let magic = if rest == mcap::MAGIC.len() as u64 { self.bytes(pos, "end magic", rest).ok() } else { None };
+                if magic.as_deref() != Some(mcap::MAGIC) {
+                    let kind = DamageKind::Truncated { record: "end magic", needed: mcap::MAGIC.len() as u64, available: rest };
+                    return Err(self.damage(pos, kind));
                 }
                 self.done = true;
             }
@@ -229,7 +254,7 @@ impl<'a> FrameStream<'a> {
             }
             Record::Metadata(m) if m.name == schema::METADATA_NAME => self.meta = RecordingMeta::from_map(&m.metadata),
             Record::Message { header, data } => {
-                self.pending.push_back(Pending { offset: at as u64, channel: header.channel_id, data: data.into_owned() })
+                self.pending.push_back(Pending { offset: at, channel: header.channel_id, data: data.into_owned() })
             }
             Record::Chunk { header, data } => self.read_chunk(at, header, &data)?,
             _ => {}
@@ -237,32 +262,39 @@ impl<'a> FrameStream<'a> {
         Ok(())
     }
 
-    fn read_chunk(&mut self, at: usize, header: mcap::records::ChunkHeader, data: &[u8]) -> Result<(), Damage> {
-        if !header.compression.is_empty() {
-            let detail = format!("compression `{}` (recordings are written uncompressed)", header.compression);
-            return Err(self.damage(at, DamageKind::BadRecord { record: "chunk", detail }));
-        }
-        let calculated = crc32fast::hash(data);
-        if header.uncompressed_crc != 0 && calculated != header.uncompressed_crc {
-            return Err(self.damage(at, DamageKind::ChunkCrc { saved: header.uncompressed_crc, calculated }));
-        }
+    /// The chunk's records, decompressed and CRC-checked by the `mcap`
+    /// crate; its messages are queued only once the whole chunk checked out.
+    fn read_chunk(&mut self, at: u64, header: mcap::records::ChunkHeader, data: &[u8]) -> Result<(), Damage> {
         let reader = match mcap::read::ChunkReader::new(header, data) {
             Ok(r) => r,
-            Err(e) => return Err(self.damage(at, DamageKind::BadRecord { record: "chunk", detail: e.to_string() })),
+            Err(e) => return Err(self.chunk_damage(at, e)),
         };
+        let mut messages = Vec::new();
         for rec in reader {
             match rec {
                 Ok(Record::Channel(c)) => {
                     self.topics.insert(c.id, c.topic);
                 }
                 Ok(Record::Message { header, data }) => {
-                    self.pending.push_back(Pending { offset: at as u64, channel: header.channel_id, data: data.into_owned() })
+                    messages.push(Pending { offset: at, channel: header.channel_id, data: data.into_owned() })
                 }
                 Ok(_) => {}
-                Err(e) => return Err(self.damage(at, DamageKind::BadRecord { record: "chunk", detail: e.to_string() })),
+                Err(e) => return Err(self.chunk_damage(at, e)),
             }
         }
+        self.pending.extend(messages);
         Ok(())
+    }
+
+    fn chunk_damage(&mut self, at: u64, e: mcap::McapError) -> Damage {
+        let kind = match e {
+            mcap::McapError::BadChunkCrc { saved, calculated } => DamageKind::ChunkCrc { saved, calculated },
+            mcap::McapError::UnsupportedCompression(c) => {
+                DamageKind::BadRecord { record: "chunk", detail: format!("compression `{c}` (readable: none, zstd)") }
+            }
+            e => DamageKind::BadRecord { record: "chunk", detail: e.to_string() },
+        };
+        self.damage(at, kind)
     }
 
     /// Decodes one message into the frame being assembled; returns the frame once complete.
@@ -270,7 +302,7 @@ impl<'a> FrameStream<'a> {
         let index = self.messages;
         let topic = self.topics.get(&m.channel).cloned();
         let bad = |s: &mut Self, topic: &str, detail: String| {
-            s.damage(m.offset as usize, DamageKind::BadPayload { message: index, topic: topic.to_string(), detail })
+            s.damage(m.offset, DamageKind::BadPayload { message: index, topic: topic.to_string(), detail })
         };
         let Some(topic) = topic else {
             return Err(bad(self, "?", format!("unknown channel {}", m.channel)));
@@ -318,7 +350,7 @@ impl<'a> FrameStream<'a> {
     }
 }
 
-impl Iterator for FrameStream<'_> {
+impl Iterator for FrameStream {
     type Item = Result<RecordedFrame, Damage>;
 
     fn next(&mut self) -> Option<Self::Item> {

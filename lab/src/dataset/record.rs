@@ -30,6 +30,8 @@ pub struct RecordSpec {
     pub max_frames_per_segment: u64,
     pub bin_dir: Option<PathBuf>,
     pub progress: bool,
+    /// zstd-compressed chunks.
+    pub zstd: bool,
 }
 
 impl RecordSpec {
@@ -43,6 +45,7 @@ impl RecordSpec {
             max_frames_per_segment: MAX_FRAMES_PER_SEGMENT,
             bin_dir: None,
             progress: false,
+            zstd: false,
         }
     }
 
@@ -94,9 +97,10 @@ pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
         weathers: spec.weathers.clone(),
         stride,
         schema_version: shm_schemas::SCHEMA_VERSION,
+        start_unix_ns: RecordingMeta::now_unix_ns(),
     };
     let t0 = Instant::now();
-    let writer = RecordingWriter::create(&spec.out, &meta)?;
+    let writer = RecordingWriter::with_options(&spec.out, &meta, super::writer::CHUNK_BYTES, spec.zstd)?;
     // PNG encoding and writing run beside the pipeline.
     let (tx, rx) = crossbeam::channel::bounded::<RecordedFrame>(8);
     let (passes, written) = std::thread::scope(|scope| {

@@ -46,8 +46,7 @@ fn node_err(e: impl std::error::Error + Send + Sync + 'static) -> NodeError {
 /// Runs the replay source until a stop command or SIGINT/SIGTERM. Past the
 /// recording's end (or its damage) the last frame is repeated.
 pub fn serve_source(args: &SourceArgs) -> Result<(), NodeError> {
-    let bytes = std::fs::read(&args.data).map_err(node_err)?;
-    let mut stream = FrameStream::new(&bytes, &args.data, true).map_err(node_err)?;
+    let mut stream = FrameStream::open(&args.data, true).map_err(node_err)?;
     let mut link = NodeLink::join(Stage::Sim, args.schema_version)?;
     let frames = link.endpoint.sender::<CameraFrame>(&Services::FRAME)?;
     // A replay is one sequence: segment requests are not followed.

@@ -59,8 +59,60 @@ pub const GIST: ChannelDef = ChannelDef {
 "gist":{"type":"array","items":{"type":"number"}}}}"#,
 };
 
+/// The car in the world, as Foxglove's `foxglove.FrameTransform` (frame
+/// `car` in `world`, z up, yaw about z), so that the 3D panel follows the
+/// drive. Derived from the state; a replay does not need it.
+pub const POSE: ChannelDef = ChannelDef {
+    topic: "/tf",
+    schema_name: "foxglove.FrameTransform",
+    schema: r#"{"title":"foxglove.FrameTransform","type":"object","properties":{
+"timestamp":{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},
+"parent_frame_id":{"type":"string"},
+"child_frame_id":{"type":"string"},
+"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},
+"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#,
+};
+
 /// Every channel, in the order a frame's messages are written.
-pub const CHANNELS: [ChannelDef; 4] = [STATE, STEERING, GIST, IMAGE];
+pub const CHANNELS: [ChannelDef; 5] = [STATE, STEERING, GIST, IMAGE, POSE];
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Vector3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseMsg {
+    pub timestamp: Timestamp,
+    pub parent_frame_id: String,
+    pub child_frame_id: String,
+    pub translation: Vector3,
+    pub rotation: Quaternion,
+}
+
+impl PoseMsg {
+    /// The car at `(x, y)` heading `yaw` (radians from +x, counter-clockwise).
+    pub fn car(time_ns: u64, x: f32, y: f32, yaw: f32) -> Self {
+        let half = f64::from(yaw) / 2.0;
+        Self {
+            timestamp: Timestamp::from_ns(time_ns),
+            parent_frame_id: "world".into(),
+            child_frame_id: "car".into(),
+            translation: Vector3 { x: f64::from(x), y: f64::from(y), z: 0.0 },
+            rotation: Quaternion { x: 0.0, y: 0.0, z: half.sin(), w: half.cos() },
+        }
+    }
+}
 
 /// Name of the metadata record describing the recording.
 pub const METADATA_NAME: &str = "qhebb.recording";

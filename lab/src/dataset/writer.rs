@@ -1,4 +1,4 @@
-//! Writes a recording: the four channels of datasets.md, one message each per
+//! Writes a recording: the channels of datasets.md, one message each per
 //! recorded frame, in chunks with CRCs (a damaged chunk is detected and the
 //! chunks before it stay readable).
 
@@ -12,17 +12,17 @@ use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::{ExtendedColorType, ImageEncoder};
 use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
 
-use super::schema::{self, ImageMsg, Timestamp, CHANNELS};
+use super::schema::{self, ImageMsg, PoseMsg, Timestamp, CHANNELS};
 use super::{DatasetError, RecordedFrame, RecordingMeta};
 
 /// Chunk size: a few frames per chunk, so damage costs a few frames.
-const CHUNK_BYTES: u64 = 1 << 20;
+pub const CHUNK_BYTES: u64 = 1 << 20;
 
 /// An open recording.
 pub struct RecordingWriter {
     writer: mcap::Writer<BufWriter<File>>,
     /// Channel ids in the order of [`CHANNELS`].
-    channels: [u16; 4],
+    channels: [u16; CHANNELS.len()],
     meta: RecordingMeta,
     path: PathBuf,
     frames: u64,
@@ -43,23 +43,30 @@ pub fn encode_png(rgb: &[u8]) -> Result<Vec<u8>, DatasetError> {
 impl RecordingWriter {
     /// Creates `path` (replacing it) with the metadata record and the channels.
     pub fn create(path: &Path, meta: &RecordingMeta) -> Result<Self, DatasetError> {
-        Self::with_chunk_size(path, meta, CHUNK_BYTES)
+        Self::with_options(path, meta, CHUNK_BYTES, false)
     }
 
     /// As [`RecordingWriter::create`], with chunks of about `chunk_bytes`.
     pub fn with_chunk_size(path: &Path, meta: &RecordingMeta, chunk_bytes: u64) -> Result<Self, DatasetError> {
+        Self::with_options(path, meta, chunk_bytes, false)
+    }
+
+    /// As [`RecordingWriter::create`], with chunks of about `chunk_bytes`,
+    /// zstd-compressed when `zstd` (the PNG frames gain little; the JSON
+    /// channels shrink).
+    pub fn with_options(path: &Path, meta: &RecordingMeta, chunk_bytes: u64, zstd: bool) -> Result<Self, DatasetError> {
         let io = |source| DatasetError::Io { path: path.to_path_buf(), source };
         let file = File::create(path).map_err(io)?;
         let wr = |e: mcap::McapError| DatasetError::Write { path: path.to_path_buf(), detail: e.to_string() };
         let mut writer = mcap::WriteOptions::new()
-            .compression(None)
+            .compression(zstd.then_some(mcap::Compression::Zstd))
             .chunk_size(Some(chunk_bytes))
             .create(BufWriter::new(file))
             .map_err(wr)?;
         writer
             .write_metadata(&mcap::records::Metadata { name: schema::METADATA_NAME.into(), metadata: meta.to_map() })
             .map_err(wr)?;
-        let mut channels = [0u16; 4];
+        let mut channels = [0u16; CHANNELS.len()];
         for (id, def) in channels.iter_mut().zip(CHANNELS) {
             let schema = writer.add_schema(def.schema_name, "jsonschema", def.schema.as_bytes()).map_err(wr)?;
             *id = writer.add_channel(schema, def.topic, "json", &BTreeMap::new()).map_err(wr)?;
@@ -92,6 +99,7 @@ impl RecordingWriter {
             serde_json::to_vec(&frame.steering),
             serde_json::to_vec(&schema::GistMsg { frame: index, gist: frame.gist.clone() }),
             serde_json::to_vec(&image),
+            serde_json::to_vec(&PoseMsg::car(time, frame.state.x, frame.state.y, frame.state.heading)),
         ];
         let sequence = u32::try_from(index).map_err(|_| self.err("more than 2^32 frames"))?;
         for (&channel_id, payload) in self.channels.iter().zip(payloads) {

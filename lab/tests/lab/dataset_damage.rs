@@ -22,7 +22,7 @@ fn frame(i: u64) -> RecordedFrame {
 }
 
 fn write(path: &Path) -> Vec<RecordedFrame> {
-    let meta = RecordingMeta { town: "town1".into(), weathers: vec!["clear".into()], stride: 2, schema_version: shm_schemas::SCHEMA_VERSION };
+    let meta = RecordingMeta { town: "town1".into(), weathers: vec!["clear".into()], stride: 2, schema_version: shm_schemas::SCHEMA_VERSION, start_unix_ns: 1_766_000_000_000_000_000 };
     // Small chunks: a few frames each, so that damage costs a few frames.
     let mut w = RecordingWriter::with_chunk_size(path, &meta, 64 * 1024).unwrap();
     let frames: Vec<RecordedFrame> = (0..FRAMES).map(frame).collect();
@@ -119,13 +119,58 @@ fn standard_mcap_readers_accept_the_file() {
     write(&p);
     let bytes = std::fs::read(&p).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
-    assert_eq!(summary.channels.len(), 4);
+    assert_eq!(summary.channels.len(), 5);
     let topics: Vec<&str> = summary.channels.values().map(|c| c.topic.as_str()).collect();
-    for t in ["/camera/image", "/vehicle/state", "/autopilot/steering", "/vision/gist"] {
+    for t in ["/camera/image", "/vehicle/state", "/autopilot/steering", "/vision/gist", "/tf"] {
         assert!(topics.contains(&t), "{topics:?}");
     }
     assert!(summary.channels.values().all(|c| c.message_encoding == "json" && c.schema.as_ref().is_some_and(|s| s.encoding == "jsonschema")));
     let messages = mcap::MessageStream::new(&bytes).unwrap().collect::<Result<Vec<_>, _>>().unwrap();
-    assert_eq!(messages.len() as u64, 4 * FRAMES);
-    assert_eq!(summary.stats.map(|s| s.message_count), Some(4 * FRAMES));
+    assert_eq!(messages.len() as u64, 5 * FRAMES);
+    assert_eq!(summary.stats.map(|s| s.message_count), Some(5 * FRAMES));
+    // Real times: the recording's start plus the frames' simulated time.
+    assert!(messages.iter().all(|m| m.log_time >= 1_766_000_000_000_000_000), "log times start at the recording's wall-clock start");
+    let pose = messages.iter().find(|m| m.channel.topic == "/tf").unwrap();
+    let tf: serde_json::Value = serde_json::from_slice(&pose.data).unwrap();
+    assert_eq!((tf["parent_frame_id"].as_str(), tf["child_frame_id"].as_str()), (Some("world"), Some("car")));
+}
+
+/// Re-saved the way another MCAP tool would (every record through the
+/// `mcap` crate's writer, zstd chunks): the recording reads the same, and a
+/// corrupt compressed chunk is still caught by its CRC.
+#[test]
+fn a_recording_recompressed_with_zstd_reads_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    let (plain, packed) = (dir.path().join("plain.mcap"), dir.path().join("zstd.mcap"));
+    let frames = write(&plain);
+    let bytes = std::fs::read(&plain).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+    let file = std::io::BufWriter::new(std::fs::File::create(&packed).unwrap());
+    let mut out = mcap::WriteOptions::new().compression(Some(mcap::Compression::Zstd)).chunk_size(Some(256 * 1024)).create(file).unwrap();
+    for index in &summary.metadata_indexes {
+        out.write_metadata(&mcap::read::metadata(&bytes, index).unwrap()).unwrap();
+    }
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        out.write(&m.unwrap()).unwrap();
+    }
+    out.finish().unwrap();
+    drop(out);
+    let packed_bytes = std::fs::read(&packed).unwrap();
+    let chunks = mcap::Summary::read(&packed_bytes).unwrap().unwrap().chunk_indexes;
+    assert!(!chunks.is_empty() && chunks.iter().all(|c| c.compression == "zstd"), "{chunks:?}");
+
+    let again = read(&packed, true).unwrap();
+    assert!(again.damage.is_none(), "{:?}", again.damage);
+    assert_eq!(again.frames, frames);
+    assert_eq!(again.meta, read(&plain, true).unwrap().meta);
+
+    // A flipped byte inside the first compressed chunk's data.
+    let first = &chunks[0];
+    let mut bad = packed_bytes.clone();
+    bad[(first.chunk_start_offset + first.chunk_length - 100) as usize] ^= 0x5a;
+    std::fs::write(&packed, &bad).unwrap();
+    match read(&packed, true) {
+        Err(DatasetError::Unusable { damage, .. }) => assert_eq!(damage.offset, first.chunk_start_offset, "{damage}"),
+        other => panic!("a corrupt first chunk must leave nothing usable: {other:?}"),
+    }
 }

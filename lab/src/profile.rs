@@ -178,7 +178,7 @@ fn trace(stamped: &[Header], missed: &[(u64, Stage)], late: &[Header], pids: &BT
             "cycle" | "frame_to_control" | "hop_control" => ("supervisor", 1),
             "sim" | "physics" | "autopilot" | "render" => ("sim", 1),
             "hop_step" => ("sim", 2),
-            "vision" | "gist" | "coding" => ("vision", 1),
+            "vision" | "gist" | "publish_features" => ("vision", 1),
             "hop_frame" => ("vision", 2),
             "learner" | "predict" | "train" | "log_publish" => ("learner", 1),
             _ => ("learner", 2), // hop_features

@@ -108,7 +108,7 @@ pub mod stamp {
     pub const PHYSICS_DONE: usize = 8;
     /// sim-proc computed the auto-pilot's steering (then it renders).
     pub const AUTOPILOT_DONE: usize = 9;
-    /// vision-proc computed the GIST descriptor (then it codes the channels).
+    /// vision-proc computed the GIST descriptor (then it publishes the features).
     pub const GIST_DONE: usize = 10;
     /// learner-proc predicted (then the strategy decides and it trains).
     pub const PREDICT_DONE: usize = 11;

@@ -23,7 +23,7 @@ pub const SPANS: [(&str, usize, usize); 17] = [
     ("autopilot", stamp::PHYSICS_DONE, stamp::AUTOPILOT_DONE),
     ("render", stamp::AUTOPILOT_DONE, stamp::FRAME_PUBLISHED),
     ("gist", stamp::VISION_RECEIVED, stamp::GIST_DONE),
-    ("coding", stamp::GIST_DONE, stamp::FEATURES_PUBLISHED),
+    ("publish_features", stamp::GIST_DONE, stamp::FEATURES_PUBLISHED),
     ("predict", stamp::LEARNER_RECEIVED, stamp::PREDICT_DONE),
     ("train", stamp::PREDICT_DONE, stamp::TRAIN_DONE),
     // The write-ahead log's append (when the learner has one) and the publication.

@@ -212,39 +212,6 @@ fn trace(stamped: &[Header], missed: &[(u64, Stage)], late: &[Header], pids: &BT
     json!({"traceEvents": events, "displayTimeUnit": "ms"})
 }
 
-/// A complete event on its track: start, end (µs), name, frame.
-type Slice = (u64, u64, String, u64);
-
-/// The complete events of `trace` that are not nested in the slice they
-/// overlap on their track (process and thread), as `(name, frame)`: empty
-/// for a trace Perfetto imports without a misnesting warning.
-pub fn misnested(trace: &serde_json::Value) -> Vec<(String, u64)> {
-    let mut tracks: BTreeMap<(u64, u64), Vec<Slice>> = BTreeMap::new();
-    for e in trace["traceEvents"].as_array().into_iter().flatten().filter(|e| e["ph"] == "X") {
-        let (ts, dur) = (e["ts"].as_u64().unwrap_or(0), e["dur"].as_u64().unwrap_or(0));
-        let key = (e["pid"].as_u64().unwrap_or(0), e["tid"].as_u64().unwrap_or(0));
-        let name = e["name"].as_str().unwrap_or("").to_string();
-        tracks.entry(key).or_default().push((ts, ts + dur, name, e["args"]["frame"].as_u64().unwrap_or(0)));
-    }
-    let mut bad = Vec::new();
-    for slices in tracks.values_mut() {
-        // Parents first: by start, then the longer one.
-        slices.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)));
-        let mut open: Vec<u64> = Vec::new();
-        for (start, end, name, frame) in slices.iter() {
-            while open.last().is_some_and(|&e| e <= *start) {
-                open.pop();
-            }
-            if open.last().is_some_and(|&e| *end > e) {
-                bad.push((name.clone(), *frame));
-            } else {
-                open.push(*end);
-            }
-        }
-    }
-    bad
-}
-
 impl ProfileReport {
     /// The table printed at the end: one line per span.
     pub fn table(&self) -> String {
@@ -335,12 +302,12 @@ mod tests {
         let late = in_order(50, 1_000_777 + 49 * 50_000_333 + 7_000_001, 3_456_789);
         let pids = BTreeMap::from([("vision".to_string(), 7), ("supervisor".to_string(), 1)]);
         let trace = trace(&frames, &[(50, Stage::Vision)], &[late], &pids);
-        assert!(misnested(&trace).is_empty(), "{:?}", misnested(&trace));
+        assert!(e2e_tests::misnested(&trace).is_empty(), "{:?}", e2e_tests::misnested(&trace));
         // The check itself finds a slice that sticks out of its parent.
         let mut bad = trace.clone();
         let events = bad["traceEvents"].as_array_mut().unwrap();
         let gist = events.iter_mut().find(|e| e["name"] == "gist").unwrap();
         gist["dur"] = json!(gist["dur"].as_u64().unwrap() + 1_000_000);
-        assert!(!misnested(&bad).is_empty());
+        assert!(!e2e_tests::misnested(&bad).is_empty());
     }
 }

@@ -15,6 +15,17 @@ use std::time::{Duration, Instant};
 pub use runtime::soak_report::{FaultKind, SoakReport};
 pub use runtime::RunReport;
 
+/// An experiment configuration for `supervisor run --config`: one training
+/// segment of town1, one test segment of town2.
+pub const SHORT_EXPERIMENT: &str = r#"
+[train]
+set = "town1@0"
+
+[test]
+towns = ["town2"]
+segments = 1
+"#;
+
 /// How long any run of a test may take before the test gives up (and kills it).
 pub const RUN_TIMEOUT: Duration = Duration::from_secs(120);
 
@@ -345,4 +356,37 @@ pub fn by_stage<V: Copy + TryInto<u64>>(counts: &BTreeMap<String, V>, stage: &st
 pub fn soak_report(dir: &std::path::Path) -> SoakReport {
     let text = std::fs::read_to_string(dir.join("soak.json")).expect("soak.json");
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("soak.json is not a SoakReport ({e}): {text}"))
+}
+
+/// A complete event on its track: start, end (µs), name, frame.
+type Slice = (u64, u64, String, u64);
+
+/// `(name, frame)` of the complete events of a Chrome trace that stick out
+/// of the slice they overlap on their track (process and thread): empty for
+/// a trace Perfetto imports without a misnesting warning. Times must be
+/// whole microseconds and every event must name its frame.
+pub fn misnested(trace: &serde_json::Value) -> Vec<(String, u64)> {
+    let mut tracks: BTreeMap<(u64, u64), Vec<Slice>> = BTreeMap::new();
+    for e in trace["traceEvents"].as_array().expect("traceEvents").iter().filter(|e| e["ph"] == "X") {
+        let ts = e["ts"].as_u64().unwrap_or_else(|| panic!("ts not whole microseconds: {e}"));
+        let dur = e["dur"].as_u64().unwrap_or_else(|| panic!("dur not whole microseconds: {e}"));
+        let key = (e["pid"].as_u64().expect("pid"), e["tid"].as_u64().expect("tid"));
+        tracks.entry(key).or_default().push((ts, ts + dur, e["name"].as_str().expect("name").into(), e["args"]["frame"].as_u64().expect("frame")));
+    }
+    let mut bad = Vec::new();
+    for slices in tracks.values_mut() {
+        slices.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)));
+        let mut open: Vec<u64> = Vec::new();
+        for (start, end, name, frame) in slices.iter() {
+            while open.last().is_some_and(|&e| e <= *start) {
+                open.pop();
+            }
+            if open.last().is_some_and(|&e| *end > e) {
+                bad.push((name.clone(), *frame));
+            } else {
+                open.push(*end);
+            }
+        }
+    }
+    bad
 }

@@ -8,17 +8,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
-use e2e_tests::bin_dir;
+use e2e_tests::{bin_dir, SHORT_EXPERIMENT};
 
-/// One training segment of town1, one test segment of town2.
-const CONFIG: &str = r#"
-[train]
-set = "town1@0"
-
-[test]
-towns = ["town2"]
-segments = 1
-"#;
 
 fn run(program: &Path, args: &[&str]) -> String {
     let out = Command::new(program).args(args).output().unwrap_or_else(|e| panic!("{}: {e}", program.display()));
@@ -37,7 +28,7 @@ fn python_reads_a_run() {
     let bins = bin_dir();
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(d.join("short.toml"), CONFIG).unwrap();
+    std::fs::write(d.join("short.toml"), SHORT_EXPERIMENT).unwrap();
     let s = |p: &Path| p.display().to_string();
     run(&bins.join("supervisor"), &["run", "--config", &s(&d.join("short.toml")), "--out", &s(d), "--name", "py"]);
     let run_dir = d.join("py");

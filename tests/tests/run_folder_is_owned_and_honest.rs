@@ -15,17 +15,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use e2e_tests::{bin_dir, signal, Drive};
+use e2e_tests::{bin_dir, signal, Drive, SHORT_EXPERIMENT};
 
-/// One training segment of town1, one test segment of town2.
-const CONFIG: &str = r#"
-[train]
-set = "town1@0"
-
-[test]
-towns = ["town2"]
-segments = 1
-"#;
 
 struct Runs {
     dir: tempfile::TempDir,
@@ -34,7 +25,7 @@ struct Runs {
 impl Runs {
     fn new() -> Self {
         let dir = tempfile::tempdir().expect("tempdir");
-        std::fs::write(dir.path().join("short.toml"), CONFIG).expect("config");
+        std::fs::write(dir.path().join("short.toml"), SHORT_EXPERIMENT).expect("config");
         Self { dir }
     }
 

@@ -7,12 +7,12 @@ use std::path::{Path, PathBuf};
 
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
-use shm_schemas::{stamp, text, Command, CommandKind, Control, Features, MessageKind, Services, Stage, StageState};
+use shm_schemas::{driver, stamp, text, Command, CommandKind, Control, Features, MessageKind, Services, Stage, StageState};
 
 use qhebb::durability::{DieAt, Durable, Kind, Point, Record, Seen};
 use qhebb::learner::{FrameOutput, Learner, LearnerConfig};
 use qhebb::model::QHebbModel;
-use qhebb::strategy::{DriverMode, StrategyConfig};
+use qhebb::strategy::{Driver, Person, StrategyConfig};
 
 /// `learner-proc serve`.
 #[derive(Debug, Clone, clap::Args)]
@@ -48,12 +48,15 @@ fn err(e: impl std::error::Error + Send + Sync + 'static) -> NodeError {
     NodeError::stage(Stage::Learner, e)
 }
 
-fn mode_code(m: DriverMode) -> u32 {
-    match m {
-        DriverMode::Autopilot => 0,
-        DriverMode::Model => 1,
-        DriverMode::Blend => 2,
-    }
+/// The person at the wheel of a frame (teach), from its [`shm_schemas::Hands`].
+fn person(h: &shm_schemas::Hands) -> Option<Person> {
+    let driver = match h.driver {
+        driver::PERSON => Driver::Person,
+        driver::MODEL => Driver::Model,
+        driver::AUTOPILOT => Driver::Autopilot,
+        _ => return None,
+    };
+    Some(Person { steer: h.steer.clamp(-1.0, 1.0), touched: h.touched != 0, driver })
 }
 
 fn load_config(args: &ServeArgs) -> Result<LearnerConfig, NodeError> {
@@ -122,13 +125,13 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
                 Seen::New => {}
                 Seen::Logged(out) => {
                     // Logged by a previous incarnation, maybe never acknowledged: acknowledge it now.
-                    publish(&controls, &link, &f, stamps, &out)?;
+                    publish(&controls, &link, &f, stamps, &out, f.info.autopilot)?;
                     continue;
                 }
                 Seen::Old => continue,
             }
             let kind = if learner.is_frozen() { Kind::Frozen } else { Kind::Training };
-            let out = match learner.step(&f.gist, f.info.autopilot) {
+            let (out, label) = match learner.step_taught(&f.gist, f.info.autopilot, person(&f.info.hands)) {
                 Ok(o) => o,
                 Err(e) => {
                     // The learner refuses non-finite input itself; counted like a NaN message.
@@ -147,11 +150,12 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
             stamps[stamp::TRAIN_DONE] = monotonic_ns();
             if let Some(d) = &mut durable {
                 let update = if out.trained { learner.last_coded().to_vec() } else { Vec::new() };
-                d.log(&Record { frame_id: id, kind, autopilot: f.info.autopilot, output: Some(out), update }).map_err(err)?;
+                // The label is what a replay trains with (a person's steering when taught).
+                d.log(&Record { frame_id: id, kind, autopilot: label, output: Some(out), update }).map_err(err)?;
                 stamps[stamp::LOGGED] = monotonic_ns();
             }
             die(Point::Logged);
-            publish(&controls, &link, &f, stamps, &out)?;
+            publish(&controls, &link, &f, stamps, &out, label)?;
             link.count_processed();
             die(Point::Published);
             if let Some(d) = &mut durable {
@@ -170,6 +174,7 @@ fn publish(
     f: &Features,
     stamps: [u64; stamp::COUNT],
     out: &FrameOutput,
+    label: f32,
 ) -> Result<(), NodeError> {
     let mut header = link.header_after(MessageKind::Control, &f.header);
     header.stamps = stamps;
@@ -182,8 +187,8 @@ fn publish(
         predicted: out.predicted.unwrap_or(0.0),
         certainty: out.certainty,
         has_prediction: out.predicted.is_some() as u32,
-        label: f.info.autopilot,
-        mode: mode_code(out.mode),
+        label,
+        mode: u32::from(out.mode.code()),
         trained: out.trained as u32,
     };
     msg.header.stamps[stamp::CONTROL_PUBLISHED] = monotonic_ns();

@@ -37,6 +37,7 @@ pub enum MessageKind {
     Control = 3,
     Command = 4,
     Status = 5,
+    Wheel = 6,
 }
 
 /// A pipeline stage (a child process of the supervisor).
@@ -271,13 +272,55 @@ pub struct FrameInfo {
     pub events: u32,
     /// Weather/lighting preset of the segment.
     pub weather: u32,
+    /// The person at the wheel as the step was sent (all 0 without one).
+    pub hands: Hands,
 }
 
 impl FrameInfo {
     fn check(&self, kind: MessageKind, id: u64) -> Result<(), SchemaError> {
         self.state.check(kind, id)?;
         finite(kind, id, "autopilot", self.autopilot)?;
-        finite(kind, id, "applied", self.applied)
+        finite(kind, id, "applied", self.applied)?;
+        self.hands.check(kind, id)
+    }
+}
+
+/// Who drives while a person teaches ([`Hands::driver`]).
+pub mod driver {
+    /// No person: the learner's strategy decides (every experiment).
+    pub const STRATEGY: u32 = 0;
+    /// The person steers, and is the label.
+    pub const PERSON: u32 = 1;
+    /// The model steers; a person who touches the wheel overrides it and is learned (person-siphon).
+    pub const MODEL: u32 = 2;
+    /// The auto-pilot steers, and is the label.
+    pub const AUTOPILOT: u32 = 3;
+    /// Number of drivers.
+    pub const COUNT: u32 = 4;
+}
+
+/// A person's hands on the wheel (`supervisor teach`, docs/teach.md): what
+/// the viewer's wheel said when the supervisor sent the step, carried by the
+/// step command into the frame so that the learner labels the frame it saw.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, AnyBitPattern)]
+#[type_name("qhebb::Hands")]
+#[repr(C)]
+pub struct Hands {
+    /// The person's steering, in [-1, 1].
+    pub steer: f32,
+    /// 1 while the person holds a steering key or the wheel is off centre.
+    pub touched: u32,
+    /// [`driver`] code.
+    pub driver: u32,
+}
+
+impl Hands {
+    fn check(&self, kind: MessageKind, id: u64) -> Result<(), SchemaError> {
+        finite(kind, id, "hands.steer", self.steer)?;
+        if self.driver >= driver::COUNT {
+            return Err(SchemaError::OutOfRange { kind, frame_id: id, field: "hands.driver", value: self.driver as u64 });
+        }
+        Ok(())
     }
 }
 
@@ -448,6 +491,10 @@ pub struct Command {
     /// [`source`] of `control`.
     pub control_source: u32,
     pub value: u32,
+    /// Step: the person at the wheel, copied into the frame's [`FrameInfo::hands`].
+    pub hands: Hands,
+    /// Step: weather code + 1 of the frame (0: the simulator's own).
+    pub weather: u32,
     pub text: [u8; TEXT_LEN],
 }
 
@@ -462,6 +509,8 @@ impl Command {
             control: 0.0,
             control_source: source::LEARNER,
             value: 0,
+            hands: Hands::default(),
+            weather: 0,
             text: [0; TEXT_LEN],
         }
     }
@@ -488,7 +537,76 @@ impl Message for Command {
                 value: self.kind as u64,
             });
         }
-        finite(Self::KIND, self.header.frame_id, "control", self.control)
+        finite(Self::KIND, self.header.frame_id, "control", self.control)?;
+        self.hands.check(Self::KIND, self.header.frame_id)
+    }
+}
+
+/// Keys of the viewer that ask the supervisor for something ([`Wheel::presses`]).
+pub mod action {
+    /// Next segment (N).
+    pub const NEXT: usize = 0;
+    /// Previous segment (P).
+    pub const PREVIOUS: usize = 1;
+    /// Restart the segment (R).
+    pub const RESTART: usize = 2;
+    /// Save the model (S).
+    pub const SAVE: usize = 3;
+    /// Save and quit (Esc, or the window closed).
+    pub const QUIT: usize = 4;
+    /// Pause or resume the drive (Pause or F2).
+    pub const PAUSE: usize = 5;
+    /// Number of actions.
+    pub const COUNT: usize = 6;
+}
+
+/// viewer-proc -> supervisor: the person's wheel and keys, published on
+/// every change and at the viewer's frame rate (`supervisor teach`).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, AnyBitPattern)]
+#[type_name("qhebb::Wheel")]
+#[repr(C)]
+pub struct Wheel {
+    /// `frame_id` is the viewer's sequence number.
+    pub header: Header,
+    pub hands: Hands,
+    /// Weather code + 1 the person asked for (W cycles; 0: the simulator's own).
+    pub weather: u32,
+    /// How often each [`action`] key was pressed since the viewer started:
+    /// counts rather than flags, so that no press is lost or doubled when
+    /// samples are overwritten.
+    pub presses: [u32; action::COUNT],
+}
+
+impl Wheel {
+    pub fn new(version: u32, run_id: u64) -> Self {
+        Self {
+            header: Header::new(version, MessageKind::Wheel, run_id, 0),
+            hands: Hands::default(),
+            weather: 0,
+            presses: [0; action::COUNT],
+        }
+    }
+}
+
+impl Message for Wheel {
+    const KIND: MessageKind = MessageKind::Wheel;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+    fn header_mut(&mut self) -> &mut Header {
+        &mut self.header
+    }
+    fn check_values(&self) -> Result<(), SchemaError> {
+        self.hands.check(Self::KIND, self.header.frame_id)?;
+        if !(-1.0..=1.0).contains(&self.hands.steer) {
+            return Err(SchemaError::OutOfRange {
+                kind: Self::KIND,
+                frame_id: self.header.frame_id,
+                field: "hands.steer",
+                value: self.hands.steer.to_bits() as u64,
+            });
+        }
+        Ok(())
     }
 }
 

@@ -44,6 +44,8 @@ impl Services {
         Topic { data: "qhebb/supervisor/command", event: "qhebb/supervisor/command/ev", buffer: 16, publishers: 1 };
     pub const STATUS: Topic =
         Topic { data: "qhebb/status", event: "qhebb/status/ev", buffer: 32, publishers: 10 };
+    /// The viewer's wheel and keys (`supervisor teach`); read by the supervisor.
+    pub const WHEEL: Topic = Topic { data: "qhebb/viewer/wheel", event: "qhebb/viewer/wheel/ev", buffer: 8, publishers: 2 };
     /// Subscribers per topic (the consumer, the supervisor, a restarted consumer's leftover).
     pub const MAX_SUBSCRIBERS: usize = 4;
     /// Nodes per service.

@@ -80,7 +80,9 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
             return Ok(());
         }
         let received = monotonic_ns();
-        let mut info = FrameInfo::default();
+        // A person's hands ride along to the learner (teach); a step may ask for another weather.
+        let mut info = FrameInfo { hands: cmd.hands, ..FrameInfo::default() };
+        let weather = cmd.weather.checked_sub(1).and_then(|i| Weather::ALL.get(i as usize).copied()).unwrap_or(args.weather);
         let same = world.as_ref().is_some_and(|w| w.segment_index() == cmd.segment as usize);
         if !same || cmd.apply == 0 {
             world = Some(World::with_shared_town(Arc::clone(&town), cmd.segment as usize, &config).map_err(err)?);
@@ -101,7 +103,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
                 last_events = info.events;
             }
         }
-        publish(&frames, &link, (&mut renderer, args.weather), w, cmd, info, received)?;
+        publish(&frames, &link, (&mut renderer, weather), w, cmd, info, received)?;
         link.count_processed();
         Ok(())
     };

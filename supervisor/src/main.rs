@@ -14,6 +14,7 @@ mod dataset_cli;
 mod experiment_cli;
 mod ops_cli;
 mod slurm_cli;
+mod teach_cli;
 
 #[derive(Parser)]
 #[command(name = "supervisor", version, about = "Launches and watches the car stack's processes")]
@@ -61,6 +62,8 @@ enum Cmd {
     Soak(ops_cli::SoakArgs),
     /// Real-time run measured per stage, sub-stage and IPC hop; JSON, PNG plots, Perfetto trace.
     Profile(ops_cli::ProfileArgs),
+    /// A person at the wheel: a 20 Hz run with the viewer window; the person drives, corrects the model or hands over (docs/teach.md).
+    Teach(teach_cli::TeachArgs),
 }
 
 #[derive(clap::Args)]
@@ -101,6 +104,9 @@ struct DriveArgs {
     /// At the end, have the learner save its model here (SaveModel command).
     #[arg(long)]
     save_model: Option<PathBuf>,
+    /// Watch the run in the viewer window (needs a display; Esc ends the run).
+    #[arg(long)]
+    viewer: bool,
 }
 
 fn parse_child_arg(s: &str) -> Result<(Stage, String), String> {
@@ -138,11 +144,15 @@ fn main() -> ExitCode {
         Cmd::Tune(a) => done(dataset_cli::tune(&a)),
         Cmd::Soak(a) => ops_cli::soak(&a),
         Cmd::Profile(a) => ops_cli::profile(&a),
+        Cmd::Teach(a) => teach_cli::teach(&a),
     };
     result.unwrap_or_else(|e| fail(&e))
 }
 
 fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
+    if a.viewer {
+        teach_cli::check_display()?;
+    }
     let mut spec = RunSpec {
         mode: a.mode,
         town: a.town,
@@ -152,6 +162,7 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
         lockstep_deadline: Duration::from_millis(a.deadline_ms),
         hang_timeout: Duration::from_millis(a.hang_ms),
         bin_dir: a.bin_dir,
+        viewer: a.viewer.then(|| runtime::ViewerSpec { driver: "autopilot".into(), paused: false }),
         ..RunSpec::default()
     };
     for (stage, arg) in a.child_args {
@@ -163,7 +174,13 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     eprintln!("supervisor: iox2: {}", run.iox2_command());
     let pids: Vec<String> = pipeline.pids().iter().map(|(s, p)| format!("{s}={p}")).collect();
     eprintln!("supervisor: running pids {}", pids.join(" "));
-    let outcome = pipeline.drive(a.frames, &mut |_| Flow::Continue);
+    // With the viewer, Esc (or closing the window) ends the run.
+    let mut quits = None;
+    let outcome = pipeline.drive(a.frames, &mut |r| {
+        let q = r.wheel.map(|w| w.presses[shm_schemas::action::QUIT]);
+        let first = *quits.get_or_insert(q);
+        if q > first || (a.viewer && q.is_none()) { Flow::Stop } else { Flow::Continue }
+    });
     let code = match &outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(RuntimeError::Interrupted) => {

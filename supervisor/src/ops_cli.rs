@@ -111,6 +111,9 @@ pub struct ProfileArgs {
     /// Give the learner a write-ahead log (in OUT/learner-state), to measure its cost.
     #[arg(long)]
     durable: bool,
+    /// Open the teach window beside the run (needs a display), to measure its cost.
+    #[arg(long)]
+    viewer: bool,
     #[command(flatten)]
     pipeline: PipelineArgs,
 }
@@ -119,6 +122,10 @@ pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(a.seconds.is_finite() && a.seconds > 0.0, "--seconds must be positive");
     let mut spec = a.pipeline.spec();
     spec.period = Duration::from_millis(a.period_ms.max(1));
+    if a.viewer {
+        crate::teach_cli::check_display()?;
+        spec.viewer = Some(runtime::ViewerSpec { driver: "autopilot".into(), paused: false });
+    }
     if a.durable {
         let state = a.pipeline.out.join("learner-state");
         let _ = std::fs::remove_dir_all(&state); // a previous profile's run

@@ -310,6 +310,7 @@ impl ExperimentConfig {
             },
             StrategyConfig::GuidedEqual => "guided-equal".into(),
             StrategyConfig::GuidedLogistic { .. } => "guided-logistic".into(),
+            StrategyConfig::Manual => format!("manual-tau{}", self.learner.model.tau),
             StrategyConfig::Siphon { t_low, t_high, learning } => format!("{}-{t_low:.2}-{t_high:.2}", learning.spec_name()),
         };
         format!("{s}_{}", self.train.set.to_string().replace(',', "+").replace(':', "-"))

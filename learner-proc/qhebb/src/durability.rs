@@ -113,18 +113,6 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DurabilityError + '_ {
     move |source| DurabilityError::Io { path: path.to_path_buf(), source }
 }
 
-fn mode_code(m: DriverMode) -> u8 {
-    match m {
-        DriverMode::Autopilot => 0,
-        DriverMode::Model => 1,
-        DriverMode::Blend => 2,
-    }
-}
-
-fn mode_from(c: u8) -> Option<DriverMode> {
-    [DriverMode::Autopilot, DriverMode::Model, DriverMode::Blend].get(c as usize).copied()
-}
-
 fn prediction(out: &FrameOutput) -> Option<Decoded> {
     out.predicted.map(|value| Decoded { value, certainty: out.certainty })
 }
@@ -140,7 +128,7 @@ fn put_prediction(b: &mut Vec<u8>, p: Option<Decoded>) {
 fn put_output(b: &mut Vec<u8>, out: &FrameOutput) {
     b.extend_from_slice(&out.applied.to_le_bytes());
     put_prediction(b, prediction(out));
-    b.push(mode_code(out.mode));
+    b.push(DriverMode::code(out.mode));
     b.push(out.trained as u8);
 }
 
@@ -176,7 +164,7 @@ impl Cursor<'_> {
     fn output(&mut self) -> Option<FrameOutput> {
         let applied = self.f32()?;
         let p = self.prediction()?;
-        let mode = mode_from(self.u8()?)?;
+        let mode = DriverMode::from_code(self.u8()?)?;
         let trained = self.u8()? != 0;
         Some(FrameOutput { applied, predicted: p.map(|d| d.value), certainty: p.map_or(0.0, |d| d.certainty), trained, mode })
     }
@@ -556,8 +544,9 @@ fn replay(learner: &mut Learner, rec: &Record) -> bool {
             true
         }
         (Kind::Training, Some(out)) => {
+            let logged = crate::strategy::Decision { applied: out.applied, train: out.trained, mode: out.mode };
             let same = learner
-                .replay_strategy(rec.autopilot, prediction(out))
+                .replay_logged(rec.autopilot, prediction(out), logged)
                 .is_some_and(|d| d.train == out.trained && d.applied.to_bits() == out.applied.to_bits());
             if out.trained {
                 // The logged input was checked when it was first applied.

@@ -8,7 +8,7 @@ use crate::error::LearnError;
 use crate::input::{FeatureRange, InputCoder, InputError};
 use crate::model::QHebbModel;
 use crate::params::{Decoder, ModelParams, ParamError};
-use crate::strategy::{self, Decision, DriverMode, Strategy, StrategyConfig, StrategyCounters, StrategyError};
+use crate::strategy::{self, Decision, DriverMode, Person, Strategy, StrategyConfig, StrategyCounters, StrategyError};
 
 /// Everything a learner is built from (one TOML file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -204,6 +204,15 @@ impl Learner {
         }
     }
 
+    /// Replays one logged frame through the strategy ([`Strategy::replay`]);
+    /// `None` when frozen.
+    pub fn replay_logged(&mut self, label: f32, prediction: Option<Decoded>, logged: Decision) -> Option<Decision> {
+        match &mut self.mode {
+            Mode::Training(s) => Some(s.replay(label, prediction, logged)),
+            Mode::Frozen => None,
+        }
+    }
+
     /// The model, for replaying logged updates (durability).
     pub(crate) fn model_mut(&mut self) -> &mut QHebbModel {
         &mut self.model
@@ -221,6 +230,13 @@ impl Learner {
     /// (counted as rejected; the matrix is untouched). When frozen the
     /// auto-pilot value is ignored.
     pub fn step(&mut self, features: &[f32], autopilot: f32) -> Result<FrameOutput, LearnError> {
+        self.step_taught(features, autopilot, None).map(|(out, _)| out)
+    }
+
+    /// One frame with a person at the wheel (teach): the strategy picks the
+    /// label from the person and the auto-pilot ([`Strategy::take_person`]).
+    /// Returns the output and the label the frame was trained with.
+    pub fn step_taught(&mut self, features: &[f32], autopilot: f32, person: Option<Person>) -> Result<(FrameOutput, f32), LearnError> {
         if let Err(e) = self.coder.encode_into(features, &mut self.coded) {
             self.model.count_rejected();
             return Err(e);
@@ -230,19 +246,26 @@ impl Learner {
                 self.model.count_seen();
                 let p = self.model.predict_with(&self.coded, self.decoder);
                 self.predicted_ns = (self.clock)();
-                Ok(FrameOutput {
+                let out = FrameOutput {
                     applied: p.map_or(0.0, |d| d.value),
                     predicted: p.map(|d| d.value),
                     certainty: p.map_or(0.0, |d| d.certainty),
                     trained: false,
                     mode: DriverMode::Model,
-                })
+                };
+                Ok((out, autopilot))
             }
             Mode::Training(strategy) => {
                 if !autopilot.is_finite() {
                     self.model.count_rejected();
                     return Err(LearnError::NonFiniteAutopilot(autopilot));
                 }
+                let label = strategy.take_person(person, autopilot);
+                if !label.is_finite() {
+                    self.model.count_rejected();
+                    return Err(LearnError::NonFiniteAutopilot(label));
+                }
+                let autopilot = label;
                 let mut decision: Option<Decision> = None;
                 let (predicted_ns, clock) = (&mut self.predicted_ns, self.clock);
                 let outcome = self.model.train_decided(&self.coded, autopilot, |p| {
@@ -252,13 +275,14 @@ impl Learner {
                     d.train
                 })?;
                 let d = decision.unwrap_or(Decision { applied: autopilot, train: false, mode: DriverMode::Autopilot });
-                Ok(FrameOutput {
+                let out = FrameOutput {
                     applied: d.applied,
                     predicted: outcome.prediction.map(|p| p.value),
                     certainty: outcome.prediction.map_or(0.0, |p| p.certainty),
                     trained: outcome.trained,
                     mode: d.mode,
-                })
+                };
+                Ok((out, label))
             }
         }
     }

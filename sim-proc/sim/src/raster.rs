@@ -69,6 +69,21 @@ impl Canvas {
         }
     }
 
+    /// Copies a `w x h` RGB8 image (row-major) with its top-left at `(x0, y0)`, clipped.
+    pub fn blit(&mut self, x0: i64, y0: i64, w: u32, h: u32, rgb: &[u8]) {
+        let (cw, ch) = (i64::from(self.width), i64::from(self.height));
+        let (sx0, sx1) = ((-x0).max(0), i64::from(w).min(cw - x0));
+        if sx1 <= sx0 || rgb.len() < w as usize * h as usize * 3 {
+            return;
+        }
+        for sy in (-y0).max(0)..i64::from(h).min(ch - y0) {
+            let src = (sy as usize * w as usize + sx0 as usize) * 3;
+            let dst = ((y0 + sy) as usize * self.width as usize + (x0 + sx0) as usize) * 3;
+            let n = (sx1 - sx0) as usize * 3;
+            self.pixels[dst..dst + n].copy_from_slice(&rgb[src..src + n]);
+        }
+    }
+
     /// Fills the axis-aligned rectangle `[x0, x1) x [y0, y1)`.
     pub fn fill_rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: Rgb) {
         let (x0, x1) = (x0.max(0), x1.min(self.width as i64));

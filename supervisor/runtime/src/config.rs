@@ -55,6 +55,12 @@ pub struct RunSpec {
     /// Binary (in `bin_dir`) started for a stage in place of its own, e.g.
     /// `replay-source` for sim when a recording is replayed (datasets.md).
     pub binaries: BTreeMap<Stage, String>,
+    /// A person at the wheel (`supervisor teach`, docs/teach.md): the
+    /// supervisor reads the viewer's wheel, and every step carries the
+    /// person's hands and the weather they chose into its frame.
+    pub person: bool,
+    /// The teach window, started with the run (implies `person`).
+    pub viewer: Option<crate::viewer::ViewerSpec>,
 }
 
 impl Default for RunSpec {
@@ -73,6 +79,8 @@ impl Default for RunSpec {
             bin_dir: None,
             child_args: BTreeMap::new(),
             binaries: BTreeMap::new(),
+            person: false,
+            viewer: None,
         }
     }
 }

@@ -18,9 +18,11 @@ pub mod provenance;
 pub mod report;
 pub mod restart;
 pub mod soak_report;
+pub mod viewer;
 
 pub use config::{Mode, RunSpec};
 pub use error::RuntimeError;
 pub use pipeline::{Flow, FrameRecord, Outcome, PidBoard, Pipeline};
 pub use report::RunReport;
 pub use restart::RestartPolicy;
+pub use viewer::ViewerSpec;

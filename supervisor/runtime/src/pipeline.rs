@@ -12,7 +12,7 @@ use shm_schemas::clock::monotonic_ns;
 use shm_schemas::transport::{PublisherId, Refused};
 use shm_schemas::{
     event, source, stamp, CameraFrame, Command, CommandKind, Control, Endpoint, FrameInfo, Features, Message,
-    Receiver, Rejections, RunIdentity, SchemaError, Sender, Services, Stage, StageState, Status,
+    Receiver, Rejections, RunIdentity, SchemaError, Sender, Services, Stage, StageState, Status, Wheel,
 };
 
 use crate::children::{describe, ChildProc, ChildSpec, EXIT_SCHEMA_MISMATCH};
@@ -22,6 +22,7 @@ use crate::error::RuntimeError;
 use crate::latency::LatencyBook;
 use crate::report::{CleanupReport, MissEvent, RunReport};
 use crate::restart::RestartTracker;
+use crate::viewer::ViewerProc;
 
 /// How often exits, hangs, respawns and node liveness are checked.
 const HOUSEKEEPING: Duration = Duration::from_millis(10);
@@ -50,6 +51,8 @@ pub struct FrameRecord {
     /// The frame's information (vehicle state, auto-pilot, events), when known.
     pub info: Option<FrameInfo>,
     pub outcome: Outcome,
+    /// The viewer's latest wheel (a person at the wheel; [`RunSpec::person`]).
+    pub wheel: Option<Wheel>,
 }
 
 /// What the observer wants next.
@@ -73,6 +76,8 @@ struct Ports {
     features_out: Sender<Features>,
     controls: Receiver<Control>,
     status: Receiver<Status>,
+    /// The viewer's wheel, when a person is at the wheel.
+    wheel: Option<Receiver<Wheel>>,
     // Last: the ports above must go before their node.
     endpoint: Endpoint,
 }
@@ -139,6 +144,7 @@ struct Pending {
 }
 
 /// Where the next step stands.
+#[derive(Clone, Copy)]
 struct Carry {
     apply: bool,
     control: f32,
@@ -161,6 +167,11 @@ struct Core {
     redelivery: Redelivery,
     /// Control publishers seen, with the pid that owns each (resolved once).
     publishers: std::collections::HashMap<PublisherId, u32>,
+    /// The viewer's latest wheel.
+    wheel: Option<Wheel>,
+    /// Where the last drive stopped, for [`Pipeline::drive_on`].
+    carry: Option<Carry>,
+    viewer: Option<ViewerProc>,
 }
 
 /// A learner killed between its features and its control must not lose
@@ -239,6 +250,7 @@ impl Pipeline {
             controls: endpoint.receiver(&Services::CONTROL)?,
             status: endpoint.receiver(&Services::STATUS)?,
             features_out: endpoint.sender(&Services::FEATURES)?,
+            wheel: if spec.person || spec.viewer.is_some() { Some(endpoint.receiver(&Services::WHEEL)?) } else { None },
             endpoint,
         };
         let report = RunReport {
@@ -283,6 +295,9 @@ impl Pipeline {
             pid_board: PidBoard::default(),
             redelivery: Redelivery::default(),
             publishers: Default::default(),
+            wheel: None,
+            carry: None,
+            viewer: None,
         };
         let mut p = Self { ports: Some(ports), core };
         for slot in &mut p.core.slots {
@@ -290,7 +305,20 @@ impl Pipeline {
         }
         p.core.post_pids();
         p.wait_ready()?;
+        if let Some(v) = p.core.spec.viewer.clone() {
+            let mut viewer = ViewerProc::spawn(&bin_dir, &p.core.spec.town, &v, &p.core.run)?;
+            // Once its first wheel is in, the viewer is subscribed and sees every frame.
+            let waited = viewer.wait_hello(|| Ok(p.poll_wheel()?.is_some()));
+            p.core.viewer = Some(viewer);
+            waited?;
+        }
         Ok(p)
+    }
+
+    /// The viewer's pid, while it runs.
+    pub fn viewer_pid(&mut self) -> Option<u32> {
+        let v = self.core.viewer.as_mut()?;
+        v.exited().is_none().then(|| v.pid())
     }
 
     /// The run's identity (id, prefix, root).
@@ -342,11 +370,14 @@ impl Pipeline {
 
     /// Runs `frames` frames (segments cycle through the town unless the
     /// observer picks them), calling `observer` with every frame's outcome.
-    pub fn drive(
-        &mut self,
-        frames: u64,
-        observer: &mut dyn FnMut(&FrameRecord) -> Flow,
-    ) -> Result<(), RuntimeError> {
+    pub fn drive(&mut self, frames: u64, observer: &mut dyn FnMut(&FrameRecord) -> Flow) -> Result<(), RuntimeError> {
+        self.core.carry = None;
+        self.drive_on(frames, observer)
+    }
+
+    /// As [`Pipeline::drive`], but goes on where the last drive stopped (the
+    /// same segment, the car where it was) instead of starting segment 0.
+    pub fn drive_on(&mut self, frames: u64, observer: &mut dyn FnMut(&FrameRecord) -> Flow) -> Result<(), RuntimeError> {
         let ports = self.ports.as_ref().expect("ports live until finish");
         let core = &mut self.core;
         let ws = ports.endpoint.waitset()?;
@@ -366,7 +397,7 @@ impl Pipeline {
         core.started.get_or_insert(t0);
         let mut next = first;
         let mut pending: Option<Pending> = None;
-        let mut carry = Carry { apply: false, control: 0.0, source: source::LEARNER, segment: 0 };
+        let mut carry = core.carry.take().unwrap_or(Carry { apply: false, control: 0.0, source: source::LEARNER, segment: 0 });
         let mut next_tick = Instant::now();
         // The loop's errors (interruption, a dead child) still count the time
         // it ran: a failed run's report says how long it lasted.
@@ -438,10 +469,19 @@ impl Pipeline {
             Ok(())
         };
         let result = run();
+        core.carry = Some(carry);
         let wall = t0.elapsed().as_secs_f64();
         core.report.wall_s += wall;
         core.report.frames_per_s = core.report.frames_accounted as f64 / core.report.wall_s.max(1e-9);
         result
+    }
+
+    /// The viewer's latest wheel, read now (between drives; `None` before the
+    /// first sample or without a person at the wheel).
+    pub fn poll_wheel(&mut self) -> Result<Option<Wheel>, RuntimeError> {
+        let ports = self.ports.as_ref().expect("ports live until finish");
+        self.core.take_wheel(ports)?;
+        Ok(self.core.wheel)
     }
 
     /// Has the learner write its model to `path` (absolute or relative to
@@ -512,6 +552,9 @@ impl Pipeline {
     fn shutdown(&mut self) {
         let Some(ports) = self.ports.take() else { return };
         let core = &mut self.core;
+        if let Some(v) = core.viewer.take() {
+            v.stop();
+        }
         let stop = Command::new(core.version, core.run.run_id, CommandKind::Stop, Stage::ALL.iter().map(|s| s.bit()).sum());
         if let Err(e) = ports.commands.send_value(stop) {
             tracing::warn!("stop command: {e}");
@@ -654,8 +697,29 @@ impl Core {
                 Err(r) => self.refuse("control", "learner-proc", r)?,
             }
         }
+        self.take_wheel(ports)?;
         self.redeliver(ports)?;
         Ok(out)
+    }
+
+    /// The latest wheel; `None` once a started viewer has exited (nobody is at the wheel).
+    fn live_wheel(&mut self) -> Option<Wheel> {
+        match &mut self.viewer {
+            Some(v) if v.exited().is_some() => None,
+            _ => self.wheel,
+        }
+    }
+
+    /// Keeps the viewer's latest wheel.
+    fn take_wheel(&mut self, ports: &Ports) -> Result<(), RuntimeError> {
+        let Some(wheel) = &ports.wheel else { return Ok(()) };
+        while let Some(w) = wheel.receive()? {
+            match w {
+                Ok(w) => self.wheel = Some(*w.payload()),
+                Err(r) => self.refuse("wheel", "viewer-proc", r)?,
+            }
+        }
+        Ok(())
     }
 
     /// Whether publisher `id` belongs to a learner process this supervisor
@@ -805,6 +869,10 @@ impl Core {
         c.apply = carry.apply as u32;
         c.control = carry.control;
         c.control_source = carry.source;
+        if let Some(w) = self.live_wheel() {
+            c.hands = w.hands;
+            c.weather = w.weather;
+        }
         let t = monotonic_ns();
         c.header.stamps[stamp::STEP_SENT] = t;
         loan.send()?;
@@ -835,6 +903,7 @@ impl Core {
             segment: c.info.segment,
             info: Some(c.info),
             outcome: Outcome::Controlled(*c),
+            wheel: self.live_wheel(),
         });
         self.segment_end(c.info.events, carry, flow)
     }
@@ -871,7 +940,7 @@ impl Core {
         let info = self.last_frame.filter(|(fid, _)| *fid == id).map(|(_, i)| i);
         carry.control = info.map_or(0.0, |i| i.autopilot);
         carry.source = source::FALLBACK_AUTOPILOT;
-        let flow = observer(&FrameRecord { frame_id: id, segment: carry.segment, info, outcome: Outcome::Missed { late_stage } });
+        let flow = observer(&FrameRecord { frame_id: id, segment: carry.segment, info, outcome: Outcome::Missed { late_stage }, wheel: self.live_wheel() });
         self.segment_end(info.map_or(0, |i| i.events), carry, flow)
     }
 

@@ -5,7 +5,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use super::{AutopilotStrategy, GuidedEqual, GuidedLogistic, NoisyStrategy, SiphonStrategy, Strategy};
+use super::{AutopilotStrategy, GuidedEqual, GuidedLogistic, ManualStrategy, NoisyStrategy, SiphonStrategy, Strategy};
 
 /// The noise of the noisy strategy.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -54,6 +54,8 @@ pub enum StrategyConfig {
         #[serde(default, skip_serializing_if = "SiphonLearning::is_always")]
         learning: SiphonLearning,
     },
+    /// A person at the wheel is the label (`supervisor teach`, docs/teach.md).
+    Manual,
 }
 
 /// What siphon learning trains on.
@@ -85,7 +87,7 @@ impl SiphonLearning {
 
 /// The command-line forms, listed in parse errors.
 pub const SPEC_FORMS: &str = "autopilot | noisy-uniform:R[,HOLD] | noisy-gauss:SIGMA[,HOLD] | \
-guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH | siphon-corrections:T_LOW,T_HIGH";
+guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH | siphon-corrections:T_LOW,T_HIGH | manual";
 
 /// Why a strategy configuration is refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -116,7 +118,7 @@ impl StrategyConfig {
 
     pub fn validate(&self) -> Result<(), StrategyError> {
         match *self {
-            StrategyConfig::Autopilot | StrategyConfig::GuidedEqual => Ok(()),
+            StrategyConfig::Autopilot | StrategyConfig::GuidedEqual | StrategyConfig::Manual => Ok(()),
             StrategyConfig::Noisy { noise, hold } => {
                 let w = match noise {
                     NoiseKind::Uniform { r } => r,
@@ -198,6 +200,10 @@ impl FromStr for StrategyConfig {
                 arity(1, 2)?;
                 StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma: nums[0] }, hold: hold(1)? }
             }
+            "manual" => {
+                arity(0, 0)?;
+                StrategyConfig::Manual
+            }
             "guided-equal" => {
                 arity(0, 0)?;
                 StrategyConfig::GuidedEqual
@@ -232,6 +238,7 @@ impl std::fmt::Display for StrategyConfig {
             StrategyConfig::Noisy { noise: NoiseKind::Uniform { r }, hold: h } => write!(f, "noisy-uniform:{r}{}", hold(h)),
             StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma }, hold: h } => write!(f, "noisy-gauss:{sigma}{}", hold(h)),
             StrategyConfig::GuidedEqual => write!(f, "guided-equal"),
+            StrategyConfig::Manual => write!(f, "manual"),
             StrategyConfig::GuidedLogistic { k, e0 } => write!(f, "guided-logistic:{k},{e0}"),
             StrategyConfig::Siphon { t_low, t_high, learning } => write!(f, "{}:{t_low},{t_high}", learning.spec_name()),
         }
@@ -251,6 +258,7 @@ pub fn build(config: &StrategyConfig, tau: f32, seed: u64) -> Result<Box<dyn Str
         StrategyConfig::GuidedEqual => Box::new(GuidedEqual::new(tau)),
         StrategyConfig::GuidedLogistic { k, e0 } => Box::new(GuidedLogistic::new(tau, k, e0)),
         StrategyConfig::Siphon { t_low, t_high, learning } => Box::new(SiphonStrategy::new(t_low, t_high, learning)),
+        StrategyConfig::Manual => Box::new(ManualStrategy::new(tau)),
     })
 }
 
@@ -270,6 +278,7 @@ mod tests {
             ("noisy-uniform:0.25", StrategyConfig::Noisy { noise: NoiseKind::Uniform { r: 0.25 }, hold: 1 }),
             ("noisy-gauss:0.251,5", StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma: 0.251 }, hold: 5 }),
             ("guided-equal", StrategyConfig::GuidedEqual),
+            ("manual", StrategyConfig::Manual),
             ("guided-logistic", StrategyConfig::GuidedLogistic { k: 20.0, e0: 0.2 }),
             ("guided-logistic:10,0.3", StrategyConfig::GuidedLogistic { k: 10.0, e0: 0.3 }),
         ];

@@ -5,12 +5,14 @@
 mod autopilot;
 mod config;
 mod guided;
+mod manual;
 mod noisy;
 mod siphon;
 
 pub use autopilot::AutopilotStrategy;
 pub use config::{build, NoiseKind, SiphonLearning, StrategyConfig, StrategyError};
 pub use guided::{GuidedEqual, GuidedLogistic};
+pub use manual::{Driver, ManualStrategy, Person};
 pub use noisy::NoisyStrategy;
 pub use siphon::SiphonStrategy;
 
@@ -20,10 +22,26 @@ use crate::channel::Decoded;
 /// Who steers the car this frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
+#[repr(u8)]
 pub enum DriverMode {
     Autopilot,
     Model,
     Blend,
+    /// A person at the wheel (teach).
+    Person,
+}
+
+impl DriverMode {
+    const ALL: [DriverMode; 4] = [DriverMode::Autopilot, DriverMode::Model, DriverMode::Blend, DriverMode::Person];
+
+    /// The mode's number in the control message and the write-ahead log.
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+
+    pub fn from_code(c: u8) -> Option<Self> {
+        Self::ALL.get(c as usize).copied()
+    }
 }
 
 /// One frame's decision.
@@ -45,6 +63,9 @@ pub struct StrategyCounters {
     pub frames_autopilot: u64,
     pub frames_model: u64,
     pub frames_blend: u64,
+    /// Frames a person steered (teach); absent from reports of other strategies.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub frames_person: u64,
     /// Frames the strategy decided to train.
     pub frames_train: u64,
 }
@@ -65,6 +86,7 @@ impl StrategyCounters {
             DriverMode::Autopilot => self.frames_autopilot += 1,
             DriverMode::Model => self.frames_model += 1,
             DriverMode::Blend => self.frames_blend += 1,
+            DriverMode::Person => self.frames_person += 1,
         }
         self.frames_train += u64::from(d.train);
     }
@@ -79,8 +101,25 @@ pub trait Strategy: Send + std::fmt::Debug {
 
     fn counters(&self) -> StrategyCounters;
 
+    /// Sees the person at the wheel of this frame, if any, and returns the
+    /// frame's label. Every strategy but manual ignores the person: the
+    /// label is the auto-pilot's steering.
+    fn take_person(&mut self, _person: Option<Person>, autopilot: f32) -> f32 {
+        autopilot
+    }
+
+    /// Replays a logged frame (durability.md): by default decides again from
+    /// the same inputs, which repeats the decision of a deterministic strategy.
+    fn replay(&mut self, label: f32, prediction: Option<Decoded>, _logged: Decision) -> Decision {
+        self.decide(label, prediction)
+    }
+
     /// A short name with the parameters, e.g. `siphon:0.05,0.4`.
     fn describe(&self) -> String;
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// The prediction as a value, `None` meaning `p = 0`.

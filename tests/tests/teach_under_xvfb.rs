@@ -1,0 +1,216 @@
+//! `supervisor teach` in a real window under Xvfb, driven by real key
+//! presses (xdotool, through XTEST) and read back from screenshots
+//! (ImageMagick's `import`), as a person would use it (docs/teach.md):
+//! - paused on the first frame, the window's camera shows the frame
+//!   `sim-proc render` gives for the same pose;
+//! - holding Left turns the applied steering and grows the car's trail on the map;
+//! - Space hands the wheel to the model: trained frames rise while the
+//!   person drives and not while the model drives unaided;
+//! - the viewer stopped with SIGSTOP and its window moved cost the pipeline no deadline;
+//! - Esc saves a model that `learner-proc inspect` reads.
+//!
+//! Without Xvfb, xdotool or ImageMagick it says so and passes; CI installs them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use e2e_tests::{bin_dir, signal, RunReport};
+
+/// The window's layout (viewer::Layout): the camera at (10, 10), 1:1; the map beside it.
+const CAMERA: (u32, u32, u32, u32) = (10, 10, 500, 350);
+const MAP: (u32, u32, u32, u32) = (520, 10, 470, 350);
+/// viewer::map_panel::TRAIL.
+const TRAIL: [u8; 3] = [0, 230, 255];
+
+fn found(program: &str) -> bool {
+    Command::new("sh").args(["-c", &format!("command -v {program}")]).stdout(Stdio::null()).status().is_ok_and(|s| s.success())
+}
+
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Self {
+        let n = 40 + std::process::id() % 200;
+        let display = format!(":{n}");
+        let child = Command::new("Xvfb")
+            .args([display.as_str(), "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start Xvfb");
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while !socket.exists() {
+            assert!(Instant::now() < deadline, "Xvfb {display} did not start");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Self { child, display }
+    }
+
+    fn cmd(&self, program: &str) -> Command {
+        let mut c = Command::new(program);
+        c.env("DISPLAY", &self.display);
+        c
+    }
+
+    fn xdotool(&self, args: &[&str]) -> String {
+        let out = self.cmd("xdotool").args(args).output().expect("run xdotool");
+        String::from_utf8_lossy(&out.stdout).trim().to_string()
+    }
+
+    fn screenshot(&self, window: &str, path: &Path) -> image::RgbImage {
+        let ok = self.cmd("import").args(["-window", window]).arg(format!("png:{}", path.display())).status().expect("run import");
+        assert!(ok.success(), "import failed");
+        image::open(path).expect("read the screenshot").to_rgb8()
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn crop(img: &image::RgbImage, (x, y, w, h): (u32, u32, u32, u32)) -> image::RgbImage {
+    image::imageops::crop_imm(img, x, y, w, h).to_image()
+}
+
+fn count(img: &image::RgbImage, c: [u8; 3]) -> usize {
+    img.pixels().filter(|p| p.0 == c).count()
+}
+
+/// One row of frames.csv.
+#[derive(Debug)]
+struct Row {
+    driver: String,
+    touched: bool,
+    applied: f32,
+    trained: bool,
+    missed: bool,
+}
+
+fn journal(path: &Path) -> Vec<Row> {
+    let text = std::fs::read_to_string(path).expect("frames.csv");
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let (d, t, a, tr, m) = (col("driver"), col("touched"), col("applied"), col("trained"), col("missed"));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            Row { driver: f[d].into(), touched: f[t] == "1", applied: f[a].parse().unwrap(), trained: f[tr] == "1", missed: f[m] == "1" }
+        })
+        .collect()
+}
+
+#[test]
+fn teach_under_xvfb() {
+    let missing: Vec<&str> = ["Xvfb", "xdotool", "import"].into_iter().filter(|p| !found(p)).collect();
+    if !missing.is_empty() {
+        eprintln!("SKIPPED teach_under_xvfb: {missing:?} not installed (Debian: apt-get install xvfb xdotool imagemagick)");
+        return;
+    }
+    let x = Xvfb::start();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("teach");
+    let log = std::fs::File::create(dir.path().join("teach.log")).unwrap();
+    let mut teach = x
+        .cmd(bin_dir().join("supervisor").to_str().unwrap())
+        .args(["teach", "--town", "town1", "--paused", "--out"])
+        .arg(&out)
+        .stdout(log.try_clone().unwrap())
+        .stderr(log)
+        .spawn()
+        .expect("start supervisor teach");
+    let log_text = || std::fs::read_to_string(dir.path().join("teach.log")).unwrap_or_default();
+
+    // The window.
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let window = loop {
+        let w = x.xdotool(&["search", "--name", "qhebb teach"]);
+        if let Some(id) = w.lines().next().filter(|s| !s.is_empty()) {
+            break id.to_string();
+        }
+        assert!(teach.try_wait().unwrap().is_none(), "teach ended early:\n{}", log_text());
+        assert!(Instant::now() < deadline, "no window within 120 s:\n{}", log_text());
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    std::thread::sleep(Duration::from_millis(1500));
+
+    // Paused on the first frame: the camera is the start pose of segment 0.
+    let first = x.screenshot(&window, &dir.path().join("first.png"));
+    let reference = dir.path().join("reference.png");
+    let ok = Command::new(bin_dir().join("sim-proc"))
+        .args(["render", "--town", "town1", "--segment", "0", "--out"])
+        .arg(&reference)
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let want = image::open(&reference).unwrap().to_rgb8();
+    let got = crop(&first, CAMERA);
+    let diffs: Vec<u32> =
+        got.pixels().zip(want.pixels()).map(|(a, b)| (0..3).map(|i| a.0[i].abs_diff(b.0[i]) as u32).max().unwrap()).collect();
+    let mean = diffs.iter().sum::<u32>() as f64 / diffs.len() as f64;
+    let close = diffs.iter().filter(|&&d| d <= 16).count() as f64 / diffs.len() as f64;
+    assert!(mean < 2.0 && close > 0.98, "the window's camera differs from sim-proc render: mean {mean:.2}, within 16: {close:.3}");
+
+    // Resume; the person drives straight, then holds Left.
+    x.xdotool(&["windowfocus", "--sync", &window]);
+    x.xdotool(&["key", "F2"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let before = count(&crop(&x.screenshot(&window, &dir.path().join("before.png")), MAP), TRAIL);
+    x.xdotool(&["keydown", "Left"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    x.xdotool(&["keyup", "Left"]);
+    std::thread::sleep(Duration::from_millis(500));
+    let after = count(&crop(&x.screenshot(&window, &dir.path().join("after.png")), MAP), TRAIL);
+    assert!(after > before, "the trail did not grow on the map: {before} -> {after} pixels");
+
+    // The model drives; the viewer is stopped, then its window moved.
+    x.xdotool(&["key", "space"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let viewer: i32 = log_text()
+        .lines()
+        .find_map(|l| l.split("viewer-proc pid ").nth(1).and_then(|p| p.trim().parse().ok()))
+        .expect("teach names the viewer's pid");
+    signal(viewer, libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(viewer, libc::SIGCONT);
+    x.xdotool(&["windowmove", &window, "200", "150"]);
+    std::thread::sleep(Duration::from_millis(1000));
+    x.xdotool(&["windowfocus", "--sync", &window]);
+    x.xdotool(&["key", "Escape"]);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let status = loop {
+        if let Some(s) = teach.try_wait().unwrap() {
+            break s;
+        }
+        assert!(Instant::now() < deadline, "teach did not end after Esc:\n{}", log_text());
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(status.success(), "teach failed:\n{}", log_text());
+
+    let rows = journal(&out.join("frames.csv"));
+    let person: Vec<&Row> = rows.iter().filter(|r| r.driver == "person").collect();
+    let model: Vec<&Row> = rows.iter().filter(|r| r.driver == "model").collect();
+    let held: Vec<&Row> = person.iter().copied().filter(|r| r.touched).collect();
+    assert!(held.len() >= 10, "{} frames with Left held", held.len());
+    let most = held.iter().map(|r| r.applied).fold(f32::MIN, f32::max);
+    assert!(most > 0.5, "holding Left steered at most {most}");
+    let first_model = rows.iter().position(|r| r.driver == "model").expect("Space handed the wheel to the model");
+    assert!(rows[..first_model].iter().all(|r| r.driver == "person"), "the person drove until Space");
+    assert!(person.iter().any(|r| r.trained), "nothing trained while the person drove");
+    assert!(model.len() >= 20, "{} frames driven by the model", model.len());
+    assert!(model.iter().all(|r| !r.trained), "frames trained while the model drove unaided");
+    let report: RunReport = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).expect("a run report");
+    assert_eq!(report.misses, 0, "deadline misses while the viewer was stopped and moved:\n{}", log_text());
+    assert!(rows.iter().all(|r| !r.missed));
+
+    let inspect = Command::new(bin_dir().join("learner-proc")).arg("inspect").arg(out.join("model.qhebb")).output().unwrap();
+    assert!(inspect.status.success(), "learner-proc inspect: {}", String::from_utf8_lossy(&inspect.stderr));
+}

@@ -1,0 +1,206 @@
+//! The whole window: camera, map, steering strip, HUD and the help, drawn
+//! into one RGB canvas from what the viewer has seen of the run.
+
+use sim::raster::{Canvas, Rgb};
+use sim::render::{FRAME_HEIGHT, FRAME_WIDTH};
+use sim::town::Town;
+
+use crate::controls::{Controls, Driver, HELP};
+use crate::font::{blend, Text};
+use crate::layout::Layout;
+use crate::map_panel::MapPanel;
+use crate::strip::{Steering, Strip};
+
+const BACKGROUND: Rgb = [12, 13, 16];
+const INK: Rgb = [225, 228, 232];
+const DIM: Rgb = [150, 155, 165];
+
+/// What one frame (and its control, when it came) says.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrameView {
+    pub frame_id: u64,
+    pub segment: u32,
+    pub segment_start: bool,
+    pub pos: [f32; 2],
+    pub heading: f32,
+    pub speed: f32,
+    pub weather: u32,
+    pub steering: Steering,
+    /// Who drove this frame, as the learner decided (`None` before its control).
+    pub driven_by: Option<Driver>,
+    pub trained: bool,
+    /// The step that led here used the auto-pilot's fallback: a deadline was missed.
+    pub missed: bool,
+    /// `shm_schemas::event` bits that ended the segment, if any.
+    pub ended: Option<&'static str>,
+}
+
+/// Counters the HUD shows.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Counters {
+    pub frames: u64,
+    pub trained: u64,
+    pub misses: u64,
+    pub pipeline_hz: f32,
+    pub window_fps: f32,
+}
+
+/// The viewer's picture of the run and the canvas it draws.
+pub struct Screen {
+    pub layout: Layout,
+    text: Text,
+    town: Town,
+    map: MapPanel,
+    strip: Strip,
+    camera: Vec<u8>,
+    last: Option<FrameView>,
+    outcome: Option<(u32, &'static str)>,
+    canvas: Canvas,
+}
+
+impl Screen {
+    pub fn new(town: Town) -> Self {
+        let layout = Layout::default();
+        let map = MapPanel::new(&town, layout.map.w, layout.map.h);
+        Self {
+            layout,
+            text: Text::new(),
+            town,
+            map,
+            strip: Strip::default(),
+            camera: vec![40; (FRAME_WIDTH * FRAME_HEIGHT * 3) as usize],
+            last: None,
+            outcome: None,
+            canvas: Canvas::new(layout.width, layout.height, BACKGROUND),
+        }
+    }
+
+    /// A new camera frame (RGB8, the simulator's size), straight from shared memory.
+    pub fn show_camera(&mut self, pixels: &[u8]) {
+        if pixels.len() == self.camera.len() {
+            self.camera.copy_from_slice(pixels);
+        }
+    }
+
+    /// A frame's state and steering.
+    pub fn observe(&mut self, f: FrameView) {
+        self.map.observe(f.segment, f.pos, f.segment_start);
+        self.strip.push(f.steering);
+        if let Some(e) = f.ended {
+            self.outcome = Some((f.segment, e));
+        }
+        self.last = Some(f);
+    }
+
+    /// The weather code of the last frame (0 before any).
+    pub fn weather(&self) -> u32 {
+        self.last.map_or(0, |f| f.weather)
+    }
+
+    /// Trail points on the map (tests).
+    pub fn trail_len(&self) -> usize {
+        self.map.trail_len()
+    }
+
+    /// Draws everything; the canvas is the window's picture.
+    pub fn draw(&mut self, controls: &Controls, counters: &Counters) -> &Canvas {
+        let l = self.layout;
+        let c = &mut self.canvas;
+        c.fill_rect(0, 0, i64::from(l.width), i64::from(l.height), BACKGROUND);
+        c.blit(l.camera.x, l.camera.y, FRAME_WIDTH, FRAME_HEIGHT, &self.camera);
+        self.map.draw(c, l.map, &self.town, self.last.map(|f| (f.pos, f.heading)));
+        self.text.draw(c, l.map.x as f32 + 6.0, l.map.y as f32 + 4.0, 14.0, &format!("{} - segment {}/{}", self.town.name, self.last.map_or(0, |f| f.segment), self.town.segments.len()), INK);
+        self.strip.draw(c, l.strip, &self.text);
+        hud(c, &self.text, l, controls, counters, self.last.as_ref(), self.outcome);
+        if controls.help {
+            help(c, &self.text, l);
+        }
+        &self.canvas
+    }
+}
+
+fn driver_banner(controls: &Controls, paused: bool) -> (String, Rgb) {
+    if paused {
+        return ("PAUSED  (F2 resumes)".into(), [200, 200, 200]);
+    }
+    match controls.driver {
+        Driver::Person => ("YOU DRIVE  - the model learns from you".into(), [90, 170, 255]),
+        Driver::Model if controls.wheel.touched() => ("YOU CORRECT THE MODEL  - learning".into(), [255, 170, 40]),
+        Driver::Model => ("THE MODEL DRIVES  - hands off, not learning".into(), [240, 80, 240]),
+        Driver::Autopilot => ("THE AUTO-PILOT DRIVES  - the model learns from it".into(), [90, 220, 90]),
+    }
+}
+
+fn hud(
+    c: &mut Canvas,
+    text: &Text,
+    l: Layout,
+    controls: &Controls,
+    n: &Counters,
+    last: Option<&FrameView>,
+    outcome: Option<(u32, &'static str)>,
+) {
+    let (x, y) = (l.hud.x as f32, l.hud.y as f32);
+    let (banner, col) = driver_banner(controls, controls.paused);
+    c.fill_rect(l.hud.x, l.hud.y, l.hud.x + 6, l.hud.y + 28, col);
+    text.draw(c, x + 14.0, y, 22.0, &banner, col);
+    let weather = last.map_or("-", |f| sim::render::Weather::NAMES.get(f.weather as usize).copied().unwrap_or("?"));
+    let line1 = match last {
+        Some(f) => format!("frame {:>6}   speed {:4.1} m/s   weather {weather}", f.frame_id, f.speed),
+        None => "waiting for the first frame".to_string(),
+    };
+    text.draw(c, x, y + 34.0, 16.0, &line1, INK);
+    let line2 = format!(
+        "trained {:>5} frames   pipeline {:4.1} Hz   window {:4.1} fps   deadline misses {}",
+        n.trained, n.pipeline_hz, n.window_fps, n.misses
+    );
+    text.draw(c, x, y + 56.0, 16.0, &line2, if n.misses > 0 { [255, 120, 100] } else { INK });
+    let line3 = match outcome {
+        Some((s, what)) => format!("segment {s}: {what}"),
+        None => "segment: driving".to_string(),
+    };
+    text.draw(c, x, y + 78.0, 16.0, &line3, INK);
+    text.draw(c, x, y + 100.0, 13.0, "F1 help   arrows steer   Space model   T auto-pilot   N/P/R segment   W weather   S save   Esc quit", DIM);
+}
+
+fn help(c: &mut Canvas, text: &Text, l: Layout) {
+    let r = l.camera;
+    for y in r.y..r.bottom() {
+        for x in r.x..r.right() {
+            blend(c, x, y, [0, 0, 0], 0.72);
+        }
+    }
+    text.draw(c, r.x as f32 + 16.0, r.y as f32 + 12.0, 18.0, "Keys", INK);
+    for (i, (key, what)) in HELP.iter().enumerate() {
+        let y = r.y as f32 + 44.0 + 27.0 * i as f32;
+        text.draw(c, r.x as f32 + 16.0, y, 15.0, key, [255, 200, 40]);
+        text.draw(c, r.x as f32 + 180.0, y, 15.0, what, INK);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_camera_is_shown_pixel_for_pixel_and_the_trail_grows() {
+        let town = Town::from_spec("town1").unwrap();
+        let start = town.segments[0].start;
+        let mut s = Screen::new(town);
+        let frame: Vec<u8> = (0..FRAME_WIDTH * FRAME_HEIGHT * 3).map(|i| (i % 251) as u8).collect();
+        s.show_camera(&frame);
+        for i in 0..20 {
+            let pos = [start.x + i as f32 * start.yaw.cos(), start.y + i as f32 * start.yaw.sin()];
+            s.observe(FrameView { frame_id: i, pos, heading: start.yaw, segment_start: i == 0, ..Default::default() });
+        }
+        assert_eq!(s.trail_len(), 20);
+        let l = s.layout;
+        let c = s.draw(&Controls::new(Driver::Person), &Counters::default());
+        for (x, y) in [(0u32, 0u32), (499, 349), (123, 77)] {
+            let i = ((y * FRAME_WIDTH + x) * 3) as usize;
+            assert_eq!(c.get(l.camera.x + i64::from(x), l.camera.y + i64::from(y)), Some([frame[i], frame[i + 1], frame[i + 2]]));
+        }
+        let trail = c.pixels().chunks(3).filter(|p| p == &crate::map_panel::TRAIL).count();
+        assert!(trail > 10, "{trail} trail pixels");
+    }
+}

@@ -7,7 +7,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{bail, Context};
 use runtime::{Flow, FrameRecord, Mode, Outcome, Pipeline, RunSpec, RuntimeError, ViewerSpec};

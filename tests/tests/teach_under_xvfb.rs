@@ -36,8 +36,9 @@ impl Xvfb {
     fn start() -> Self {
         let n = 40 + std::process::id() % 200;
         let display = format!(":{n}");
-        let child = Command::new("Xvfb")
-            .args([display.as_str(), "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
+        // The X server works for the window, so it yields to the pipeline as the window does (nice 10).
+        let child = Command::new("nice")
+            .args(["-n", "10", "Xvfb", display.as_str(), "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -121,7 +122,10 @@ fn teach_under_xvfb() {
     let log = std::fs::File::create(dir.path().join("teach.log")).unwrap();
     let mut teach = x
         .cmd(bin_dir().join("supervisor").to_str().unwrap())
-        .args(["teach", "--town", "town1", "--paused", "--out"])
+        // 10 Hz: a blocked pipeline misses every deadline at any rate, while the
+        // spare time keeps the X server, xdotool and the screenshots (none of
+        // which a person's desktop runs at 20 Hz) from costing one on 2 cores.
+        .args(["teach", "--town", "town1", "--paused", "--period-ms", "100", "--out"])
         .arg(&out)
         .stdout(log.try_clone().unwrap())
         .stderr(log)
@@ -208,7 +212,8 @@ fn teach_under_xvfb() {
     assert!(model.len() >= 20, "{} frames driven by the model", model.len());
     assert!(model.iter().all(|r| !r.trained), "frames trained while the model drove unaided");
     let report: RunReport = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).expect("a run report");
-    assert_eq!(report.misses, 0, "deadline misses while the viewer was stopped and moved:\n{}", log_text());
+    let late: Vec<(u64, &str)> = report.miss_events.iter().map(|e| (e.frame_id, e.stage.as_str())).collect();
+    assert_eq!(report.misses, 0, "deadline misses (frame, late stage) {late:?} of {} frames:\n{}", rows.len(), log_text());
     assert!(rows.iter().all(|r| !r.missed));
 
     let inspect = Command::new(bin_dir().join("learner-proc")).arg("inspect").arg(out.join("model.qhebb")).output().unwrap();

@@ -43,6 +43,9 @@ fn parse_driver(s: &str) -> Result<Driver, String> {
 
 /// How often the wheel is published even when nothing changed.
 const WHEEL_EVERY: Duration = Duration::from_millis(50);
+/// The shortest time between two pictures: at most 25 a second, so the
+/// window draws at the pipeline's 20 Hz and never more.
+const MIN_DRAW_INTERVAL: Duration = Duration::from_millis(40);
 /// How long the window stays after Esc for the supervisor to stop it.
 const QUIT_GRACE: Duration = Duration::from_secs(10);
 
@@ -82,6 +85,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         seq: 0,
         last_wheel: None,
         last_tick: Instant::now(),
+        last_draw: None,
         dirty: true,
         rates: Rates::default(),
         quit_at: None,
@@ -134,6 +138,7 @@ struct App {
     seq: u64,
     last_wheel: Option<(Instant, Hands, u32, [u32; shm_schemas::action::COUNT])>,
     last_tick: Instant,
+    last_draw: Option<Instant>,
     dirty: bool,
     rates: Rates,
     quit_at: Option<Instant>,
@@ -248,6 +253,7 @@ impl App {
     fn redraw(&mut self) -> anyhow::Result<()> {
         let Some(s) = &mut self.window else { return Ok(()) };
         let now = Instant::now();
+        self.last_draw = Some(now);
         self.rates.draws.push_back(now);
         self.counters.window_fps = per_second(&mut self.rates.draws, now);
         let picture = self.screen.draw(&self.controls, &self.counters);
@@ -359,7 +365,9 @@ impl ApplicationHandler for App {
             self.fail(event_loop, e);
             return;
         }
-        if self.dirty || before != self.controls.wheel.steer() {
+        self.dirty |= before != self.controls.wheel.steer();
+        let due = self.last_draw.is_none_or(|t| now.duration_since(t) >= MIN_DRAW_INTERVAL);
+        if self.dirty && due {
             if let Some(s) = &self.window {
                 s.window.request_redraw();
             }

@@ -117,6 +117,8 @@ impl RecordedFrame {
             segment: s.segment,
             events: s.events,
             weather: s.weather.parse::<sim::render::Weather>().map_or(0, |w| w as u32),
+            // Recordings are auto-pilot drives: nobody at the wheel.
+            hands: Default::default(),
         }
     }
 

@@ -52,6 +52,11 @@ impl Canvas {
         &self.pixels
     }
 
+    /// The RGB8 bytes, row-major, to draw into directly.
+    pub fn pixels_mut(&mut self) -> &mut [u8] {
+        &mut self.pixels
+    }
+
     /// The colour at `(x, y)`, `None` outside.
     pub fn get(&self, x: i64, y: i64) -> Option<Rgb> {
         self.index(x, y).map(|i| [self.pixels[i], self.pixels[i + 1], self.pixels[i + 2]])
@@ -88,9 +93,14 @@ impl Canvas {
     pub fn fill_rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: Rgb) {
         let (x0, x1) = (x0.max(0), x1.min(self.width as i64));
         let (y0, y1) = (y0.max(0), y1.min(self.height as i64));
+        if x1 <= x0 {
+            return;
+        }
+        let w = self.width as usize;
         for y in y0..y1 {
-            for x in x0..x1 {
-                self.put(x, y, c);
+            let row = (y as usize * w + x0 as usize) * 3..(y as usize * w + x1 as usize) * 3;
+            for px in self.pixels[row].chunks_exact_mut(3) {
+                px.copy_from_slice(&c);
             }
         }
     }

@@ -704,9 +704,11 @@ impl Core {
 
     /// The latest wheel; `None` once a started viewer has exited (nobody is at the wheel).
     fn live_wheel(&mut self) -> Option<Wheel> {
-        match &mut self.viewer {
-            Some(v) if v.exited().is_some() => None,
-            _ => self.wheel,
+        let gone = self.viewer.as_mut().is_some_and(|v| v.exited().is_some());
+        if gone {
+            None
+        } else {
+            self.wheel
         }
     }
 

@@ -15,6 +15,9 @@ use crate::error::RuntimeError;
 /// The binary, beside the stages'.
 pub const VIEWER_BINARY: &str = "viewer-proc";
 
+/// The window's nice value.
+pub const VIEWER_NICE: libc::c_int = 10;
+
 /// How the window starts.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -41,6 +44,16 @@ impl ViewerProc {
             cmd.arg("--paused");
         }
         cmd.envs(run.to_env());
+        // The window yields the CPU to the pipeline: at nice 10 it gets a
+        // tenth of the share of a stage when a core is contended.
+        // SAFETY: setpriority is async-signal-safe and touches only the
+        // child between fork and exec.
+        unsafe {
+            std::os::unix::process::CommandExt::pre_exec(&mut cmd, || {
+                libc::setpriority(libc::PRIO_PROCESS, 0, VIEWER_NICE);
+                Ok(())
+            });
+        }
         let child = cmd.spawn().map_err(|source| RuntimeError::ViewerSpawn { path, source })?;
         Ok(Self { child, exited: None })
     }

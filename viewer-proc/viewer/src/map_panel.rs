@@ -54,8 +54,8 @@ impl MapPanel {
                         }
                     }
                 }
-                if n > 0 {
-                    base.put(i64::from(px), i64::from(py), [(sum[0] / n) as u8, (sum[1] / n) as u8, (sum[2] / n) as u8]);
+                if let Some(mean) = [0, 1, 2].map(|i| sum[i].checked_div(n)).into_iter().collect::<Option<Vec<u32>>>() {
+                    base.put(i64::from(px), i64::from(py), [mean[0] as u8, mean[1] as u8, mean[2] as u8]);
                 }
             }
         }

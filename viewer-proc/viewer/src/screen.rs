@@ -6,7 +6,7 @@ use sim::render::{FRAME_HEIGHT, FRAME_WIDTH};
 use sim::town::Town;
 
 use crate::controls::{Controls, Driver, HELP};
-use crate::font::{blend, Text};
+use crate::font::Text;
 use crate::layout::Layout;
 use crate::map_panel::MapPanel;
 use crate::strip::{Steering, Strip};
@@ -53,6 +53,8 @@ pub struct Screen {
     map: MapPanel,
     strip: Strip,
     camera: Vec<u8>,
+    /// The camera darkened under the help.
+    shaded: Vec<u8>,
     last: Option<FrameView>,
     outcome: Option<(u32, &'static str)>,
     canvas: Canvas,
@@ -69,6 +71,7 @@ impl Screen {
             map,
             strip: Strip::default(),
             camera: vec![40; (FRAME_WIDTH * FRAME_HEIGHT * 3) as usize],
+            shaded: Vec::new(),
             last: None,
             outcome: None,
             canvas: Canvas::new(layout.width, layout.height, BACKGROUND),
@@ -106,8 +109,16 @@ impl Screen {
     pub fn draw(&mut self, controls: &Controls, counters: &Counters) -> &Canvas {
         let l = self.layout;
         let c = &mut self.canvas;
-        c.fill_rect(0, 0, i64::from(l.width), i64::from(l.height), BACKGROUND);
-        c.blit(l.camera.x, l.camera.y, FRAME_WIDTH, FRAME_HEIGHT, &self.camera);
+        // The margins keep the background they were created with; each part paints its own area.
+        c.fill_rect(l.hud.x, l.hud.y, l.hud.right(), l.hud.bottom(), BACKGROUND);
+        if controls.help {
+            // The key list is laid over a darkened camera.
+            self.shaded.clear();
+            self.shaded.extend(self.camera.iter().map(|&v| (u16::from(v) * 72 / 256) as u8));
+            c.blit(l.camera.x, l.camera.y, FRAME_WIDTH, FRAME_HEIGHT, &self.shaded);
+        } else {
+            c.blit(l.camera.x, l.camera.y, FRAME_WIDTH, FRAME_HEIGHT, &self.camera);
+        }
         self.map.draw(c, l.map, &self.town, self.last.map(|f| (f.pos, f.heading)));
         self.text.draw(c, l.map.x as f32 + 6.0, l.map.y as f32 + 4.0, 14.0, &format!("{} - segment {}/{}", self.town.name, self.last.map_or(0, |f| f.segment), self.town.segments.len()), INK);
         self.strip.draw(c, l.strip, &self.text);
@@ -165,11 +176,6 @@ fn hud(
 
 fn help(c: &mut Canvas, text: &Text, l: Layout) {
     let r = l.camera;
-    for y in r.y..r.bottom() {
-        for x in r.x..r.right() {
-            blend(c, x, y, [0, 0, 0], 0.72);
-        }
-    }
     text.draw(c, r.x as f32 + 16.0, r.y as f32 + 12.0, 18.0, "Keys", INK);
     for (i, (key, what)) in HELP.iter().enumerate() {
         let y = r.y as f32 + 44.0 + 27.0 * i as f32;

@@ -36,6 +36,10 @@ pub struct TeachArgs {
     /// Replace an earlier teach run in --out.
     #[arg(long)]
     force: bool,
+    /// Record the taught run in MCAP (camera, GIST, steering, state, pose and
+    /// the person at the wheel on /person/steering); `supervisor replay` reads it.
+    #[arg(long)]
+    record: Option<PathBuf>,
     /// Stop after this many frames (default: when the person quits).
     #[arg(long)]
     frames: Option<u64>,
@@ -141,13 +145,19 @@ pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
     let journal_path = a.out.join("frames.csv");
     let mut journal = std::io::BufWriter::new(std::fs::File::create(&journal_path).with_context(|| format!("creating {}", journal_path.display()))?);
     writeln!(journal, "{JOURNAL_HEADER}")?;
-    let outcome = teach_loop(&mut pipeline, a, &model, &mut journal);
+    let mut recorder = match &a.record {
+        Some(path) => Some(lab::dataset::teach_record::TeachRecorder::start(pipeline.run(), &a.town, &a.weather, path)?),
+        None => None,
+    };
+    let outcome = teach_loop(&mut pipeline, a, &model, &mut journal, recorder.as_mut());
     journal.flush().with_context(|| format!("writing {}", journal_path.display()))?;
     if let Err(e) = &outcome {
         eprintln!("supervisor: {e:#}");
     }
     // The model is saved however the run ended, but for a dead learner.
     let saved = pipeline.save_model(&model, Duration::from_secs(10));
+    // The recording's tap leaves the run before the run's resources are removed.
+    let recorded = recorder.map(|r| r.finish());
     let report = pipeline.finish();
     std::fs::write(a.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
     println!(
@@ -157,6 +167,10 @@ pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
         report.misses,
         model.display()
     );
+    if let Some(r) = recorded {
+        let r = r.context("the recording")?;
+        println!("recorded {} frames ({} left out) to {}", r.frames, r.dropped, r.path.display());
+    }
     saved.with_context(|| format!("saving the model to {}", model.display()))?;
     match outcome {
         Ok(()) => Ok(ExitCode::SUCCESS),
@@ -173,7 +187,13 @@ fn viewer_driver(name: &str) -> anyhow::Result<()> {
 }
 
 /// Drives until the person quits (or `--frames`), pausing, saving and moving between segments as asked.
-fn teach_loop(pipeline: &mut Pipeline, a: &TeachArgs, model: &Path, journal: &mut impl Write) -> anyhow::Result<()> {
+fn teach_loop(
+    pipeline: &mut Pipeline,
+    a: &TeachArgs,
+    model: &Path,
+    journal: &mut impl Write,
+    mut recorder: Option<&mut lab::dataset::teach_record::TeachRecorder>,
+) -> anyhow::Result<()> {
     let mut presses = Presses::default();
     let mut paused = a.paused;
     let limit = a.frames.unwrap_or(u64::MAX / 4);
@@ -206,6 +226,7 @@ fn teach_loop(pipeline: &mut Pipeline, a: &TeachArgs, model: &Path, journal: &mu
         }
         let mut asked = Asked::default();
         let mut journal_error = None;
+        let mut record_error = None;
         let frames = if first { 1 } else { limit - done };
         first = false;
         pipeline.drive_on(frames, &mut |r: &FrameRecord| {
@@ -213,6 +234,11 @@ fn teach_loop(pipeline: &mut Pipeline, a: &TeachArgs, model: &Path, journal: &mu
             if let Some(row) = journal_row(r) {
                 if let Err(e) = writeln!(journal, "{row}") {
                     journal_error.get_or_insert(e);
+                }
+            }
+            if let (Some(rec), Outcome::Controlled(c)) = (recorder.as_deref_mut(), &r.outcome) {
+                if let Err(e) = rec.frame(c) {
+                    record_error.get_or_insert(e);
                 }
             }
             // The window is gone: nobody is at the wheel.
@@ -231,6 +257,9 @@ fn teach_loop(pipeline: &mut Pipeline, a: &TeachArgs, model: &Path, journal: &mu
         })?;
         if let Some(e) = journal_error {
             return Err(e).context("writing frames.csv");
+        }
+        if let Some(e) = record_error {
+            return Err(e).context("recording");
         }
         paused ^= asked.pause_toggles % 2 == 1;
         if asked.save {

@@ -91,8 +91,6 @@ fn run(args: Args) -> anyhow::Result<()> {
         quit_at: None,
         error: None,
     };
-    // The supervisor waits for this first sample before it drives, so no frame goes unseen.
-    app.publish_wheel()?;
     let event_loop = EventLoop::new().context("opening the display")?;
     event_loop.run_app(&mut app).context("the window's event loop")?;
     match app.error {
@@ -112,7 +110,12 @@ struct Bus {
 struct Surface {
     window: Rc<Window>,
     surface: softbuffer::Surface<Rc<Window>, Rc<Window>>,
+    /// The buffer's size (resized when the window's changes).
+    size: (NonZeroU32, NonZeroU32),
 }
+
+/// The window's colour outside the picture (0RGB).
+const BACKGROUND: u32 = 0x000c_0d10;
 
 /// Frames per second over the last second.
 #[derive(Default)]
@@ -259,19 +262,17 @@ impl App {
         let picture = self.screen.draw(&self.controls, &self.counters);
         let size = s.window.inner_size();
         let (Some(w), Some(h)) = (NonZeroU32::new(size.width), NonZeroU32::new(size.height)) else { return Ok(()) };
-        s.surface.resize(w, h).map_err(|e| anyhow::anyhow!("resizing the window's buffer: {e}"))?;
+        if s.size != (w, h) {
+            s.surface.resize(w, h).map_err(|e| anyhow::anyhow!("resizing the window's buffer: {e}"))?;
+            s.size = (w, h);
+        }
         let mut buffer = s.surface.buffer_mut().map_err(|e| anyhow::anyhow!("the window's buffer: {e}"))?;
-        let (pw, ph) = (picture.width() as usize, picture.height() as usize);
-        let px = picture.pixels();
-        for y in 0..h.get() as usize {
-            let row = &mut buffer[y * w.get() as usize..(y + 1) * w.get() as usize];
-            for (x, out) in row.iter_mut().enumerate() {
-                *out = if x < pw && y < ph {
-                    let i = (y * pw + x) * 3;
-                    (u32::from(px[i]) << 16) | (u32::from(px[i + 1]) << 8) | u32::from(px[i + 2])
-                } else {
-                    0x000c0d10
-                };
+        let (pw, w) = (picture.width() as usize, w.get() as usize);
+        buffer.fill(BACKGROUND);
+        // Row by row: the picture's rows into the window's (clipped either way).
+        for (row, src) in buffer.chunks_exact_mut(w).zip(picture.pixels().chunks_exact(pw * 3)) {
+            for (out, p) in row.iter_mut().zip(src.chunks_exact(3)) {
+                *out = (u32::from(p[0]) << 16) | (u32::from(p[1]) << 8) | u32::from(p[2]);
             }
         }
         buffer.present().map_err(|e| anyhow::anyhow!("presenting the window: {e}"))?;
@@ -306,12 +307,18 @@ impl ApplicationHandler for App {
             let window = Rc::new(event_loop.create_window(attrs).context("creating the window")?);
             let context = softbuffer::Context::new(window.clone()).map_err(|e| anyhow::anyhow!("softbuffer context: {e}"))?;
             let surface = softbuffer::Surface::new(&context, window.clone()).map_err(|e| anyhow::anyhow!("softbuffer surface: {e}"))?;
-            Ok(Surface { window, surface })
+            let one = NonZeroU32::MIN;
+            Ok(Surface { window, surface, size: (one, one) })
         })();
         match made {
             Ok(s) => {
                 tracing::info!(title = %self.title, "window open");
                 self.window = Some(s);
+                // The supervisor waits for this first sample before it drives: the
+                // viewer is subscribed (no frame goes unseen) and done setting up.
+                if let Err(e) = self.publish_wheel() {
+                    self.fail(event_loop, e);
+                }
             }
             Err(e) => self.fail(event_loop, e),
         }

@@ -9,6 +9,7 @@ pub mod record;
 pub mod replay;
 pub mod schema;
 pub mod tap;
+pub mod teach_record;
 pub mod writer;
 
 use std::path::PathBuf;

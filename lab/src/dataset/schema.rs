@@ -73,6 +73,22 @@ pub const POSE: ChannelDef = ChannelDef {
 "rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#,
 };
 
+/// A person at the wheel (`supervisor teach --record`): their steering, who
+/// drove and what the learner applied and learned. Only taught recordings
+/// have it; readers that do not know it skip it.
+pub const PERSON: ChannelDef = ChannelDef {
+    topic: "/person/steering",
+    schema_name: "qhebb.Person",
+    schema: r#"{"title":"qhebb.Person","type":"object","properties":{
+"frame":{"type":"integer"},
+"steer":{"type":"number","minimum":-1,"maximum":1},
+"touched":{"type":"boolean","description":"a steering key was held"},
+"driver":{"type":"string","enum":["person","model","autopilot"]},
+"applied":{"type":"number","minimum":-1,"maximum":1},
+"label":{"type":"number"},
+"trained":{"type":"boolean"}}}"#,
+};
+
 /// Every channel, in the order a frame's messages are written.
 pub const CHANNELS: [ChannelDef; 5] = [STATE, STEERING, GIST, IMAGE, POSE];
 
@@ -182,6 +198,21 @@ pub struct SteeringMsg {
     #[serde(serialize_with = "exact::f32")]
     pub applied: f32,
     pub applied_source: u32,
+}
+
+/// One frame of [`PERSON`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PersonMsg {
+    pub frame: u64,
+    #[serde(serialize_with = "exact::f32")]
+    pub steer: f32,
+    pub touched: bool,
+    pub driver: String,
+    #[serde(serialize_with = "exact::f32")]
+    pub applied: f32,
+    #[serde(serialize_with = "exact::f32")]
+    pub label: f32,
+    pub trained: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -12,7 +12,7 @@ use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::{ExtendedColorType, ImageEncoder};
 use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
 
-use super::schema::{self, ImageMsg, PoseMsg, Timestamp, CHANNELS};
+use super::schema::{self, ImageMsg, PersonMsg, PoseMsg, Timestamp, CHANNELS};
 use super::{DatasetError, RecordedFrame, RecordingMeta};
 
 /// Chunk size: a few frames per chunk, so damage costs a few frames.
@@ -23,6 +23,8 @@ pub struct RecordingWriter {
     writer: mcap::Writer<BufWriter<File>>,
     /// Channel ids in the order of [`CHANNELS`].
     channels: [u16; CHANNELS.len()],
+    /// The [`schema::PERSON`] channel, added by the first person message.
+    person: Option<u16>,
     meta: RecordingMeta,
     path: PathBuf,
     frames: u64,
@@ -71,7 +73,7 @@ impl RecordingWriter {
             let schema = writer.add_schema(def.schema_name, "jsonschema", def.schema.as_bytes()).map_err(wr)?;
             *id = writer.add_channel(schema, def.topic, "json", &BTreeMap::new()).map_err(wr)?;
         }
-        Ok(Self { writer, channels, meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
+        Ok(Self { writer, channels, person: None, meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
     }
 
     fn err(&self, detail: impl std::fmt::Display) -> DatasetError {
@@ -109,6 +111,24 @@ impl RecordingWriter {
         }
         self.frames += 1;
         Ok(())
+    }
+
+    /// Appends the person at the wheel of the frame last written (teach).
+    pub fn write_person(&mut self, person: &PersonMsg) -> Result<(), DatasetError> {
+        let channel_id = match self.person {
+            Some(id) => id,
+            None => {
+                let def = schema::PERSON;
+                let schema = self.writer.add_schema(def.schema_name, "jsonschema", def.schema.as_bytes()).map_err(|e| self.err(e))?;
+                let id = self.writer.add_channel(schema, def.topic, "json", &BTreeMap::new()).map_err(|e| self.err(e))?;
+                *self.person.insert(id)
+            }
+        };
+        let time = self.meta.log_time_ns(person.frame);
+        let sequence = u32::try_from(person.frame).map_err(|_| self.err("more than 2^32 frames"))?;
+        let data = serde_json::to_vec(person).map_err(|e| self.err(e))?;
+        let header = mcap::records::MessageHeader { channel_id, sequence, log_time: time, publish_time: time };
+        self.writer.write_to_known_channel(&header, &data).map_err(|e| self.err(e))
     }
 
     /// Frames written so far.

@@ -46,11 +46,13 @@ impl ViewerProc {
         cmd.envs(run.to_env());
         // The window yields the CPU to the pipeline: at nice 10 it gets a
         // tenth of the share of a stage when a core is contended.
-        // SAFETY: setpriority is async-signal-safe and touches only the
-        // child between fork and exec.
+        // SAFETY: setpriority and prctl are async-signal-safe system calls
+        // on the child alone, between fork and exec.
         unsafe {
             std::os::unix::process::CommandExt::pre_exec(&mut cmd, || {
                 libc::setpriority(libc::PRIO_PROCESS, 0, VIEWER_NICE);
+                // The window never outlives a supervisor killed by SIGKILL.
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
                 Ok(())
             });
         }

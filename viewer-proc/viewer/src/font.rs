@@ -1,14 +1,27 @@
 //! Anti-aliased text from DejaVu Sans Mono, embedded so the window looks
 //! the same on every machine (assets/DejaVuSansMono.LICENSE).
 
+use std::collections::HashMap;
+
 use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
 use sim::raster::{Canvas, Rgb};
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSansMono.ttf");
 
-/// The window's one typeface.
+/// A rasterised glyph: its coverage, and where it sits from the pen position.
+struct Glyph {
+    dx: i64,
+    dy: i64,
+    w: usize,
+    coverage: Vec<f32>,
+    advance: f32,
+}
+
+/// The window's one typeface, with the glyphs drawn so far: the HUD says
+/// the same few characters every frame, so each is rasterised once.
 pub struct Text {
     font: FontRef<'static>,
+    glyphs: HashMap<(char, u32), Glyph>,
 }
 
 impl Default for Text {
@@ -19,7 +32,7 @@ impl Default for Text {
 
 impl Text {
     pub fn new() -> Self {
-        Self { font: FontRef::try_from_slice(FONT).expect("the embedded font parses") }
+        Self { font: FontRef::try_from_slice(FONT).expect("the embedded font parses"), glyphs: HashMap::new() }
     }
 
     /// Width of `s` at `px` pixels tall.
@@ -29,24 +42,46 @@ impl Text {
     }
 
     /// Draws `s` with its top-left corner at `(x, y)`, `px` pixels tall;
-    /// returns its width.
-    pub fn draw(&self, c: &mut Canvas, x: f32, y: f32, px: f32, s: &str, color: Rgb) -> f32 {
-        let scale = PxScale::from(px);
-        let sf = self.font.as_scaled(scale);
-        let baseline = y + sf.ascent();
+    /// returns its width. The pen advances by whole glyph advances from `x`,
+    /// and glyphs are placed on whole pixels (a monospace HUD needs no more).
+    pub fn draw(&mut self, c: &mut Canvas, x: f32, y: f32, px: f32, s: &str, color: Rgb) -> f32 {
+        let baseline = (y + self.font.as_scaled(PxScale::from(px)).ascent()).round();
         let mut caret = x;
         for ch in s.chars() {
-            let id = sf.glyph_id(ch);
-            let glyph = id.with_scale_and_position(scale, point(caret, baseline));
-            caret += sf.h_advance(id);
-            if let Some(outline) = self.font.outline_glyph(glyph) {
-                let b = outline.px_bounds();
-                outline.draw(|gx, gy, coverage| {
-                    blend(c, b.min.x as i64 + i64::from(gx), b.min.y as i64 + i64::from(gy), color, coverage);
-                });
+            let g = self.glyph(ch, px);
+            let (gx, gy) = (caret.round() as i64 + g.dx, baseline as i64 + g.dy);
+            for (i, &a) in g.coverage.iter().enumerate() {
+                if a > 0.0 {
+                    blend(c, gx + (i % g.w) as i64, gy + (i / g.w) as i64, color, a);
+                }
             }
+            caret += g.advance;
         }
         caret - x
+    }
+
+    fn glyph(&mut self, ch: char, px: f32) -> &Glyph {
+        let font = &self.font;
+        self.glyphs.entry((ch, (px * 16.0) as u32)).or_insert_with(|| {
+            let scale = PxScale::from(px);
+            let sf = font.as_scaled(scale);
+            let id = sf.glyph_id(ch);
+            let advance = sf.h_advance(id);
+            match font.outline_glyph(id.with_scale_and_position(scale, point(0.0, 0.0))) {
+                Some(outline) => {
+                    let b = outline.px_bounds();
+                    let (w, h) = (b.width() as usize, b.height() as usize);
+                    let mut coverage = vec![0.0; w * h];
+                    outline.draw(|x, y, a| {
+                        if let Some(v) = coverage.get_mut(y as usize * w + x as usize) {
+                            *v = a;
+                        }
+                    });
+                    Glyph { dx: b.min.x as i64, dy: b.min.y as i64, w: w.max(1), coverage, advance }
+                }
+                None => Glyph { dx: 0, dy: 0, w: 1, coverage: Vec::new(), advance },
+            }
+        })
     }
 }
 
@@ -65,7 +100,7 @@ mod tests {
 
     #[test]
     fn text_is_drawn_in_lower_case_too() {
-        let t = Text::new();
+        let mut t = Text::new();
         let mut c = Canvas::new(200, 40, [0, 0, 0]);
         let w = t.draw(&mut c, 2.0, 2.0, 20.0, "teach", [255, 255, 255]);
         assert!(w > 50.0 && w < 80.0, "{w}");

@@ -121,10 +121,10 @@ impl Screen {
         }
         self.map.draw(c, l.map, &self.town, self.last.map(|f| (f.pos, f.heading)));
         self.text.draw(c, l.map.x as f32 + 6.0, l.map.y as f32 + 4.0, 14.0, &format!("{} - segment {}/{}", self.town.name, self.last.map_or(0, |f| f.segment), self.town.segments.len()), INK);
-        self.strip.draw(c, l.strip, &self.text);
-        hud(c, &self.text, l, controls, counters, self.last.as_ref(), self.outcome);
+        self.strip.draw(c, l.strip, &mut self.text);
+        hud(c, &mut self.text, l, controls, counters, self.last.as_ref(), self.outcome);
         if controls.help {
-            help(c, &self.text, l);
+            help(c, &mut self.text, l);
         }
         &self.canvas
     }
@@ -144,7 +144,7 @@ fn driver_banner(controls: &Controls, paused: bool) -> (String, Rgb) {
 
 fn hud(
     c: &mut Canvas,
-    text: &Text,
+    text: &mut Text,
     l: Layout,
     controls: &Controls,
     n: &Counters,
@@ -174,7 +174,7 @@ fn hud(
     text.draw(c, x, y + 100.0, 13.0, "F1 help   arrows steer   Space model   T auto-pilot   N/P/R segment   W weather   S save   Esc quit", DIM);
 }
 
-fn help(c: &mut Canvas, text: &Text, l: Layout) {
+fn help(c: &mut Canvas, text: &mut Text, l: Layout) {
     let r = l.camera;
     text.draw(c, r.x as f32 + 16.0, r.y as f32 + 12.0, 18.0, "Keys", INK);
     for (i, (key, what)) in HELP.iter().enumerate() {

@@ -42,7 +42,7 @@ impl Strip {
         self.rows.back()
     }
 
-    pub fn draw(&self, c: &mut Canvas, at: Rect, text: &Text) {
+    pub fn draw(&self, c: &mut Canvas, at: Rect, text: &mut Text) {
         c.fill_rect(at.x, at.y, at.right(), at.bottom(), [22, 24, 28]);
         let mid = at.y as f32 + at.h as f32 / 2.0;
         let half = at.h as f32 / 2.0 - 6.0;

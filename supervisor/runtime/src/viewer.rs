@@ -44,12 +44,16 @@ impl ViewerProc {
             cmd.arg("--paused");
         }
         cmd.envs(run.to_env());
-        // The window yields the CPU to the pipeline: at nice 10 it gets a
-        // tenth of the share of a stage when a core is contended.
-        // SAFETY: setpriority and prctl are async-signal-safe system calls
-        // on the child alone, between fork and exec.
+        // The window yields the CPU to the pipeline: under SCHED_IDLE it runs
+        // only on a core no stage wants (the stages leave most of a core
+        // idle at 20 Hz), and at nice 10 where that policy is refused.
+        // SAFETY: sched_setscheduler, setpriority and prctl are
+        // async-signal-safe system calls on the child alone, between fork
+        // and exec; `param` lives through the call.
         unsafe {
             std::os::unix::process::CommandExt::pre_exec(&mut cmd, || {
+                let param = libc::sched_param { sched_priority: 0 };
+                libc::sched_setscheduler(0, libc::SCHED_IDLE, &param);
                 libc::setpriority(libc::PRIO_PROCESS, 0, VIEWER_NICE);
                 // The window never outlives a supervisor killed by SIGKILL.
                 libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);

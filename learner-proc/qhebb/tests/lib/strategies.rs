@@ -123,3 +123,36 @@ fn build_refuses_bad_parameters() {
     let mut s = build(&"siphon:0.01,0.15".parse().unwrap(), 0.1, 0).unwrap();
     assert_eq!(s.decide(0.0, p(0.2)).mode, DriverMode::Autopilot);
 }
+
+#[test]
+fn manual_follows_whoever_the_person_chose() {
+    use qhebb::strategy::{Driver, ManualStrategy, Person};
+    let mut s = ManualStrategy::new(0.1);
+    let person = |steer: f32, touched: bool, driver: Driver| Some(Person { steer, touched, driver });
+    // (person, auto-pilot a, prediction p) -> (applied, train, mode)
+    let cases = [
+        (person(0.6, true, Driver::Person), 0.0, 0.1, (0.6, true, DriverMode::Person)),
+        (person(0.15, false, Driver::Person), 0.0, 0.1, (0.15, false, DriverMode::Person)), // |p - label| <= tau
+        (person(0.0, false, Driver::Model), 0.5, 0.3, (0.3, false, DriverMode::Model)),      // hands off: never trained
+        (person(-0.4, true, Driver::Model), 0.5, 0.3, (-0.4, true, DriverMode::Person)),     // person-siphon
+        (person(0.9, false, Driver::Autopilot), -0.2, 0.3, (-0.2, true, DriverMode::Autopilot)),
+        (None, -0.2, -0.15, (-0.2, false, DriverMode::Autopilot)),                            // no viewer
+    ];
+    for (i, (who, a, pred, want)) in cases.into_iter().enumerate() {
+        let label = s.take_person(who, a);
+        let want_label = match who {
+            Some(x) if x.steers() => x.steer,
+            _ => a,
+        };
+        assert_eq!(label, want_label, "case {i}");
+        let d = s.decide(label, p(pred));
+        assert_eq!((d.applied, d.train, d.mode), want, "case {i}");
+    }
+    let c = s.counters();
+    assert_eq!((c.frames, c.frames_person, c.frames_model, c.frames_autopilot, c.frames_train), (6, 3, 1, 2, 3));
+    // A replay takes the logged decision: the person is not there to ask.
+    let logged = qhebb::strategy::Decision { applied: 0.7, train: true, mode: DriverMode::Person };
+    assert_eq!(s.replay(0.7, p(0.0), logged), logged);
+    assert!("manual".parse::<StrategyConfig>().is_ok());
+    assert_eq!(build(&StrategyConfig::Manual, 0.1, 0).unwrap().describe(), "manual (tau 0.1)");
+}

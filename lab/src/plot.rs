@@ -1,9 +1,13 @@
-//! Line, point and bar charts drawn on `sim::raster::Canvas`, for the
-//! experiment reports and the latency profiles.
+//! Line, point and bar charts for the experiment reports, tunings, soaks
+//! and latency profiles, drawn with plotters: a PNG and, beside it, an SVG
+//! of the same chart (for papers), with anti-aliased text in the embedded
+//! DejaVu Sans Mono (`sim::raster::FONT_TTF`).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use sim::raster::{Canvas, RasterError, Rgb};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use sim::raster::Rgb;
 
 /// Distinct colours for series, in order.
 pub const PALETTE: [Rgb; 6] = [[31, 119, 180], [214, 39, 40], [44, 160, 44], [255, 127, 14], [148, 103, 189], [90, 90, 90]];
@@ -40,14 +44,19 @@ pub struct Chart {
     pub height: u32,
     /// Fixed y range; `None` fits the data.
     pub y_range: Option<(f64, f64)>,
+    /// A logarithmic y axis (latency histograms: the tail's few frames show);
+    /// values at or below 0 are left out.
+    pub log_y: bool,
 }
 
-const MARGIN_L: i64 = 70;
-const MARGIN_R: i64 = 20;
-const MARGIN_T: i64 = 40;
-const MARGIN_B: i64 = 50;
-const INK: Rgb = [30, 30, 30];
-const GRID: Rgb = [225, 225, 225];
+/// Why a chart could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("drawing {path}: {detail}")]
+    Draw { path: PathBuf, detail: String },
+    #[error("writing {path}: {source}")]
+    Write { path: PathBuf, source: image::ImageError },
+}
 
 impl Chart {
     pub fn new(title: &str, x_label: &str, y_label: &str) -> Self {
@@ -61,6 +70,7 @@ impl Chart {
             width: 900,
             height: 420,
             y_range: None,
+            log_y: false,
         }
     }
 
@@ -71,21 +81,33 @@ impl Chart {
         self
     }
 
+    /// A data value on the y axis (its log10 on a log axis; `None` where it has no place).
+    fn y(&self, v: f64) -> Option<f64> {
+        match self.log_y {
+            false => v.is_finite().then_some(v),
+            true => (v.is_finite() && v > 0.0).then(|| v.log10()),
+        }
+    }
+
+    fn points(&self, s: &Series) -> Vec<(f64, f64)> {
+        s.points.iter().filter(|p| p[0].is_finite()).filter_map(|p| self.y(p[1]).map(|y| (p[0], y))).collect()
+    }
+
     fn data_range(&self) -> ((f64, f64), (f64, f64)) {
-        let pts = self.series.iter().flat_map(|s| s.points.iter()).filter(|p| p[0].is_finite() && p[1].is_finite());
         let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-        for p in pts {
-            x0 = x0.min(p[0]);
-            x1 = x1.max(p[0]);
-            y0 = y0.min(p[1]);
-            y1 = y1.max(p[1]);
+        for (x, y) in self.series.iter().flat_map(|s| self.points(s)) {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
         }
         if self.series.iter().any(|s| s.style == Style::Bars) {
+            // Bars stand on 0, or on a count of 1 on a log axis.
             y0 = y0.min(0.0);
         }
         let fix = |a: f64, b: f64| if !(a.is_finite() && b.is_finite()) { (0.0, 1.0) } else if b - a < 1e-12 { (a - 0.5, b + 0.5) } else { (a, b) };
         let xr = fix(x0, x1);
-        let yr = self.y_range.unwrap_or_else(|| {
+        let yr = self.y_range.and_then(|(a, b)| Some((self.y(a)?, self.y(b)?))).unwrap_or_else(|| {
             let (a, b) = fix(y0, y1);
             let pad = (b - a) * 0.05;
             (a - pad, b + pad)
@@ -93,69 +115,100 @@ impl Chart {
         (xr, yr)
     }
 
-    /// Draws the chart.
-    pub fn render(&self) -> Canvas {
-        let mut c = Canvas::new(self.width, self.height, [255, 255, 255]);
-        let ((x0, x1), (y0, y1)) = self.data_range();
-        let (pw, ph) = (self.width as i64 - MARGIN_L - MARGIN_R, self.height as i64 - MARGIN_T - MARGIN_B);
-        let sx = |x: f64| MARGIN_L as f32 + ((x - x0) / (x1 - x0) * pw as f64) as f32;
-        let sy = |y: f64| (MARGIN_T + ph) as f32 - ((y - y0) / (y1 - y0) * ph as f64) as f32;
-        for &(a, b) in &self.spans {
-            c.fill_rect(sx(a) as i64, MARGIN_T, (sx(b) as i64).max(sx(a) as i64 + 1), MARGIN_T + ph, self.span_color);
+    /// Writes the chart as PNG at `path` and as SVG beside it (`.svg`).
+    pub fn save(&self, path: &Path) -> Result<(), PlotError> {
+        register_font();
+        let (w, h) = (self.width, self.height);
+        let draw_err = |path: &Path, e: String| PlotError::Draw { path: path.to_path_buf(), detail: e };
+        let mut rgb = vec![255u8; w as usize * h as usize * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            self.draw(&root).map_err(|e| draw_err(path, e.to_string()))?;
         }
-        for t in ticks(y0, y1) {
-            let y = sy(t);
-            c.line([MARGIN_L as f32, y], [(MARGIN_L + pw) as f32, y], 1.0, GRID);
-            let label = tick_label(t);
-            c.text(MARGIN_L - 6 - Canvas::text_width(&label, 1), y as i64 - 3, &label, 1, INK);
-        }
-        for t in ticks(x0, x1) {
-            let x = sx(t);
-            c.line([x, (MARGIN_T + ph) as f32], [x, (MARGIN_T + ph + 4) as f32], 1.0, INK);
-            let label = tick_label(t);
-            c.text(x as i64 - Canvas::text_width(&label, 1) / 2, MARGIN_T + ph + 8, &label, 1, INK);
-        }
-        let (l, r, t, b) = (MARGIN_L as f32, (MARGIN_L + pw) as f32, MARGIN_T as f32, (MARGIN_T + ph) as f32);
-        c.polyline(&[[l, t], [l, b], [r, b]], 1.0, INK);
-        // Bars are 0.8 of the closest spacing of any two bars' x, so bar
-        // series side by side (x offset per series) do not overlap.
-        let mut bar_x: Vec<f64> =
-            self.series.iter().filter(|s| s.style == Style::Bars).flat_map(|s| s.points.iter().map(|p| p[0])).filter(|x| x.is_finite()).collect();
-        bar_x.sort_by(f64::total_cmp);
-        bar_x.dedup();
-        let gap = bar_x.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
-        let bar_w = if gap.is_finite() { (gap / (x1 - x0) * pw as f64 * 0.8) as f32 } else { pw as f32 * 0.8 };
-        for s in &self.series {
-            let pts: Vec<[f32; 2]> = s.points.iter().filter(|p| p[0].is_finite() && p[1].is_finite()).map(|p| [sx(p[0]), sy(p[1])]).collect();
-            match s.style {
-                Style::Line => c.polyline(&pts, 1.5, s.color),
-                Style::Points => pts.iter().for_each(|p| c.disc(p[0], p[1], 2.0, s.color)),
-                Style::Bars => {
-                    let bw = bar_w.max(1.0);
-                    let base = sy(0.0f64.clamp(y0, y1));
-                    for p in &pts {
-                        let (top, bot) = (p[1].min(base), p[1].max(base));
-                        c.fill_rect((p[0] - bw / 2.0) as i64, top as i64, (p[0] + bw / 2.0).ceil() as i64, bot.ceil() as i64 + 1, s.color);
-                    }
-                }
-            }
-        }
-        c.text(MARGIN_L, 12, &self.title, 2, INK);
-        c.text(MARGIN_L + pw / 2 - Canvas::text_width(&self.x_label, 1) / 2, self.height as i64 - 18, &self.x_label, 1, INK);
-        c.text(4, MARGIN_T - 14, &self.y_label, 1, INK);
-        let mut lx = MARGIN_L + pw;
-        for s in self.series.iter().rev() {
-            lx -= Canvas::text_width(&s.label, 1) + 24;
-            c.fill_rect(lx, MARGIN_T - 12, lx + 10, MARGIN_T - 4, s.color);
-            c.text(lx + 14, MARGIN_T - 12, &s.label, 1, INK);
-        }
-        c
+        image::save_buffer(path, &rgb, w, h, image::ExtendedColorType::Rgb8)
+            .map_err(|source| PlotError::Write { path: path.to_path_buf(), source })?;
+        let svg = path.with_extension("svg");
+        let root = SVGBackend::new(&svg, (w, h)).into_drawing_area();
+        self.draw(&root).map_err(|e| draw_err(&svg, e.to_string()))
     }
 
-    /// Draws and writes the chart as PNG.
-    pub fn save(&self, path: &Path) -> Result<(), RasterError> {
-        self.render().save_png(path)
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        root.fill(&WHITE)?;
+        let ((x0, x1), (y0, y1)) = self.data_range();
+        let mut cc = ChartBuilder::on(root)
+            .caption(self.title.as_str(), (FONT, 17))
+            .margin(12)
+            .x_label_area_size(42)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        let log = self.log_y;
+        let y_label = |v: &f64| if log { tick_label(10f64.powf(*v)) } else { tick_label(*v) };
+        cc.configure_mesh()
+            .x_desc(self.x_label.as_str())
+            .y_desc(if log { format!("{} (log)", self.y_label) } else { self.y_label.clone() })
+            .x_label_formatter(&|v| tick_label(*v))
+            .y_label_formatter(&y_label)
+            .label_style((FONT, 12))
+            .axis_desc_style((FONT, 13))
+            .light_line_style(RGBColor(238, 238, 238))
+            .bold_line_style(RGBColor(222, 222, 222))
+            .draw()?;
+        if !self.spans.is_empty() {
+            let c = rgb(self.span_color);
+            cc.draw_series(self.spans.iter().map(|&(a, b)| Rectangle::new([(a, y0), (b, y1)], c.filled())))?;
+        }
+        let bar_w = self.bar_width(x1 - x0);
+        let base = 0.0f64.clamp(y0, y1);
+        for s in &self.series {
+            let color = rgb(s.color);
+            let pts = self.points(s);
+            let anno = match s.style {
+                Style::Line => cc.draw_series(LineSeries::new(pts, color.stroke_width(2)))?,
+                Style::Points => cc.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))?,
+                Style::Bars => cc.draw_series(
+                    pts.into_iter().map(|(x, y)| Rectangle::new([(x - bar_w / 2.0, base), (x + bar_w / 2.0, y)], color.filled())),
+                )?,
+            };
+            anno.label(s.label.as_str()).legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
+        }
+        if !self.series.is_empty() {
+            cc.configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .label_font((FONT, 12))
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(190, 190, 190))
+                .draw()?;
+        }
+        root.present()
     }
+
+    /// Bars are 0.8 of the closest spacing of any two bars' x, so bar
+    /// series side by side (x offset per series) do not overlap.
+    fn bar_width(&self, x_span: f64) -> f64 {
+        let mut xs: Vec<f64> =
+            self.series.iter().filter(|s| s.style == Style::Bars).flat_map(|s| s.points.iter().map(|p| p[0])).filter(|x| x.is_finite()).collect();
+        xs.sort_by(f64::total_cmp);
+        xs.dedup();
+        let gap = xs.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+        if gap.is_finite() { gap * 0.8 } else { x_span * 0.8 }
+    }
+}
+
+/// The family name the embedded font is registered under.
+const FONT: &str = "sans-serif";
+
+/// Registers the embedded font with plotters (once per process).
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if plotters::style::register_font(FONT, FontStyle::Normal, sim::raster::FONT_TTF).is_err() {
+            tracing::warn!("the embedded font did not load: figures have no text");
+        }
+    });
+}
+
+fn rgb(c: Rgb) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
 }
 
 /// About five round tick values covering `[a, b]`.
@@ -206,14 +259,41 @@ mod tests {
     fn an_empty_bar_chart_draws_its_axes() {
         let chart = Chart::new("t", "x", "y").with("a", Vec::new(), Style::Bars).with("b", Vec::new(), Style::Bars);
         assert_eq!(chart.data_range(), ((0.0, 1.0), (-0.05, 1.05)));
-        chart.render();
+        let dir = tempfile::tempdir().unwrap();
+        chart.save(&dir.path().join("empty.png")).unwrap();
+    }
+
+    fn near(p: &[u8], c: Rgb) -> bool {
+        (0..3).all(|i| p[i].abs_diff(c[i]) <= 12)
     }
 
     #[test]
-    fn series_are_drawn_in_their_colour() {
-        let chart = Chart::new("t", "x", "y").with("a", vec![[0.0, 0.0], [1.0, 1.0]], Style::Line);
-        let c = chart.render();
-        let n = c.pixels().chunks(3).filter(|p| *p == PALETTE[0]).count();
+    fn a_chart_is_written_as_png_and_svg_with_its_series_in_colour() {
+        let dir = tempfile::tempdir().unwrap();
+        let png = dir.path().join("c.png");
+        let chart = Chart::new("latency", "x", "y").with("a", vec![[0.0, 0.0], [1.0, 1.0]], Style::Line);
+        chart.save(&png).unwrap();
+        let img = image::open(&png).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (900, 420));
+        let n = img.pixels().filter(|p| near(&p.0, PALETTE[0])).count();
         assert!(n > 100, "only {n} pixels of the series colour");
+        // Text is drawn: dark anti-aliased pixels beyond the axes' own.
+        let grey = img.pixels().filter(|p| p.0[0] > 40 && p.0[0] < 200 && p.0[0] == p.0[1] && p.0[1] == p.0[2]).count();
+        assert!(grey > 200, "{grey} grey pixels: no text?");
+        let svg = std::fs::read_to_string(png.with_extension("svg")).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("latency") && svg.contains("<polyline"), "{}", &svg[..200.min(svg.len())]);
+    }
+
+    #[test]
+    fn a_log_axis_keeps_the_tail_visible() {
+        let counts = vec![[1.0, 5000.0], [2.0, 300.0], [3.0, 2.0], [4.0, 1.0], [5.0, 0.0]];
+        let mut chart = Chart::new("hist", "latency (us)", "frames").with("a", counts, Style::Bars);
+        chart.log_y = true;
+        // The empty bin has no place on a log axis; a bin of 1 frame stands on the axis.
+        assert_eq!(chart.points(&chart.series[0]).len(), 4);
+        let ((_, _), (y0, y1)) = chart.data_range();
+        assert!(y0 < 0.0 && (y1 - 5000f64.log10()).abs() < 0.3, "{y0} {y1}");
+        let dir = tempfile::tempdir().unwrap();
+        chart.save(&dir.path().join("h.png")).unwrap();
     }
 }

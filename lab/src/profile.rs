@@ -128,7 +128,8 @@ fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), Runti
             bins[b] += v.count_at_value();
         }
         let pts = bins.iter().enumerate().map(|(i, &n)| [(i as f64 + 0.5) * width / 1e3, n as f64]).collect();
-        let chart = Chart::new(&format!("{name}: latency histogram"), "latency (us)", "frames").with(name, pts, Style::Bars);
+        let mut chart = Chart::new(&format!("{name}: latency histogram"), "latency (us)", "frames").with(name, pts, Style::Bars);
+        chart.log_y = true;
         let path = out.join(format!("hist_{name}.png"));
         chart.save(&path).map_err(|e| output::err(&path, e))?;
     }

@@ -9,6 +9,11 @@ use std::path::Path;
 /// An RGB colour.
 pub type Rgb = [u8; 3];
 
+/// DejaVu Sans Mono (assets/DejaVuSansMono.LICENSE): the typeface of the
+/// teach window and of the report figures, embedded so that both look the
+/// same on every machine with no system fonts.
+pub const FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSansMono.ttf");
+
 /// Errors writing a canvas.
 #[derive(Debug, thiserror::Error)]
 pub enum RasterError {

@@ -1,12 +1,9 @@
-//! Anti-aliased text from DejaVu Sans Mono, embedded so the window looks
-//! the same on every machine (assets/DejaVuSansMono.LICENSE).
+//! Anti-aliased text in the embedded DejaVu Sans Mono (`sim::raster::FONT_TTF`).
 
 use std::collections::HashMap;
 
 use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
-use sim::raster::{Canvas, Rgb};
-
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSansMono.ttf");
+use sim::raster::{Canvas, Rgb, FONT_TTF};
 
 /// A rasterised glyph: its coverage, and where it sits from the pen position.
 struct Glyph {
@@ -32,7 +29,7 @@ impl Default for Text {
 
 impl Text {
     pub fn new() -> Self {
-        Self { font: FontRef::try_from_slice(FONT).expect("the embedded font parses"), glyphs: HashMap::new() }
+        Self { font: FontRef::try_from_slice(FONT_TTF).expect("the embedded font parses"), glyphs: HashMap::new() }
     }
 
     /// Width of `s` at `px` pixels tall.

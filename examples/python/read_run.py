@@ -24,6 +24,38 @@ import numpy as np
 from mcap.reader import make_reader
 
 
+def varint(data, pos):
+    value, shift = 0, 0
+    while True:
+        b = data[pos]
+        pos += 1
+        value |= (b & 0x7F) << shift
+        if b < 0x80:
+            return value, pos
+        shift += 7
+
+
+def gist_of(encoding, data):
+    """The features of a /vision/gist message: protobuf qhebb.Gist (field 2,
+    packed little-endian floats), or the JSON form of older recordings."""
+    if encoding != "protobuf":
+        return np.asarray(json.loads(data)["gist"], dtype=np.float32)
+    pos = 0
+    while pos < len(data):
+        key, pos = varint(data, pos)
+        field, wire = key >> 3, key & 7
+        if wire == 0:
+            _, pos = varint(data, pos)
+        elif wire == 2:
+            n, pos = varint(data, pos)
+            if field == 2:
+                return np.frombuffer(data[pos:pos + n], dtype="<f4")
+            pos += n
+        else:
+            raise ValueError(f"unexpected wire type {wire} in qhebb.Gist")
+    return np.zeros(0, dtype=np.float32)
+
+
 def main(run_dir: Path, export_dir: Path, recording: Path) -> None:
     summary = json.loads((run_dir / "summary.json").read_text())
     print("run", summary["name"])
@@ -53,7 +85,7 @@ def main(run_dir: Path, export_dir: Path, recording: Path) -> None:
             if first_time is None:
                 first_time = message.log_time
             if channel.topic == "/vision/gist" and first_gist is None:
-                first_gist = np.asarray(json.loads(message.data)["gist"], dtype=np.float32)
+                first_gist = gist_of(channel.message_encoding, message.data)
             if channel.topic == "/camera/image" and first_png is None:
                 first_png = base64.b64decode(json.loads(message.data)["data"])
     for topic, n in sorted(topics.items()):

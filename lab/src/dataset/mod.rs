@@ -4,6 +4,7 @@
 //! auto-pilot through the pipeline and writes every n-th frame; `replay`
 //! feeds a recording back through vision and learner; `tune` trains on it.
 
+pub mod proto;
 pub mod reader;
 pub mod record;
 pub mod replay;

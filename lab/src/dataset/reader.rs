@@ -134,7 +134,8 @@ pub struct FrameStream {
     pos: u64,
     images: bool,
     done: bool,
-    topics: BTreeMap<u16, String>,
+    /// Channel id to (topic, message encoding).
+    topics: BTreeMap<u16, (String, String)>,
     pending: VecDeque<Pending>,
     partial: Partial,
     messages: u64,
@@ -250,7 +251,7 @@ impl FrameStream {
                 self.done = true;
             }
             Record::Channel(c) => {
-                self.topics.insert(c.id, c.topic);
+                self.topics.insert(c.id, (c.topic, c.message_encoding));
             }
             Record::Metadata(m) if m.name == schema::METADATA_NAME => self.meta = RecordingMeta::from_map(&m.metadata),
             Record::Message { header, data } => {
@@ -273,7 +274,7 @@ impl FrameStream {
         for rec in reader {
             match rec {
                 Ok(Record::Channel(c)) => {
-                    self.topics.insert(c.id, c.topic);
+                    self.topics.insert(c.id, (c.topic, c.message_encoding));
                 }
                 Ok(Record::Message { header, data }) => {
                     messages.push(Pending { offset: at, channel: header.channel_id, data: data.into_owned() })
@@ -304,7 +305,7 @@ impl FrameStream {
         let bad = |s: &mut Self, topic: &str, detail: String| {
             s.damage(m.offset, DamageKind::BadPayload { message: index, topic: topic.to_string(), detail })
         };
-        let Some(topic) = topic else {
+        let Some((topic, encoding)) = topic else {
             return Err(bad(self, "?", format!("unknown channel {}", m.channel)));
         };
         let json = |s: &mut Self| -> Result<(), String> {
@@ -315,6 +316,9 @@ impl FrameStream {
                     *p = Partial { state: Some(serde_json::from_slice(&m.data).map_err(e)?), ..Partial::default() }
                 }
                 t if t == schema::STEERING.topic => p.steering = Some(serde_json::from_slice(&m.data).map_err(e)?),
+                t if t == schema::GIST.topic && encoding == "protobuf" => {
+                    p.gist = Some(super::proto::decode_gist(&m.data).map_err(|e| e.to_string())?.1)
+                }
                 t if t == schema::GIST.topic => p.gist = Some(serde_json::from_slice::<GistMsg>(&m.data).map_err(e)?.gist),
                 t if t == schema::IMAGE.topic => {
                     p.image = Some(if s.images {

@@ -4,12 +4,23 @@
 use serde::{Deserialize, Serialize};
 use shm_schemas::FrameInfo;
 
-/// One channel: topic, schema name and the JSON schema text.
+/// How a channel's messages are encoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Encoding {
+    /// JSON messages with a JSON schema (`schema` is its text).
+    Json,
+    /// Protobuf messages; the MCAP schema is a `FileDescriptorSet`
+    /// (`super::proto`), `schema` the `.proto` text it describes.
+    Protobuf,
+}
+
+/// One channel: topic, schema name, schema text and encoding.
 #[derive(Debug, Clone, Copy)]
 pub struct ChannelDef {
     pub topic: &'static str,
     pub schema_name: &'static str,
     pub schema: &'static str,
+    pub encoding: Encoding,
 }
 
 /// The hood camera, as Foxglove's `foxglove.CompressedImage` (PNG: lossless,
@@ -22,6 +33,7 @@ pub const IMAGE: ChannelDef = ChannelDef {
 "frame_id":{"type":"string"},
 "data":{"type":"string","contentEncoding":"base64"},
 "format":{"type":"string"}}}"#,
+    encoding: Encoding::Json,
 };
 
 /// Vehicle state and the frame's place in the drive.
@@ -37,6 +49,7 @@ pub const STATE: ChannelDef = ChannelDef {
 "sim_time_ns":{"type":"integer","description":"since the segment's start"},
 "x":{"type":"number"},"y":{"type":"number"},"heading":{"type":"number"},
 "speed":{"type":"number"},"lateral_offset":{"type":"number"},"progress":{"type":"number"}}}"#,
+    encoding: Encoding::Json,
 };
 
 /// The auto-pilot's steering (the label) and the control applied before the frame.
@@ -48,15 +61,18 @@ pub const STEERING: ChannelDef = ChannelDef {
 "autopilot":{"type":"number","minimum":-1,"maximum":1},
 "applied":{"type":"number","minimum":-1,"maximum":1},
 "applied_source":{"type":"integer","description":"0 learner, 1 fallback auto-pilot"}}}"#,
+    encoding: Encoding::Json,
 };
 
-/// The 2048 GIST features as vision-proc computed them.
+/// The 2048 GIST features as vision-proc computed them, in protobuf
+/// (`qhebb.Gist`, super::proto): 8.2 KB a frame instead of about 20 KB of
+/// JSON numbers. Recordings from before it have the JSON form
+/// (`{"frame", "gist": [...]}`), which readers still take.
 pub const GIST: ChannelDef = ChannelDef {
     topic: "/vision/gist",
-    schema_name: "qhebb.Gist",
-    schema: r#"{"title":"qhebb.Gist","type":"object","properties":{
-"frame":{"type":"integer"},
-"gist":{"type":"array","items":{"type":"number"}}}}"#,
+    schema_name: super::proto::GIST_MESSAGE,
+    schema: "syntax = \"proto3\"; package qhebb; message Gist { uint64 frame = 1; repeated float gist = 2; }",
+    encoding: Encoding::Protobuf,
 };
 
 /// The car in the world, as Foxglove's `foxglove.FrameTransform` (frame
@@ -71,6 +87,7 @@ pub const POSE: ChannelDef = ChannelDef {
 "child_frame_id":{"type":"string"},
 "translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},
 "rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#,
+    encoding: Encoding::Json,
 };
 
 /// A person at the wheel (`supervisor teach --record`): their steering, who
@@ -87,6 +104,7 @@ pub const PERSON: ChannelDef = ChannelDef {
 "applied":{"type":"number","minimum":-1,"maximum":1},
 "label":{"type":"number"},
 "trained":{"type":"boolean"}}}"#,
+    encoding: Encoding::Json,
 };
 
 /// Every channel, in the order a frame's messages are written.

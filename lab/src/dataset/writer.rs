@@ -12,7 +12,8 @@ use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::{ExtendedColorType, ImageEncoder};
 use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
 
-use super::schema::{self, ImageMsg, PersonMsg, PoseMsg, Timestamp, CHANNELS};
+use super::proto;
+use super::schema::{self, Encoding, ImageMsg, PersonMsg, PoseMsg, Timestamp, CHANNELS};
 use super::{DatasetError, RecordedFrame, RecordingMeta};
 
 /// Chunk size: a few frames per chunk, so damage costs a few frames.
@@ -70,8 +71,16 @@ impl RecordingWriter {
             .map_err(wr)?;
         let mut channels = [0u16; CHANNELS.len()];
         for (id, def) in channels.iter_mut().zip(CHANNELS) {
-            let schema = writer.add_schema(def.schema_name, "jsonschema", def.schema.as_bytes()).map_err(wr)?;
-            *id = writer.add_channel(schema, def.topic, "json", &BTreeMap::new()).map_err(wr)?;
+            let schema = match def.encoding {
+                Encoding::Json => writer.add_schema(def.schema_name, "jsonschema", def.schema.as_bytes()),
+                Encoding::Protobuf => writer.add_schema(def.schema_name, "protobuf", &proto::descriptor_set()),
+            }
+            .map_err(wr)?;
+            let encoding = match def.encoding {
+                Encoding::Json => "json",
+                Encoding::Protobuf => "protobuf",
+            };
+            *id = writer.add_channel(schema, def.topic, encoding, &BTreeMap::new()).map_err(wr)?;
         }
         Ok(Self { writer, channels, person: None, meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
     }
@@ -99,7 +108,7 @@ impl RecordingWriter {
         let payloads = [
             serde_json::to_vec(&frame.state),
             serde_json::to_vec(&frame.steering),
-            serde_json::to_vec(&schema::GistMsg { frame: index, gist: frame.gist.clone() }),
+            Ok(proto::encode_gist(index, &frame.gist)),
             serde_json::to_vec(&image),
             serde_json::to_vec(&PoseMsg::car(time, frame.state.x, frame.state.y, frame.state.heading)),
         ];

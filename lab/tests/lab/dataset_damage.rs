@@ -124,7 +124,14 @@ fn standard_mcap_readers_accept_the_file() {
     for t in ["/camera/image", "/vehicle/state", "/autopilot/steering", "/vision/gist", "/tf"] {
         assert!(topics.contains(&t), "{topics:?}");
     }
-    assert!(summary.channels.values().all(|c| c.message_encoding == "json" && c.schema.as_ref().is_some_and(|s| s.encoding == "jsonschema")));
+    for c in summary.channels.values() {
+        let schema = c.schema.as_ref().expect("a schema");
+        match c.topic.as_str() {
+            // The features in protobuf, with the descriptor the file carries.
+            "/vision/gist" => assert!(c.message_encoding == "protobuf" && schema.encoding == "protobuf" && schema.name == "qhebb.Gist"),
+            _ => assert!(c.message_encoding == "json" && schema.encoding == "jsonschema", "{}", c.topic),
+        }
+    }
     let messages = mcap::MessageStream::new(&bytes).unwrap().collect::<Result<Vec<_>, _>>().unwrap();
     assert_eq!(messages.len() as u64, 5 * FRAMES);
     assert_eq!(summary.stats.map(|s| s.message_count), Some(5 * FRAMES));

@@ -60,7 +60,7 @@ enum Cmd {
     Tune(dataset_cli::TuneArgs),
     /// Lockstep on and on, optionally with faults (--chaos SEED); fails on growth, lost frames, no recovery.
     Soak(ops_cli::SoakArgs),
-    /// Real-time run measured per stage, sub-stage and IPC hop; JSON, PNG plots, Perfetto trace.
+    /// Real-time run measured per stage, sub-stage and IPC hop; JSON, PNG and SVG plots, Perfetto trace.
     Profile(ops_cli::ProfileArgs),
     /// A person at the wheel: a 20 Hz run with the viewer window; the person drives, corrects the model or hands over (docs/teach.md).
     Teach(teach_cli::TeachArgs),

@@ -12,7 +12,7 @@ use clap::Parser;
 use shm_schemas::{source, CameraFrame, Control, Endpoint, Hands, RunIdentity, Sender, Services, Wheel};
 use viewer::screen::{Counters, FrameView};
 use viewer::strip::Steering;
-use viewer::{Controls, Driver, Key, Screen};
+use viewer::{Action, Controls, Driver, Key, Screen};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::{ElementState, WindowEvent};
@@ -139,7 +139,7 @@ struct App {
     title: String,
     window: Option<Surface>,
     seq: u64,
-    last_wheel: Option<(Instant, Hands, u32, [u32; shm_schemas::action::COUNT])>,
+    last_wheel: Option<(Instant, Hands, u32, [u32; Action::ALL.len()])>,
     last_tick: Instant,
     last_draw: Option<Instant>,
     dirty: bool,
@@ -164,6 +164,24 @@ fn key_of(code: KeyCode) -> Option<Key> {
         KeyCode::Escape => Key::Escape,
         _ => return None,
     })
+}
+
+/// The viewer's press counts in the order of the `Wheel` message.
+fn wire_presses(p: &[u32; Action::ALL.len()]) -> [u32; shm_schemas::action::COUNT] {
+    use shm_schemas::action;
+    let mut w = [0; action::COUNT];
+    for a in Action::ALL {
+        let i = match a {
+            Action::Next => action::NEXT,
+            Action::Previous => action::PREVIOUS,
+            Action::Restart => action::RESTART,
+            Action::Save => action::SAVE,
+            Action::Quit => action::QUIT,
+            Action::Pause => action::PAUSE,
+        };
+        w[i] = p[a as usize];
+    }
+    w
 }
 
 fn driven_by(mode: u32) -> Option<Driver> {
@@ -202,7 +220,7 @@ impl App {
         w.header.frame_id = self.seq;
         w.hands = hands;
         w.weather = self.controls.weather;
-        w.presses = self.controls.presses;
+        w.presses = wire_presses(&self.controls.presses);
         self.bus.wheel.send_value(w)?;
         self.last_wheel = Some((now, hands, self.controls.weather, self.controls.presses));
         Ok(())

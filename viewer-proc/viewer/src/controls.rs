@@ -62,15 +62,19 @@ pub enum Key {
     Escape,
 }
 
-/// Indices into [`Controls::presses`]; the same as `shm_schemas::action`.
-pub mod action {
-    pub const NEXT: usize = 0;
-    pub const PREVIOUS: usize = 1;
-    pub const RESTART: usize = 2;
-    pub const SAVE: usize = 3;
-    pub const QUIT: usize = 4;
-    pub const PAUSE: usize = 5;
-    pub const COUNT: usize = 6;
+/// What a key asks the supervisor for; [`Controls::presses`] counts each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    Next,
+    Previous,
+    Restart,
+    Save,
+    Quit,
+    Pause,
+}
+
+impl Action {
+    pub const ALL: [Action; 6] = [Action::Next, Action::Previous, Action::Restart, Action::Save, Action::Quit, Action::Pause];
 }
 
 /// The keys as the help overlay and README list them.
@@ -99,13 +103,13 @@ pub struct Controls {
     pub weather: u32,
     pub help: bool,
     pub paused: bool,
-    /// How often each [`action`] was asked for.
-    pub presses: [u32; action::COUNT],
+    /// How often each [`Action`] was asked for, indexed by `Action as usize`.
+    pub presses: [u32; Action::ALL.len()],
 }
 
 impl Controls {
     pub fn new(driver: Driver) -> Self {
-        Self { wheel: SteeringWheel::default(), driver, weather: 0, help: false, paused: false, presses: [0; action::COUNT] }
+        Self { wheel: SteeringWheel::default(), driver, weather: 0, help: false, paused: false, presses: [0; Action::ALL.len()] }
     }
 
     /// A key went down (`down`) or up; `shown_weather` is the weather code
@@ -124,16 +128,16 @@ impl Controls {
             _ if !down => return false,
             Key::Space => self.driver = if self.driver == Driver::Model { Driver::Person } else { Driver::Model },
             Key::T => self.driver = if self.driver == Driver::Autopilot { Driver::Person } else { Driver::Autopilot },
-            Key::N => self.presses[action::NEXT] += 1,
-            Key::P => self.presses[action::PREVIOUS] += 1,
-            Key::R => self.presses[action::RESTART] += 1,
+            Key::N => self.presses[Action::Next as usize] += 1,
+            Key::P => self.presses[Action::Previous as usize] += 1,
+            Key::R => self.presses[Action::Restart as usize] += 1,
             Key::W => self.weather = (shown_weather + 1) % WEATHERS + 1,
-            Key::S => self.presses[action::SAVE] += 1,
+            Key::S => self.presses[Action::Save as usize] += 1,
             Key::Pause => {
                 self.paused = !self.paused;
-                self.presses[action::PAUSE] += 1;
+                self.presses[Action::Pause as usize] += 1;
             }
-            Key::Escape => self.presses[action::QUIT] += 1,
+            Key::Escape => self.presses[Action::Quit as usize] += 1,
             Key::F1 => {
                 self.help = !self.help;
                 return false;
@@ -171,7 +175,7 @@ mod tests {
             assert!(c.key(Key::N, true, 0));
         }
         assert!(!c.key(Key::N, false, 0));
-        assert_eq!(c.presses[action::NEXT], 3);
+        assert_eq!(c.presses[Action::Next as usize], 3);
         c.key(Key::W, true, 6);
         assert_eq!(c.weather, 1, "after the last preset (code 6) comes the first (code 0, sent as 1)");
         c.key(Key::W, true, 0);

@@ -12,7 +12,7 @@ pub mod screen;
 pub mod strip;
 pub mod wheel;
 
-pub use controls::{Controls, Driver, Key};
+pub use controls::{Action, Controls, Driver, Key};
 pub use layout::Layout;
 pub use screen::{FrameView, Screen};
 pub use wheel::SteeringWheel;

@@ -114,6 +114,9 @@ fn journal_row(r: &FrameRecord) -> Option<String> {
 pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
     check_display()?;
     viewer_driver(&a.driver)?;
+    // Bad names are refused here, with the valid ones, before any process starts.
+    a.weather.parse::<sim::render::Weather>()?;
+    sim::town::Town::from_spec(&a.town)?;
     let model = a.out.join("model.qhebb");
     if a.out.join("report.json").exists() && !a.force {
         bail!("{} holds an earlier teach run; give --force to replace it, or another --out", a.out.display());

@@ -114,6 +114,10 @@ pub struct ProfileArgs {
     /// Open the teach window beside the run (needs a display), to measure its cost.
     #[arg(long)]
     viewer: bool,
+    /// Stream the run live to Foxglove (camera, steering, pose) on HOST:PORT (default 127.0.0.1:8765).
+    #[arg(long, num_args = 0..=1, default_missing_value = "127.0.0.1:8765", value_name = "ADDR")]
+    foxglove: Option<String>,
+
     #[command(flatten)]
     pipeline: PipelineArgs,
 }
@@ -126,6 +130,7 @@ pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
         crate::teach_cli::check_display()?;
         spec.viewer = Some(runtime::ViewerSpec { driver: "autopilot".into(), paused: false });
     }
+    spec.foxglove = a.foxglove.clone();
     if a.durable {
         let state = a.pipeline.out.join("learner-state");
         let _ = std::fs::remove_dir_all(&state); // a previous profile's run

@@ -49,6 +49,9 @@ pub struct TeachArgs {
     /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
+    /// Stream the run live to Foxglove (camera, steering, pose) on HOST:PORT (default 127.0.0.1:8765).
+    #[arg(long, num_args = 0..=1, default_missing_value = "127.0.0.1:8765", value_name = "ADDR")]
+    foxglove: Option<String>,
 }
 
 /// Where the viewer runs; `--viewer` on `drive` shares it.
@@ -133,6 +136,7 @@ pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
         period: Duration::from_millis(a.period_ms),
         bin_dir: a.bin_dir.clone(),
         viewer: Some(ViewerSpec { driver: a.driver.clone(), paused: a.paused }),
+        foxglove: a.foxglove.clone(),
         ..RunSpec::default()
     };
     spec.child_args.entry(Stage::Sim).or_default().push(format!("--weather={}", a.weather));

@@ -61,6 +61,8 @@ pub struct RunSpec {
     pub person: bool,
     /// The teach window, started with the run (implies `person`).
     pub viewer: Option<crate::viewer::ViewerSpec>,
+    /// Stream the run live to Foxglove from this address (HOST:PORT; `foxglove-bridge`).
+    pub foxglove: Option<String>,
 }
 
 impl Default for RunSpec {
@@ -81,6 +83,7 @@ impl Default for RunSpec {
             binaries: BTreeMap::new(),
             person: false,
             viewer: None,
+            foxglove: None,
         }
     }
 }

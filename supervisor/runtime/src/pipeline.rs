@@ -22,7 +22,7 @@ use crate::error::RuntimeError;
 use crate::latency::LatencyBook;
 use crate::report::{CleanupReport, MissEvent, RunReport};
 use crate::restart::RestartTracker;
-use crate::viewer::ViewerProc;
+use crate::viewer::ObserverProc;
 
 /// How often exits, hangs, respawns and node liveness are checked.
 const HOUSEKEEPING: Duration = Duration::from_millis(10);
@@ -171,7 +171,9 @@ struct Core {
     wheel: Option<Wheel>,
     /// Where the last drive stopped, for [`Pipeline::drive_on`].
     carry: Option<Carry>,
-    viewer: Option<ViewerProc>,
+    viewer: Option<ObserverProc>,
+    /// The Foxglove bridge, when streaming.
+    bridge: Option<ObserverProc>,
 }
 
 /// A learner killed between its features and its control must not lose
@@ -298,6 +300,7 @@ impl Pipeline {
             wheel: None,
             carry: None,
             viewer: None,
+            bridge: None,
         };
         let mut p = Self { ports: Some(ports), core };
         for slot in &mut p.core.slots {
@@ -305,8 +308,11 @@ impl Pipeline {
         }
         p.core.post_pids();
         p.wait_ready()?;
+        if let Some(addr) = p.core.spec.foxglove.clone() {
+            p.core.bridge = Some(ObserverProc::spawn_bridge(&bin_dir, &addr, &p.core.run)?);
+        }
         if let Some(v) = p.core.spec.viewer.clone() {
-            let mut viewer = ViewerProc::spawn(&bin_dir, &p.core.spec.town, &v, &p.core.run)?;
+            let mut viewer = ObserverProc::spawn(&bin_dir, &p.core.spec.town, &v, &p.core.run)?;
             // Once its first wheel is in, the viewer is subscribed and sees every frame.
             let waited = viewer.wait_hello(|| Ok(p.poll_wheel()?.is_some()));
             p.core.viewer = Some(viewer);
@@ -552,8 +558,8 @@ impl Pipeline {
     fn shutdown(&mut self) {
         let Some(ports) = self.ports.take() else { return };
         let core = &mut self.core;
-        if let Some(v) = core.viewer.take() {
-            v.stop();
+        for observer in [core.viewer.take(), core.bridge.take()].into_iter().flatten() {
+            observer.stop();
         }
         let stop = Command::new(core.version, core.run.run_id, CommandKind::Stop, Stage::ALL.iter().map(|s| s.bit()).sum());
         if let Err(e) = ports.commands.send_value(stop) {

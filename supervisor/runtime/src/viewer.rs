@@ -1,7 +1,8 @@
-//! The teach window as a process of the run (docs/teach.md): `viewer-proc`
-//! started after the stages are ready, with the run's environment. It is
-//! not a stage: nothing waits for it once it has said hello, and it is not
-//! restarted; the pipeline only reads its latest wheel.
+//! Observers of the run: the teach window (`viewer-proc`, docs/teach.md)
+//! and the live Foxglove bridge (`foxglove-bridge`, docs/datasets.md),
+//! started after the stages are ready, with the run's environment. They are
+//! not stages: nothing waits for them (the window once it has said hello),
+//! they are not restarted, and the pipeline only reads the window's wheel.
 
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus};
@@ -12,8 +13,9 @@ use shm_schemas::RunIdentity;
 
 use crate::error::RuntimeError;
 
-/// The binary, beside the stages'.
+/// The binaries, beside the stages'.
 pub const VIEWER_BINARY: &str = "viewer-proc";
+pub const BRIDGE_BINARY: &str = "foxglove-bridge";
 
 /// The window's nice value.
 pub const VIEWER_NICE: libc::c_int = 10;
@@ -28,23 +30,33 @@ pub struct ViewerSpec {
     pub paused: bool,
 }
 
-/// A running viewer.
+/// A running observer (the window or the bridge).
 #[derive(Debug)]
-pub struct ViewerProc {
+pub struct ObserverProc {
     child: Child,
     exited: Option<ExitStatus>,
 }
 
-impl ViewerProc {
+impl ObserverProc {
     pub(crate) fn spawn(bin_dir: &Path, town: &str, spec: &ViewerSpec, run: &RunIdentity) -> Result<Self, RuntimeError> {
-        let path = bin_dir.join(VIEWER_BINARY);
-        let mut cmd = Command::new(&path);
-        cmd.args(["--town", town, "--driver", &spec.driver]);
+        let mut args = vec!["--town".to_string(), town.to_string(), "--driver".into(), spec.driver.clone()];
         if spec.paused {
-            cmd.arg("--paused");
+            args.push("--paused".into());
         }
+        Self::spawn_observer(&bin_dir.join(VIEWER_BINARY), &args, run)
+    }
+
+    /// The Foxglove bridge, serving on `addr` (HOST:PORT).
+    pub(crate) fn spawn_bridge(bin_dir: &Path, addr: &str, run: &RunIdentity) -> Result<Self, RuntimeError> {
+        Self::spawn_observer(&bin_dir.join(BRIDGE_BINARY), &["--addr".to_string(), addr.to_string()], run)
+    }
+
+    fn spawn_observer(path: &Path, args: &[String], run: &RunIdentity) -> Result<Self, RuntimeError> {
+        let path = path.to_path_buf();
+        let mut cmd = Command::new(&path);
+        cmd.args(args);
         cmd.envs(run.to_env());
-        // The window yields the CPU to the pipeline: under SCHED_IDLE it runs
+        // An observer yields the CPU to the pipeline: under SCHED_IDLE it runs
         // only on a core no stage wants (the stages leave most of a core
         // idle at 20 Hz), and at nice 10 where that policy is refused.
         // SAFETY: sched_setscheduler, setpriority and prctl are
@@ -55,7 +67,7 @@ impl ViewerProc {
                 let param = libc::sched_param { sched_priority: 0 };
                 libc::sched_setscheduler(0, libc::SCHED_IDLE, &param);
                 libc::setpriority(libc::PRIO_PROCESS, 0, VIEWER_NICE);
-                // The window never outlives a supervisor killed by SIGKILL.
+                // An observer never outlives a supervisor killed by SIGKILL.
                 libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
                 Ok(())
             });
@@ -68,7 +80,7 @@ impl ViewerProc {
         self.child.id()
     }
 
-    /// The exit status once the viewer has ended (closed, crashed, killed).
+    /// The exit status once the observer has ended (closed, crashed, killed).
     pub(crate) fn exited(&mut self) -> Option<ExitStatus> {
         if self.exited.is_none() {
             self.exited = self.child.try_wait().ok().flatten();

@@ -1,0 +1,110 @@
+//! `foxglove-bridge`: a running pipeline, live in Foxglove (docs/datasets.md,
+//! "Live"). An ordinary node of the run, as the recorder is: it reads the
+//! camera frames and the learner's controls from shared memory and serves
+//! them with the official Foxglove SDK's WebSocket server. Nothing waits for
+//! it; a slow client loses messages, never the pipeline a deadline.
+
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::Parser;
+use foxglove::messages::{FrameTransform, Quaternion, RawImage, Timestamp, Vector3};
+use foxglove::{Channel, ChannelBuilder, Schema, WebSocketServer};
+use shm_schemas::node::{wait, Wake};
+use shm_schemas::{CameraFrame, Control, Endpoint, RunIdentity, Services};
+
+#[derive(Parser)]
+#[command(name = "foxglove-bridge", version, about = "Serves a running pipeline to Foxglove (WebSocket)")]
+struct Args {
+    /// Address to listen on, HOST:PORT.
+    #[arg(long, default_value = "127.0.0.1:8765")]
+    addr: String,
+    /// Speak this schema version instead of the built one (tests of the schema check).
+    #[arg(long, hide = true)]
+    schema_version: Option<u32>,
+}
+
+/// The `/steering` channel's JSON schema.
+const STEERING_SCHEMA: &str = r#"{"title":"qhebb.LiveSteering","type":"object","properties":{
+"frame":{"type":"integer"},"segment":{"type":"integer"},
+"autopilot":{"type":"number"},"applied":{"type":"number"},"predicted":{"type":["number","null"]},
+"person":{"type":"number"},"trained":{"type":"boolean"}}}"#;
+
+fn main() -> std::process::ExitCode {
+    let args = Args::parse();
+    shm_schemas::logging::init("info");
+    shm_schemas::logging::exit_on_error("foxglove-bridge", run(&args))
+}
+
+/// Wall-clock now as a Foxglove timestamp (live data is shown as it happens).
+fn now() -> Timestamp {
+    Timestamp::now()
+}
+
+fn run(args: &Args) -> anyhow::Result<()> {
+    let (host, port) = args.addr.rsplit_once(':').context("--addr must be HOST:PORT")?;
+    let port: u16 = port.parse().with_context(|| format!("port {port:?}"))?;
+    let run = RunIdentity::from_env()?;
+    let version = args.schema_version.unwrap_or(shm_schemas::SCHEMA_VERSION);
+    let endpoint = Endpoint::new(&run, &format!("foxglove-bridge-{}", std::process::id()), version)?;
+    let frames = endpoint.receiver::<CameraFrame>(&Services::FRAME)?;
+    let controls = endpoint.receiver::<Control>(&Services::CONTROL)?;
+    let server = WebSocketServer::new().name("qhebb").bind(host, port).start_blocking().context("starting the WebSocket server")?;
+    tracing::info!("foxglove: ws://{}:{port} (Foxglove: Open connection, Foxglove WebSocket)", host);
+    let camera = Channel::<RawImage>::new("/camera/image");
+    let pose = Channel::<FrameTransform>::new("/tf");
+    let steering = ChannelBuilder::new("/steering")
+        .message_encoding("json")
+        .schema(Schema::new("qhebb.LiveSteering", "jsonschema", STEERING_SCHEMA.as_bytes()))
+        .build_raw()
+        .context("the steering channel")?;
+    let ws = endpoint.waitset()?;
+    let attach = |l| ws.attach_notification(l).map_err(|e| anyhow::anyhow!("waitset: {e:?}"));
+    let _guards = [attach(frames.listener())?, attach(controls.listener())?];
+    while wait(&ws, Duration::from_secs(1))? == Wake::Work {
+        frames.drain_events();
+        controls.drain_events();
+        // Only the newest frame is worth sending; older ones are dropped here.
+        let mut latest = None;
+        while let Some(f) = frames.receive()? {
+            if let Ok(f) = f {
+                latest = Some(f);
+            }
+        }
+        if let Some(f) = latest {
+            camera.log(&RawImage {
+                timestamp: Some(now()),
+                frame_id: "hood_camera".into(),
+                width: f.width,
+                height: f.height,
+                encoding: "rgb8".into(),
+                step: f.width * 3,
+                data: f.pixels.to_vec().into(),
+            });
+        }
+        while let Some(c) = controls.receive()? {
+            let Ok(c) = c else { continue };
+            let i = &c.info;
+            let (half_sin, half_cos) = (0.5 * i.state.heading).sin_cos();
+            pose.log(&FrameTransform {
+                timestamp: Some(now()),
+                parent_frame_id: "world".into(),
+                child_frame_id: "car".into(),
+                translation: Some(Vector3 { x: f64::from(i.state.x), y: f64::from(i.state.y), z: 0.0 }),
+                rotation: Some(Quaternion { x: 0.0, y: 0.0, z: f64::from(half_sin), w: f64::from(half_cos) }),
+            });
+            let msg = serde_json::json!({
+                "frame": c.header.frame_id,
+                "segment": i.segment,
+                "autopilot": i.autopilot,
+                "applied": c.applied,
+                "predicted": (c.has_prediction != 0).then_some(c.predicted),
+                "person": i.hands.steer,
+                "trained": c.trained != 0,
+            });
+            steering.log(&serde_json::to_vec(&msg)?);
+        }
+    }
+    server.stop().wait_blocking();
+    Ok(())
+}

@@ -1,0 +1,56 @@
+//! `supervisor drive --foxglove ADDR` streams the live run with the
+//! official Foxglove SDK's WebSocket server, and a real client (Python's
+//! `websockets`, speaking the protocol the Foxglove app speaks:
+//! examples/python/foxglove_client.py) sees the camera, pose and steering
+//! channels advertised, subscribes to the camera and receives a frame.
+//! Without the `websockets` package it says so and passes; CI installs it.
+
+use std::process::{Command, Stdio};
+
+
+use e2e_tests::{bin_dir, RunReport};
+
+#[test]
+fn foxglove_streams_a_live_run() {
+    let has_client = Command::new("python3").args(["-c", "import websockets"]).stderr(Stdio::null()).status().is_ok_and(|s| s.success());
+    if !has_client {
+        eprintln!("SKIPPED foxglove_streams_a_live_run: python3 -m pip install websockets");
+        return;
+    }
+    let port = std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("a free port");
+    let addr = format!("127.0.0.1:{port}");
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("run.json");
+    let mut drive = Command::new(bin_dir().join("supervisor"))
+        .args(["--quiet", "drive", "--mode", "realtime", "--frames", "400", "--foxglove", &addr, "--json"])
+        .arg(&json)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start supervisor drive");
+    let client = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/python/foxglove_client.py");
+    let out = Command::new("python3").arg(client).arg(format!("ws://{addr}")).output().expect("run the client");
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let status = drive.wait().expect("drive ends");
+    let mut err = String::new();
+    std::io::Read::read_to_string(drive.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(out.status.success(), "client failed:\n{text}\n{}\nsupervisor:\n{err}", String::from_utf8_lossy(&out.stderr));
+    for line in [
+        "channel /camera/image foxglove.RawImage protobuf",
+        "channel /tf foxglove.FrameTransform protobuf",
+        "channel /steering qhebb.LiveSteering json",
+    ] {
+        assert!(text.contains(line), "{line:?} not in:\n{text}");
+    }
+    // One RGB frame (500 x 350 x 3 bytes) and its protobuf fields.
+    let bytes: usize = text
+        .lines()
+        .find_map(|l| l.strip_prefix("camera_message 1 "))
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no camera message in:\n{text}"));
+    assert!((500 * 350 * 3..500 * 350 * 3 + 200).contains(&bytes), "camera message of {bytes} bytes");
+    assert!(status.success(), "drive failed:\n{err}");
+    let report: RunReport = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report.frames_accounted, 400);
+}

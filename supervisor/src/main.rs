@@ -165,7 +165,7 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
         lockstep_deadline: Duration::from_millis(a.deadline_ms),
         hang_timeout: Duration::from_millis(a.hang_ms),
         bin_dir: a.bin_dir,
-        viewer: a.viewer.then(|| runtime::ViewerSpec { driver: "autopilot".into(), paused: false }),
+        viewer: a.viewer.then(|| runtime::ViewerSpec { driver: "watch".into(), paused: false }),
         foxglove: a.foxglove.clone(),
         ..RunSpec::default()
     };

@@ -128,7 +128,7 @@ pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
     spec.period = Duration::from_millis(a.period_ms.max(1));
     if a.viewer {
         crate::teach_cli::check_display()?;
-        spec.viewer = Some(runtime::ViewerSpec { driver: "autopilot".into(), paused: false });
+        spec.viewer = Some(runtime::ViewerSpec { driver: "watch".into(), paused: false });
     }
     spec.foxglove = a.foxglove.clone();
     if a.durable {

@@ -26,7 +26,7 @@ struct Args {
     /// The run's town (its map is drawn): town1, town2, town4, town7, urban:SEED or rural:SEED.
     #[arg(long, default_value = "town1")]
     town: String,
-    /// Who drives first: person, model or autopilot.
+    /// Who drives first: person, model or autopilot; watch: nobody, the run's strategy decides.
     #[arg(long, default_value = "person", value_parser = parse_driver)]
     driver: Driver,
     /// Start paused (F2 resumes).
@@ -38,7 +38,7 @@ struct Args {
 }
 
 fn parse_driver(s: &str) -> Result<Driver, String> {
-    Driver::parse(s).ok_or_else(|| format!("unknown driver {s:?}; valid: person, model, autopilot"))
+    Driver::parse(s).ok_or_else(|| format!("unknown driver {s:?}; valid: person, model, autopilot, watch"))
 }
 
 /// How often the wheel is published even when nothing changed.

@@ -10,6 +10,9 @@ pub enum Driver {
     Person,
     Model,
     Autopilot,
+    /// Nobody at the wheel: the window watches a run whose strategy decides
+    /// (`supervisor drive --viewer`); Space and T do nothing.
+    Watch,
 }
 
 impl Driver {
@@ -18,11 +21,12 @@ impl Driver {
             Driver::Person => 1,
             Driver::Model => 2,
             Driver::Autopilot => 3,
+            Driver::Watch => 0,
         }
     }
 
     pub fn from_code(c: u32) -> Option<Self> {
-        [Driver::Person, Driver::Model, Driver::Autopilot].into_iter().find(|d| d.code() == c)
+        [Driver::Person, Driver::Model, Driver::Autopilot, Driver::Watch].into_iter().find(|d| d.code() == c)
     }
 
     pub fn parse(name: &str) -> Option<Self> {
@@ -30,6 +34,7 @@ impl Driver {
             "person" => Some(Driver::Person),
             "model" => Some(Driver::Model),
             "autopilot" => Some(Driver::Autopilot),
+            "watch" => Some(Driver::Watch),
             _ => None,
         }
     }
@@ -126,6 +131,7 @@ impl Controls {
                 return true;
             }
             _ if !down => return false,
+            Key::Space | Key::T if self.driver == Driver::Watch => return false,
             Key::Space => self.driver = if self.driver == Driver::Model { Driver::Person } else { Driver::Model },
             Key::T => self.driver = if self.driver == Driver::Autopilot { Driver::Person } else { Driver::Autopilot },
             Key::N => self.presses[Action::Next as usize] += 1,

@@ -130,11 +130,17 @@ impl Screen {
     }
 }
 
-fn driver_banner(controls: &Controls, paused: bool) -> (String, Rgb) {
+fn driver_banner(controls: &Controls, paused: bool, last: Option<&FrameView>) -> (String, Rgb) {
     if paused {
         return ("PAUSED  (F2 resumes)".into(), [200, 200, 200]);
     }
     match controls.driver {
+        // Watching: who drove the last frame, as the learner's strategy decided.
+        Driver::Watch => match last.and_then(|f| f.driven_by) {
+            Some(Driver::Model) => ("WATCHING  - the model drives".into(), [240, 80, 240]),
+            Some(_) => ("WATCHING  - the auto-pilot drives".into(), [90, 220, 90]),
+            None => ("WATCHING".into(), [200, 200, 200]),
+        },
         Driver::Person => ("YOU DRIVE  - the model learns from you".into(), [90, 170, 255]),
         Driver::Model if controls.wheel.touched() => ("YOU CORRECT THE MODEL  - learning".into(), [255, 170, 40]),
         Driver::Model => ("THE MODEL DRIVES  - hands off, not learning".into(), [240, 80, 240]),
@@ -152,7 +158,7 @@ fn hud(
     outcome: Option<(u32, &'static str)>,
 ) {
     let (x, y) = (l.hud.x as f32, l.hud.y as f32);
-    let (banner, col) = driver_banner(controls, controls.paused);
+    let (banner, col) = driver_banner(controls, controls.paused, last);
     c.fill_rect(l.hud.x, l.hud.y, l.hud.x + 6, l.hud.y + 28, col);
     text.draw(c, x + 14.0, y, 22.0, &banner, col);
     let weather = last.map_or("-", |f| sim::render::Weather::NAMES.get(f.weather as usize).copied().unwrap_or("?"));

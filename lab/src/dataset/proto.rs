@@ -92,7 +92,7 @@ pub fn decode_gist(data: &[u8]) -> Result<(u64, Vec<f32>), ProtoError> {
             (2, 2) => {
                 let n = c.varint()? as usize;
                 let b = c.take(n)?;
-                if n % 4 != 0 {
+                if !n.is_multiple_of(4) {
                     return Err(ProtoError::Ragged { len: n });
                 }
                 gist.extend(b.chunks_exact(4).map(float));

@@ -126,7 +126,7 @@ fn progress_printer(enabled: bool, label: String) -> impl FnMut(&Sample) {
     move |s: &Sample| {
         n += 1;
         trained += u64::from(s.trained);
-        if enabled && n % 200 == 0 {
+        if enabled && n.is_multiple_of(200) {
             eprintln!("  {label}: {n} frames, {trained} trained");
         }
     }

@@ -36,11 +36,6 @@ fn main() -> std::process::ExitCode {
     shm_schemas::logging::exit_on_error("foxglove-bridge", run(&args))
 }
 
-/// Wall-clock now as a Foxglove timestamp (live data is shown as it happens).
-fn now() -> Timestamp {
-    Timestamp::now()
-}
-
 fn run(args: &Args) -> anyhow::Result<()> {
     let (host, port) = args.addr.rsplit_once(':').context("--addr must be HOST:PORT")?;
     let port: u16 = port.parse().with_context(|| format!("port {port:?}"))?;
@@ -58,6 +53,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
         .schema(Schema::new("qhebb.LiveSteering", "jsonschema", STEERING_SCHEMA.as_bytes()))
         .build_raw()
         .context("the steering channel")?;
+    // Live data carries wall-clock timestamps: it is shown as it happens.
     let ws = endpoint.waitset()?;
     let attach = |l| ws.attach_notification(l).map_err(|e| anyhow::anyhow!("waitset: {e:?}"));
     let _guards = [attach(frames.listener())?, attach(controls.listener())?];
@@ -73,7 +69,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
         }
         if let Some(f) = latest {
             camera.log(&RawImage {
-                timestamp: Some(now()),
+                timestamp: Some(Timestamp::now()),
                 frame_id: "hood_camera".into(),
                 width: f.width,
                 height: f.height,
@@ -87,7 +83,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
             let i = &c.info;
             let (half_sin, half_cos) = (0.5 * i.state.heading).sin_cos();
             pose.log(&FrameTransform {
-                timestamp: Some(now()),
+                timestamp: Some(Timestamp::now()),
                 parent_frame_id: "world".into(),
                 child_frame_id: "car".into(),
                 translation: Some(Vector3 { x: f64::from(i.state.x), y: f64::from(i.state.y), z: 0.0 }),

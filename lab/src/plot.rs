@@ -211,24 +211,6 @@ fn rgb(c: Rgb) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
 }
 
-/// About five round tick values covering `[a, b]`.
-pub fn ticks(a: f64, b: f64) -> Vec<f64> {
-    let span = b - a;
-    if !span.is_finite() || span <= 0.0 {
-        return vec![a];
-    }
-    let raw = span / 5.0;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag);
-    let mut t = (a / step).ceil() * step;
-    let mut out = Vec::new();
-    while t <= b + step * 1e-9 {
-        out.push(if t.abs() < step * 1e-9 { 0.0 } else { t });
-        t += step;
-    }
-    out
-}
-
 fn tick_label(t: f64) -> String {
     let a = t.abs();
     if a == 0.0 {
@@ -245,14 +227,6 @@ fn tick_label(t: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ticks_are_round_and_cover() {
-        assert_eq!(ticks(0.0, 10.0), vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
-        let t = ticks(-1.0, 1.0);
-        assert_eq!(t.first(), Some(&-1.0));
-        assert_eq!(t.last(), Some(&1.0));
-    }
 
     /// A suite's figure before any experiment has finished: bar series with no points.
     #[test]

@@ -243,6 +243,13 @@ pub mod event {
     pub const TIMEOUT: u32 = 16;
     /// Any of the events that end a segment.
     pub const SEGMENT_END: u32 = COMPLETED | COLLISION | OFF_ROAD | TIMEOUT;
+
+    /// The event that ended the segment, when `events` holds several: a
+    /// collision over leaving the road over a time-out over completing it
+    /// (the outcome the reports count).
+    pub fn ending(events: u32) -> Option<u32> {
+        [COLLISION, OFF_ROAD, TIMEOUT, COMPLETED].into_iter().find(|&bit| events & bit != 0)
+    }
 }
 
 /// Where the control applied to reach a frame came from (`Command::control_source`).

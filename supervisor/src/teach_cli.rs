@@ -76,6 +76,15 @@ struct Asked {
     segment: Option<i64>,
 }
 
+impl Asked {
+    /// Adds what was asked later (the segment moves are acted on at once, in the drive).
+    fn merge(&mut self, later: Asked) {
+        self.save |= later.save;
+        self.quit |= later.quit;
+        self.pause_toggles += later.pause_toggles;
+    }
+}
+
 /// The presses seen so far.
 #[derive(Debug, Default)]
 struct Presses([u32; action::COUNT]);
@@ -208,22 +217,26 @@ fn teach_loop(
     let mut done = 0u64;
     // Paused from the start: the first frame is shown, then the car waits.
     let mut first = a.paused;
+    // What the keys asked during the last drive, handled with what they ask now.
+    let mut asked = Asked::default();
     loop {
         if pipeline.viewer_pid().is_none() {
             eprintln!("supervisor: the window is gone; saving and stopping");
             return Ok(());
         }
         if let Some(w) = pipeline.poll_wheel()? {
-            let asked = presses.take(&w);
-            paused ^= asked.pause_toggles % 2 == 1;
-            if asked.quit {
-                return Ok(());
-            }
-            if asked.save {
-                pipeline.save_model(model, Duration::from_secs(10))?;
-                eprintln!("supervisor: saved {}", model.display());
-            }
+            asked.merge(presses.take(&w));
         }
+        paused ^= asked.pause_toggles % 2 == 1;
+        // Quitting saves the model anyway (teach, after the loop).
+        if asked.quit {
+            return Ok(());
+        }
+        if asked.save {
+            pipeline.save_model(model, Duration::from_secs(10))?;
+            eprintln!("supervisor: saved {}", model.display());
+        }
+        asked = Asked::default();
         if done >= limit {
             return Ok(());
         }
@@ -231,7 +244,6 @@ fn teach_loop(
             std::thread::sleep(Duration::from_millis(20));
             continue;
         }
-        let mut asked = Asked::default();
         let mut journal_error = None;
         let mut record_error = None;
         let frames = if first { 1 } else { limit - done };
@@ -251,9 +263,7 @@ fn teach_loop(
             // The window is gone: nobody is at the wheel.
             let Some(w) = &r.wheel else { return Flow::Stop };
             let now = presses.take(w);
-            asked.save |= now.save;
-            asked.quit |= now.quit;
-            asked.pause_toggles += now.pause_toggles;
+            asked.merge(now);
             if asked.quit || asked.save || asked.pause_toggles > 0 {
                 return Flow::Stop;
             }
@@ -267,14 +277,6 @@ fn teach_loop(
         }
         if let Some(e) = record_error {
             return Err(e).context("recording");
-        }
-        paused ^= asked.pause_toggles % 2 == 1;
-        if asked.save {
-            pipeline.save_model(model, Duration::from_secs(10))?;
-            eprintln!("supervisor: saved {}", model.display());
-        }
-        if asked.quit {
-            return Ok(());
         }
     }
 }

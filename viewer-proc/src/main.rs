@@ -195,10 +195,12 @@ fn driven_by(mode: u32) -> Option<Driver> {
 
 fn ended(events: u32) -> Option<&'static str> {
     use shm_schemas::event;
-    [(event::COMPLETED, "completed"), (event::COLLISION, "collision"), (event::OFF_ROAD, "off the road"), (event::TIMEOUT, "timed out")]
-        .into_iter()
-        .find(|(bit, _)| events & bit != 0)
-        .map(|(_, what)| what)
+    event::ending(events).map(|bit| match bit {
+        event::COLLISION => "collision",
+        event::OFF_ROAD => "off the road",
+        event::TIMEOUT => "timed out",
+        _ => "completed",
+    })
 }
 
 impl App {
@@ -242,7 +244,6 @@ impl App {
         while let Some(c) = self.bus.controls.receive()? {
             let Ok(c) = c else { continue };
             let i = &c.info;
-            self.counters.frames += 1;
             self.counters.trained += u64::from(c.trained);
             self.counters.misses += u64::from(i.applied_source == source::FALLBACK_AUTOPILOT);
             self.rates.controls.push_back(now);
@@ -261,8 +262,6 @@ impl App {
                     applied: c.applied,
                 },
                 driven_by: driven_by(c.mode),
-                trained: c.trained != 0,
-                missed: i.applied_source == source::FALLBACK_AUTOPILOT,
                 ended: ended(i.events),
             });
             self.dirty = true;
@@ -360,7 +359,7 @@ impl ApplicationHandler for App {
                 if key == Key::Escape && down {
                     self.quit();
                 } else {
-                    let shown = self.screen_weather();
+                    let shown = self.screen.weather();
                     self.controls.key(key, down, shown);
                 }
                 self.dirty = true;
@@ -398,12 +397,5 @@ impl ApplicationHandler for App {
             }
         }
         event_loop.set_control_flow(ControlFlow::WaitUntil(now + Duration::from_millis(10)));
-    }
-}
-
-impl App {
-    /// The weather code of the frame on screen.
-    fn screen_weather(&self) -> u32 {
-        self.screen.weather()
     }
 }

@@ -96,6 +96,18 @@ pub struct RecordedFrame {
 }
 
 impl RecordedFrame {
+    /// Frame `index` of pass `pass` (in `weather`), from what a [`tap::Tap`]
+    /// took of the run: the label is the auto-pilot's steering of the frame.
+    pub fn from_tap(index: u64, pass: u32, weather: &str, frame: tap::CameraFrameCopy, gist: Vec<f32>) -> Self {
+        let info = frame.info;
+        Self {
+            state: StateMsg::new(index, pass, weather, frame.sim_time_ns, &info),
+            steering: SteeringMsg { frame: index, autopilot: info.autopilot, applied: info.applied, applied_source: info.applied_source },
+            gist,
+            image: Some(frame.pixels),
+        }
+    }
+
     /// Recorded frame index (0-based over the whole recording).
     pub fn index(&self) -> u64 {
         self.state.frame

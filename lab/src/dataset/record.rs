@@ -7,7 +7,6 @@ use std::time::Instant;
 
 use shm_schemas::Stage;
 
-use super::schema::{StateMsg, SteeringMsg};
 use super::tap::Tap;
 use super::{DatasetError, RecordedFrame, RecordingMeta, RecordingWriter, SIM_HZ};
 use runtime::config::{Mode, RunSpec};
@@ -167,18 +166,7 @@ fn drive_passes(
                 skipped += 1;
                 return;
             };
-            let info = frame.info;
-            let f = RecordedFrame {
-                state: StateMsg::new(index, pass as u32, weather, frame.sim_time_ns, &info),
-                steering: SteeringMsg {
-                    frame: index,
-                    autopilot: info.autopilot,
-                    applied: info.applied,
-                    applied_source: info.applied_source,
-                },
-                gist,
-                image: Some(frame.pixels),
-            };
+            let f = RecordedFrame::from_tap(index, pass as u32, weather, frame, gist);
             if tx.send(f).is_err() {
                 failure.get_or_insert(DatasetError::Invalid("the writer stopped".into()));
                 return;

@@ -9,7 +9,7 @@ use std::thread::JoinHandle;
 
 use shm_schemas::{driver, Control, RunIdentity};
 
-use super::schema::{PersonMsg, StateMsg, SteeringMsg};
+use super::schema::PersonMsg;
 use super::tap::Tap;
 use super::{DatasetError, RecordedFrame, RecordingMeta, RecordingWriter};
 
@@ -21,7 +21,6 @@ pub struct TeachRecorder {
     tap: Tap,
     tx: Option<crossbeam::channel::Sender<(RecordedFrame, PersonMsg)>>,
     writer: Option<JoinHandle<Result<u64, DatasetError>>>,
-    weather_names: &'static [&'static str],
     index: u64,
     dropped: u64,
     path: PathBuf,
@@ -63,7 +62,6 @@ impl TeachRecorder {
             tap,
             tx: Some(tx),
             writer: Some(handle),
-            weather_names: &sim::render::Weather::NAMES,
             index: 0,
             dropped: 0,
             path: path.to_path_buf(),
@@ -77,14 +75,9 @@ impl TeachRecorder {
             return Ok(());
         };
         let info = frame.info;
-        let weather = self.weather_names.get(info.weather as usize).copied().unwrap_or("clear");
+        let weather = sim::render::Weather::NAMES.get(info.weather as usize).copied().unwrap_or("clear");
         let index = self.index;
-        let recorded = RecordedFrame {
-            state: StateMsg::new(index, 0, weather, frame.sim_time_ns, &info),
-            steering: SteeringMsg { frame: index, autopilot: info.autopilot, applied: info.applied, applied_source: info.applied_source },
-            gist,
-            image: Some(frame.pixels),
-        };
+        let recorded = RecordedFrame::from_tap(index, 0, weather, frame, gist);
         let driver = match info.hands.driver {
             driver::PERSON => "person",
             driver::MODEL => "model",

@@ -65,17 +65,12 @@ pub struct TownDrive {
 }
 
 fn outcome_of(events: u32) -> Option<Outcome> {
-    if events & event::COLLISION != 0 {
-        Some(Outcome::Collision)
-    } else if events & event::OFF_ROAD != 0 {
-        Some(Outcome::OffRoad)
-    } else if events & event::TIMEOUT != 0 {
-        Some(Outcome::TimeOut)
-    } else if events & event::COMPLETED != 0 {
-        Some(Outcome::Completed)
-    } else {
-        None
-    }
+    event::ending(events).map(|bit| match bit {
+        event::COLLISION => Outcome::Collision,
+        event::OFF_ROAD => Outcome::OffRoad,
+        event::TIMEOUT => Outcome::TimeOut,
+        _ => Outcome::Completed,
+    })
 }
 
 fn sample(frame_id: u64, info: &FrameInfo, r: &FrameRecord) -> Sample {

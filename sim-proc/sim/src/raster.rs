@@ -57,11 +57,6 @@ impl Canvas {
         &self.pixels
     }
 
-    /// The RGB8 bytes, row-major, to draw into directly.
-    pub fn pixels_mut(&mut self) -> &mut [u8] {
-        &mut self.pixels
-    }
-
     /// The colour at `(x, y)`, `None` outside.
     pub fn get(&self, x: i64, y: i64) -> Option<Rgb> {
         self.index(x, y).map(|i| [self.pixels[i], self.pixels[i + 1], self.pixels[i + 2]])

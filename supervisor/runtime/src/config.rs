@@ -55,11 +55,9 @@ pub struct RunSpec {
     /// Binary (in `bin_dir`) started for a stage in place of its own, e.g.
     /// `replay-source` for sim when a recording is replayed (datasets.md).
     pub binaries: BTreeMap<Stage, String>,
-    /// A person at the wheel (`supervisor teach`, docs/teach.md): the
-    /// supervisor reads the viewer's wheel, and every step carries the
-    /// person's hands and the weather they chose into its frame.
-    pub person: bool,
-    /// The teach window, started with the run (implies `person`).
+    /// The teach window, started with the run (`supervisor teach`,
+    /// docs/teach.md): the supervisor reads its wheel, and every step carries
+    /// the person's hands and the weather they chose into its frame.
     pub viewer: Option<crate::viewer::ViewerSpec>,
     /// Stream the run live to Foxglove from this address (HOST:PORT; `foxglove-bridge`).
     pub foxglove: Option<String>,
@@ -81,7 +79,6 @@ impl Default for RunSpec {
             bin_dir: None,
             child_args: BTreeMap::new(),
             binaries: BTreeMap::new(),
-            person: false,
             viewer: None,
             foxglove: None,
         }

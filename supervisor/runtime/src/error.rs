@@ -33,7 +33,7 @@ pub enum RuntimeError {
     #[error("{path} holds an earlier soak ({what}); pass --force to replace it, or pick another --out")]
     Exists { path: PathBuf, what: &'static str },
     #[error("cannot start {path}: {source} (build the workspace binaries: cargo build --workspace --bins)")]
-    ViewerSpawn { path: PathBuf, source: std::io::Error },
+    ObserverSpawn { path: PathBuf, source: std::io::Error },
     #[error("viewer-proc exited before its window opened ({status}); its error is above")]
     ViewerExited { status: String },
     #[error("viewer-proc sent nothing within {waited_s} s")]

@@ -51,7 +51,7 @@ pub struct FrameRecord {
     /// The frame's information (vehicle state, auto-pilot, events), when known.
     pub info: Option<FrameInfo>,
     pub outcome: Outcome,
-    /// The viewer's latest wheel (a person at the wheel; [`RunSpec::person`]).
+    /// The viewer's latest wheel (a person at the wheel; [`RunSpec::viewer`]).
     pub wheel: Option<Wheel>,
 }
 
@@ -252,7 +252,7 @@ impl Pipeline {
             controls: endpoint.receiver(&Services::CONTROL)?,
             status: endpoint.receiver(&Services::STATUS)?,
             features_out: endpoint.sender(&Services::FEATURES)?,
-            wheel: if spec.person || spec.viewer.is_some() { Some(endpoint.receiver(&Services::WHEEL)?) } else { None },
+            wheel: if spec.viewer.is_some() { Some(endpoint.receiver(&Services::WHEEL)?) } else { None },
             endpoint,
         };
         let report = RunReport {

@@ -72,7 +72,7 @@ impl ObserverProc {
                 Ok(())
             });
         }
-        let child = cmd.spawn().map_err(|source| RuntimeError::ViewerSpawn { path, source })?;
+        let child = cmd.spawn().map_err(|source| RuntimeError::ObserverSpawn { path, source })?;
         Ok(Self { child, exited: None })
     }
 

@@ -28,9 +28,6 @@ pub struct FrameView {
     pub steering: Steering,
     /// Who drove this frame, as the learner decided (`None` before its control).
     pub driven_by: Option<Driver>,
-    pub trained: bool,
-    /// The step that led here used the auto-pilot's fallback: a deadline was missed.
-    pub missed: bool,
     /// `shm_schemas::event` bits that ended the segment, if any.
     pub ended: Option<&'static str>,
 }
@@ -38,7 +35,6 @@ pub struct FrameView {
 /// Counters the HUD shows.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Counters {
-    pub frames: u64,
     pub trained: u64,
     pub misses: u64,
     pub pipeline_hz: f32,

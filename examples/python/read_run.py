@@ -2,13 +2,14 @@
 """Read what qhebb-drive writes, with pip packages only (numpy, mcap).
 
     pip install numpy mcap
-    learner-proc export --npy EXPORT_DIR RUN_DIR/model.qhebb
-    python3 examples/python/read_run.py RUN_DIR EXPORT_DIR RECORDING.mcap
+    learner-proc export RUN_DIR/model.qhebb --npy EXPORT_DIR
+    python3 examples/python/read_run.py RUN_DIR EXPORT_DIR RECORDING
 
-RUN_DIR is one experiment's folder (`supervisor run --out OUT` writes
-OUT/runs/NAME/): its summary.json is the run's result. EXPORT_DIR holds the
-model's linkage matrix (linkage.npy) and what its axes mean (coding.json).
-RECORDING.mcap is a drive recorded with `supervisor record`.
+RUN_DIR is one experiment's folder (`supervisor run --out RUN_DIR`; by
+default runs/NAME): its summary.json is the run's result. EXPORT_DIR holds
+the model's linkage matrix (linkage.npy) and what its axes mean
+(coding.json). RECORDING is a drive recorded with `supervisor record --out
+REC_DIR`: the folder, or its recording.mcap (docs/outputs.md).
 
 Prints one `key value` line per figure, so that a script (or the test
 `python_reads_a_run`) can compare them with what the Rust tools say.
@@ -79,6 +80,8 @@ def main(run_dir: Path, export_dir: Path, recording: Path) -> None:
     first_gist = None
     first_png = None
     first_time = None
+    if recording.is_dir():
+        recording = recording / "recording.mcap"
     with open(recording, "rb") as f:
         for _schema, channel, message in make_reader(f).iter_messages():
             topics[channel.topic] += 1

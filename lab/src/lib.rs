@@ -10,6 +10,7 @@ pub mod dataset;
 pub mod experiment;
 pub mod feature_range;
 pub mod metrics;
+pub mod out_dir;
 mod output;
 pub mod plot;
 pub mod procfs;

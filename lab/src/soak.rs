@@ -44,7 +44,17 @@ pub struct SoakOptions {
     pub replace: bool,
 }
 
-/// One injected fault.
+/// Why a soak did not run to its report.
+#[derive(Debug, thiserror::Error)]
+pub enum SoakError {
+    /// Not transparent: the supervisor finds the runtime's cause in the
+    /// chain (an interrupt is exit code 130).
+    #[error("pipeline")]
+    Runtime(#[from] RuntimeError),
+    #[error(transparent)]
+    OutDir(#[from] crate::out_dir::OutDirError),
+}
+
 /// SplitMix64: a few seeded draws do not need the `rand` stack in the supervisor.
 struct Rng(u64);
 
@@ -90,20 +100,16 @@ const RSS_GROWTH: (f64, f64) = (0.25, 16.0 * 1024.0);
 const SHM_GROWTH: (f64, f64) = (0.0, 2.0);
 
 /// Runs the soak; writes `soak.json`, `soak.txt` and `soak_resources.png` in `opts.out`.
-pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, RuntimeError> {
+pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakError> {
     spec.mode = Mode::Lockstep;
     let opts = &SoakOptions { restart: spec.restart, ..opts.clone() };
     std::fs::create_dir_all(&opts.out).map_err(|source| RuntimeError::Io { path: opts.out.clone(), source })?;
-    let _lock = runtime::folder_lock::FolderLock::acquire(&opts.out)?;
+    let _lock = runtime::folder_lock::FolderLock::acquire(&opts.out).map_err(RuntimeError::from)?;
     // The learner's write-ahead log and checkpoints, for every incarnation.
     // An earlier soak's (finished, or cut short by a killed supervisor)
     // belongs to another run: replaced only when asked.
+    crate::out_dir::claim(&opts.out, crate::out_dir::RunKind::Soak, opts.replace)?;
     let state = opts.out.join("learner-state");
-    for (file, what) in [("soak.json", "its soak.json"), ("learner-state", "an unfinished soak's learner-state")] {
-        if !opts.replace && opts.out.join(file).exists() {
-            return Err(RuntimeError::Exists { path: opts.out.clone(), what });
-        }
-    }
     for f in ["soak.json", "soak.txt", "soak_resources.png"] {
         let _ = std::fs::remove_file(opts.out.join(f));
     }

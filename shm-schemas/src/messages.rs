@@ -304,6 +304,15 @@ pub mod driver {
     pub const AUTOPILOT: u32 = 3;
     /// Number of drivers.
     pub const COUNT: u32 = 4;
+
+    /// The drivers' names, by code, in every file that writes one
+    /// (teach's frames.csv, the recordings' `/person/steering`).
+    pub const NAMES: [&str; COUNT as usize] = ["strategy", "person", "model", "autopilot"];
+
+    /// The name of a driver code; `?` for a code no driver has.
+    pub fn name(code: u32) -> &'static str {
+        NAMES.get(code as usize).copied().unwrap_or("?")
+    }
 }
 
 /// A person's hands on the wheel (`supervisor teach`, docs/teach.md): what

@@ -10,7 +10,7 @@ fn sim_proc() -> Command {
 fn map_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("town2.png");
-    let r = sim_proc().args(["map", "--town", "town2", "--out"]).arg(&out).output().unwrap();
+    let r = sim_proc().args(["map", "--town", "town2", "--png"]).arg(&out).output().unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let img = image::open(&out).unwrap().to_rgb8();
     assert!(img.width() > 200 && img.height() > 200);
@@ -27,7 +27,7 @@ fn map_is_written() {
 fn drive_one_segment_writes_csv_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.csv");
-    let r = sim_proc().args(["drive", "--town", "town2", "--segment", "0", "--out"]).arg(&out).output().unwrap();
+    let r = sim_proc().args(["drive", "--town", "town2", "--segment", "0", "--csv"]).arg(&out).output().unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let stdout = String::from_utf8_lossy(&r.stdout);
     assert_eq!(stdout.lines().last(), Some("completed 1 of 1 segments"), "{stdout}");
@@ -44,9 +44,9 @@ fn bad_inputs_fail_with_the_valid_values() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x");
     let cases: [(&[&str], &str); 3] = [
-        (&["map", "--town", "town9", "--out"], "town1, town2, town4, town7"),
-        (&["drive", "--town", "nowhere:3", "--out"], "urban:SEED"),
-        (&["drive", "--town", "town2", "--segment", "500", "--out"], "valid 0..="),
+        (&["map", "--town", "town9", "--png"], "town1, town2, town4, town7"),
+        (&["drive", "--town", "nowhere:3", "--csv"], "urban:SEED"),
+        (&["drive", "--town", "town2", "--segment", "500", "--csv"], "valid 0..="),
     ];
     for (args, want) in cases {
         let r = sim_proc().args(args).arg(&out).output().unwrap();
@@ -60,7 +60,7 @@ fn bad_inputs_fail_with_the_valid_values() {
 fn render_refuses_a_distance_that_is_not_a_finite_non_negative_number() {
     let dir = tempfile::tempdir().unwrap();
     for bad in ["nan", "-1", "inf"] {
-        let r = sim_proc().args(["render", "--town", "town2", &format!("--ahead={bad}"), "--out"]).arg(dir.path().join("f.png")).output().unwrap();
+        let r = sim_proc().args(["render", "--town", "town2", &format!("--ahead={bad}"), "--png"]).arg(dir.path().join("f.png")).output().unwrap();
         assert!(!r.status.success(), "--ahead {bad} accepted");
         let err = String::from_utf8_lossy(&r.stderr);
         assert!(err.contains("--ahead"), "{bad}: {err}");

@@ -9,6 +9,7 @@ use qhebb::params::PredictionRule;
 use qhebb::strategy::StrategyConfig;
 use lab::dataset::record::{record as record_drive, RecordSpec};
 use lab::dataset::replay::{self, ReplaySpec};
+use lab::out_dir::{self, RunKind};
 use lab::tune::grid::{Grid, GridSize, OrderKind};
 use lab::tune::{self, Phase, TuneJob, TuneSpec, Tuned};
 
@@ -23,9 +24,13 @@ pub struct RecordArgs {
     /// Recorded frames per simulated second (20 / hz must be whole).
     #[arg(long, default_value_t = 10.0)]
     hz: f64,
-    /// The recording to write (MCAP).
+    /// The folder of this recording: recording.mcap and record.json
+    /// (default runs/record-TOWN). Its layout: docs/outputs.md.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Replace an earlier recording in --out.
     #[arg(long)]
-    out: PathBuf,
+    force: bool,
     /// Segments to drive, comma separated (default: all).
     #[arg(long, value_delimiter = ',')]
     segments: Option<Vec<usize>>,
@@ -42,7 +47,9 @@ pub struct RecordArgs {
 
 /// `supervisor record`.
 pub fn record(a: &RecordArgs) -> anyhow::Result<()> {
-    let mut spec = RecordSpec::new(&a.town, a.weather.clone(), a.hz, &a.out);
+    let dir = a.out.clone().unwrap_or_else(|| out_dir::default_dir(&format!("record-{}", a.town.replace(':', "-"))));
+    out_dir::claim(&dir, RunKind::Record, a.force)?;
+    let mut spec = RecordSpec::new(&a.town, a.weather.clone(), a.hz, &dir.join(lab::dataset::RECORDING));
     spec.segments = a.segments.clone();
     if let Some(m) = a.max_frames_per_segment {
         spec.max_frames_per_segment = m;
@@ -72,12 +79,15 @@ pub fn record(a: &RecordArgs) -> anyhow::Result<()> {
         s.wall_s,
         simulated as f64 / s.wall_s.max(1e-9)
     );
+    let summary = dir.join("record.json");
+    std::fs::write(&summary, serde_json::to_string_pretty(&s)?).with_context(|| format!("writing {}", summary.display()))?;
     Ok(())
 }
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct ReplayArgs {
-    /// The recording (MCAP).
+    /// The recording: an MCAP file, or a run folder that holds one
+    /// (recording.mcap, from `record` or `teach --record`).
     data: PathBuf,
     /// Learner configuration (TOML); flags below override it.
     #[arg(long)]
@@ -91,19 +101,23 @@ pub struct ReplayArgs {
     /// Score this saved model, frozen, instead of training online.
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Folder for the replay's learner configuration.
-    #[arg(long, default_value = "runs")]
-    out: PathBuf,
-    /// Write the result as JSON here.
+    /// The folder of this replay: learner.toml and replay.json, the result
+    /// (default runs/replay-NAME, NAME the recording's). Its layout: docs/outputs.md.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Replace an earlier replay in --out.
     #[arg(long)]
-    json: Option<PathBuf>,
+    force: bool,
     /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
 }
 
-/// `supervisor replay DATA.mcap`.
+/// `supervisor replay DATA`.
 pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
+    let data = lab::dataset::recording_path(&a.data);
+    let dir = a.out.clone().unwrap_or_else(|| replay::default_dir(&a.data));
+    out_dir::claim(&dir, RunKind::Replay, a.force)?;
     let mut learner = match &a.learner_config {
         Some(p) => {
             let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
@@ -118,11 +132,11 @@ pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
         learner.model.tau = t;
     }
     let spec = ReplaySpec {
-        data: a.data.clone(),
+        data: data.clone(),
         learner,
         model: a.model.clone(),
         bin_dir: a.bin_dir.clone(),
-        work_dir: replay::work_dir(&a.out, &a.data),
+        out: dir.clone(),
     };
     let r = replay::replay(&spec).context("replaying")?;
     if let Some(d) = &r.damage {
@@ -133,7 +147,7 @@ pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
     println!(
         "replayed {} frames of {} through vision and learner: {} controlled, {} deadline misses, {} trained; {:.1} frames/s",
         r.frames,
-        a.data.display(),
+        data.display(),
         r.controlled,
         r.misses,
         r.trained,
@@ -155,18 +169,18 @@ pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
         "vision's GIST features against the recorded ones: max |difference| {:.3e} over {} frames",
         r.gist_max_abs_diff, r.gist_compared
     );
-    if let Some(p) = &a.json {
-        std::fs::write(p, serde_json::to_string_pretty(&r)?).with_context(|| format!("writing {}", p.display()))?;
-    }
+    let result = dir.join("replay.json");
+    std::fs::write(&result, serde_json::to_string_pretty(&r)?).with_context(|| format!("writing {}", result.display()))?;
+    println!("result: {}", result.display());
     Ok(())
 }
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct TuneArgs {
-    /// Training recordings, comma separated.
+    /// Training recordings (MCAP files or `record` folders), comma separated.
     #[arg(long, required = true, value_delimiter = ',')]
     data: Vec<PathBuf>,
-    /// Test recordings, comma separated (default: the last part of --data, chronologically).
+    /// Test recordings (files or folders), comma separated (default: the last part of --data, chronologically).
     #[arg(long, value_delimiter = ',')]
     test: Vec<PathBuf>,
     /// Without --test: the chronological fraction of --data that trains.
@@ -211,9 +225,13 @@ pub struct TuneArgs {
     /// Top configurations plotted per order.
     #[arg(long, default_value_t = 2)]
     plots: usize,
-    /// Report folder.
-    #[arg(long, default_value = "runs/tune")]
+    /// The folder of this tuning run: tune.md, tune.json, figures, the
+    /// chosen feature-range.toml, shards/. Its layout: docs/outputs.md.
+    #[arg(long, default_value = "runs/tune", value_name = "DIR")]
     out: PathBuf,
+    /// Replace an earlier tuning run's report in --out.
+    #[arg(long)]
+    force: bool,
     /// Where the chosen feature range is written (default: OUT/feature-range.toml).
     /// Adopting it for every later build is an explicit step:
     /// --range-file config/feature-range.toml, or copy the file there.
@@ -270,6 +288,11 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
             .context("--rules: plain or coherence kappas (numbers)")?;
     }
     anyhow::ensure!(!grid.is_empty(), "the grid is empty");
+    // A shard is one of many writers to the folder; the report's step claims it.
+    if a.shard.is_none() {
+        out_dir::claim(&a.out, RunKind::Tune, a.force)?;
+    }
+    let recordings = |v: &[PathBuf]| v.iter().map(|p| lab::dataset::recording_path(p)).collect::<Vec<_>>();
     let steer_range =
         a.steer_range.unwrap_or_else(|| lab::experiment::config::ExperimentConfig::default().learner.model.steer_range);
     if a.slurm.slurm {
@@ -286,8 +309,8 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
     }
     let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let job = TuneJob {
-        data: a.data.clone(),
-        test: a.test.clone(),
+        data: recordings(&a.data),
+        test: recordings(&a.test),
         train_fraction: a.train_fraction,
         spec: TuneSpec {
             grid,

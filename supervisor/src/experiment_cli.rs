@@ -1,7 +1,7 @@
 //! Command-line front of the experiments: `run` (the main job), `train`,
 //! `test` and `suite`. Flags override the TOML configuration.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use qhebb::strategy::StrategyConfig;
@@ -39,12 +39,14 @@ pub struct ExperimentArgs {
     /// Seed of the learner's random draws.
     #[arg(long)]
     seed: Option<u64>,
-    /// Name of the run folder (default: from strategy and training set).
+    /// Name of the run, in its report and its default folder runs/NAME
+    /// (default: from strategy and training set).
     #[arg(long)]
     name: Option<String>,
-    /// Folder holding the run folders.
-    #[arg(long, default_value = "runs")]
-    out: PathBuf,
+    /// The folder of this run's outputs (default: runs/NAME; for `suite`,
+    /// runs/suite or runs/suite-validation). Its layout: docs/outputs.md.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
     /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
@@ -100,6 +102,13 @@ impl ExperimentArgs {
         Ok(cfg)
     }
 
+    /// The run folder: `--out`, or runs/NAME.
+    fn run_dir(&self, cfg: &ExperimentConfig) -> anyhow::Result<PathBuf> {
+        let dir = self.out.clone().unwrap_or_else(|| experiment::run_dir(cfg, Path::new(lab::out_dir::RUNS)));
+        lab::out_dir::check_not_parent(&dir)?;
+        Ok(dir)
+    }
+
     fn launch(&self) -> Launch {
         Launch { bin_dir: self.bin_dir.clone(), progress: !crate::quiet(), replace: self.force }
     }
@@ -151,7 +160,7 @@ fn print_results(report: &Report, dir: &std::path::Path) {
 /// `supervisor run`: train, freeze, test, report.
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     let cfg = args.config()?;
-    let dir = experiment::run_dir(&cfg, &args.out);
+    let dir = args.run_dir(&cfg)?;
     let report = experiment::run(&cfg, &dir, &args.launch()).context("running the experiment")?;
     print_results(&report, &dir);
     Ok(())
@@ -160,7 +169,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
 /// `supervisor train`: the training half; the model is saved in the run folder.
 pub fn train(args: &ExperimentArgs) -> anyhow::Result<()> {
     let cfg = args.config()?;
-    let dir = experiment::run_dir(&cfg, &args.out);
+    let dir = args.run_dir(&cfg)?;
     let _lock = experiment::prepare_dir(&cfg, &dir, args.force)?;
     let t = experiment::train(&cfg, &dir, &args.launch()).context("training")?;
     println!(
@@ -178,7 +187,7 @@ pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()
         let stem = model.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "model".into());
         cfg.name = Some(format!("test-{stem}"));
     }
-    let dir = experiment::run_dir(&cfg, &args.out);
+    let dir = args.run_dir(&cfg)?;
     let existed = dir.exists();
     let lock = experiment::prepare_dir(&cfg, &dir, args.force)?;
     let result = match experiment::test(&cfg, model, &dir, &args.launch()) {
@@ -201,8 +210,8 @@ pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()
 #[derive(clap::Args, Debug, Clone)]
 pub struct SuiteArgs {
     /// Whose towns the frozen models drive: `test` (town2, town7 and the
-    /// generated test towns; into OUT/suite) or `validation` (the generated
-    /// validation towns; into OUT/suite-validation). docs/protocol.md.
+    /// generated test towns; default folder runs/suite) or `validation` (the
+    /// generated validation towns; runs/suite-validation). docs/protocol.md.
     #[arg(long, default_value = "test")]
     split: Split,
     /// Runs per method and training set: variation 0 is the plain run,
@@ -255,7 +264,8 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
         a.args.strategy.is_none() && a.args.tau.is_none(),
         "suite: the strategies and thresholds are the grid's methods (--methods), not --strategy/--tau"
     );
-    let root = suite::suite_dir(&a.args.out, a.split);
+    anyhow::ensure!(a.args.name.is_none(), "suite: its experiments are named by the grid; --out names the suite's folder");
+    let root = a.args.out.clone().unwrap_or_else(|| suite::suite_dir(a.split));
     let opts = suite::SuiteOptions {
         split: a.split,
         variations: a.variations,

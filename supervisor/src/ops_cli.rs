@@ -25,9 +25,13 @@ pub struct PipelineArgs {
     /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
-    /// Output folder.
+    /// The folder of this run's outputs (default runs/soak, runs/profile).
+    /// Its layout: docs/outputs.md.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Replace an earlier run of the command in --out.
     #[arg(long)]
-    out: PathBuf,
+    force: bool,
 }
 
 impl PipelineArgs {
@@ -39,6 +43,11 @@ impl PipelineArgs {
             bin_dir: self.bin_dir.clone(),
             ..RunSpec::default()
         }
+    }
+
+    /// `--out`, or runs/COMMAND.
+    fn out(&self, command: &str) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| lab::out_dir::default_dir(command))
     }
 }
 
@@ -62,9 +71,6 @@ pub struct SoakArgs {
     /// Share of the faults that are SIGKILLs (the rest SIGSTOP/SIGCONT).
     #[arg(long, default_value_t = 0.5)]
     kill_share: f64,
-    /// Replace an earlier soak in --out (its results and learner state).
-    #[arg(long)]
-    force: bool,
     #[command(flatten)]
     pipeline: PipelineArgs,
 }
@@ -82,6 +88,7 @@ pub fn soak(a: &SoakArgs) -> anyhow::Result<ExitCode> {
     let secs = a.seconds.or(a.minutes.map(|m| m * 60.0)).context("give --minutes or --seconds")?;
     anyhow::ensure!(secs.is_finite() && secs > 0.0, "the soak needs a positive duration");
     let duration = Duration::from_secs_f64(secs);
+    let out = a.pipeline.out("soak");
     let opts = SoakOptions {
         duration,
         chaos: a.chaos,
@@ -91,12 +98,12 @@ pub fn soak(a: &SoakArgs) -> anyhow::Result<ExitCode> {
         restart: runtime::RestartPolicy::default(),
         quiet_tail: (duration / 4).min(Duration::from_secs(10)),
         sample_every: Duration::from_millis(500),
-        out: a.pipeline.out.clone(),
-        replace: a.force,
+        out: out.clone(),
+        replace: a.pipeline.force,
     };
     let report = soak::soak(a.pipeline.spec(), &opts).context("soak")?;
     print!("{}", report.summary());
-    println!("report: {}", a.pipeline.out.join("soak.json").display());
+    println!("report: {}", out.join("soak.json").display());
     Ok(if report.passed() { ExitCode::SUCCESS } else { ExitCode::from(2) })
 }
 
@@ -124,6 +131,8 @@ pub struct ProfileArgs {
 
 pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(a.seconds.is_finite() && a.seconds > 0.0, "--seconds must be positive");
+    let out = a.pipeline.out("profile");
+    lab::out_dir::claim(&out, lab::out_dir::RunKind::Profile, a.pipeline.force)?;
     let mut spec = a.pipeline.spec();
     spec.period = Duration::from_millis(a.period_ms.max(1));
     if a.viewer {
@@ -132,13 +141,13 @@ pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
     }
     spec.foxglove = a.foxglove.clone();
     if a.durable {
-        let state = a.pipeline.out.join("learner-state");
+        let state = out.join("learner-state");
         let _ = std::fs::remove_dir_all(&state); // a previous profile's run
         spec.child_args.entry(shm_schemas::Stage::Learner).or_default().push(format!("--state-dir={}", state.display()));
     }
-    let report = profile::profile(spec, a.seconds, &a.pipeline.out).context("profile")?;
+    let report = profile::profile(spec, a.seconds, &out).context("profile")?;
     print!("{}", report.table());
-    println!("report: {} (trace.json opens in ui.perfetto.dev)", a.pipeline.out.join("profile.json").display());
+    println!("report: {} (trace.json opens in ui.perfetto.dev)", out.join("profile.json").display());
     Ok(ExitCode::SUCCESS)
 }
 

@@ -30,16 +30,18 @@ pub struct TeachArgs {
     /// Go on teaching this saved model (default: a fresh one).
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Output folder: model.qhebb, frames.csv (one row a frame), report.json, learner-state/.
-    #[arg(long, default_value = "runs/teach")]
+    /// The folder of this teach run: model.qhebb, frames.csv (one row a
+    /// frame), report.json, learner-state/, recording.mcap. docs/outputs.md.
+    #[arg(long, default_value = "runs/teach", value_name = "DIR")]
     out: PathBuf,
     /// Replace an earlier teach run in --out.
     #[arg(long)]
     force: bool,
-    /// Record the taught run in MCAP (camera, GIST, steering, state, pose and
-    /// the person at the wheel on /person/steering); `supervisor replay` reads it.
+    /// Record the taught run in OUT/recording.mcap (camera, GIST, steering,
+    /// state, pose and the person at the wheel on /person/steering);
+    /// `supervisor replay OUT` reads it.
     #[arg(long)]
-    record: Option<PathBuf>,
+    record: bool,
     /// Stop after this many frames (default: when the person quits).
     #[arg(long)]
     frames: Option<u64>,
@@ -115,7 +117,7 @@ fn journal_row(r: &FrameRecord) -> Option<String> {
         }
         Outcome::Missed { .. } => (String::new(), info.autopilot, info.autopilot, 0, 1),
     };
-    let driver = ["strategy", "person", "model", "autopilot"].get(info.hands.driver as usize).copied().unwrap_or("?");
+    let driver = shm_schemas::driver::name(info.hands.driver);
     let s = info.state;
     Some(format!(
         "{},{},{driver},{},{},{},{predicted},{applied},{label},{trained},{missed},{},{},{},{},{}",
@@ -130,14 +132,13 @@ pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
     a.weather.parse::<sim::render::Weather>()?;
     sim::town::Town::from_spec(&a.town)?;
     let model = a.out.join("model.qhebb");
-    if a.out.join("report.json").exists() && !a.force {
-        bail!("{} holds an earlier teach run; give --force to replace it, or another --out", a.out.display());
-    }
+    lab::out_dir::claim(&a.out, lab::out_dir::RunKind::Teach, a.force)?;
     let state = a.out.join("learner-state");
-    if a.force {
-        let _ = std::fs::remove_dir_all(&state);
+    // What an earlier run left that this one might not write again.
+    let _ = std::fs::remove_dir_all(&state);
+    for f in ["report.json", lab::dataset::RECORDING] {
+        let _ = std::fs::remove_file(a.out.join(f));
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mut spec = RunSpec {
         mode: Mode::Realtime,
         town: a.town.clone(),
@@ -161,9 +162,14 @@ pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
     let journal_path = a.out.join("frames.csv");
     let mut journal = std::io::BufWriter::new(std::fs::File::create(&journal_path).with_context(|| format!("creating {}", journal_path.display()))?);
     writeln!(journal, "{JOURNAL_HEADER}")?;
-    let mut recorder = match &a.record {
-        Some(path) => Some(lab::dataset::teach_record::TeachRecorder::start(pipeline.run(), &a.town, &a.weather, path)?),
-        None => None,
+    let mut recorder = match a.record {
+        true => Some(lab::dataset::teach_record::TeachRecorder::start(
+            pipeline.run(),
+            &a.town,
+            &a.weather,
+            &a.out.join(lab::dataset::RECORDING),
+        )?),
+        false => None,
     };
     let outcome = teach_loop(&mut pipeline, a, &model, &mut journal, recorder.as_mut());
     journal.flush().with_context(|| format!("writing {}", journal_path.display()))?;

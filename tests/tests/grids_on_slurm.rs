@@ -222,20 +222,20 @@ fn grids_on_slurm() {
     let t = Instant::now();
     assert!(submitted.status.success());
     let job = array_job(&submitted);
-    let log0 = Path::new(&remote).join("suite/slurm/logs/task-0.out");
+    let log0 = Path::new(&remote).join("slurm/logs/task-0.out");
     cluster.wait_for("task 0 to start its pipeline", || std::fs::read_to_string(&log0).is_ok_and(|l| l.contains("all stages ready")));
     let started = std::fs::read_to_string(&log0).unwrap().lines().find_map(utc_seconds_of_day).expect("a timestamped log line");
     eprintln!("submission to task 0's first log line: {:.1} s", started - utc_seconds_of_day_now(submitted_at));
     // Cancel task 1 once its pipeline is training; task 0 goes on.
-    let log1 = Path::new(&remote).join("suite/slurm/logs/task-1.out");
+    let log1 = Path::new(&remote).join("slurm/logs/task-1.out");
     cluster.wait_for("task 1 to train", || std::fs::read_to_string(&log1).is_ok_and(|l| l.contains("training on")));
     let cancelled = cluster.cmd("scancel").arg(format!("{job}_1")).output().expect("scancel");
     assert!(cancelled.status.success(), "{}", text(&cancelled));
     cluster.wait_idle();
     eprintln!("array with one task cancelled, and its collect job: {:.1} s", t.elapsed().as_secs_f64());
-    let collect = std::fs::read_to_string(Path::new(&remote).join("suite/slurm/logs/collect.out")).expect("the collect job's log");
+    let collect = std::fs::read_to_string(Path::new(&remote).join("slurm/logs/collect.out")).expect("the collect job's log");
     assert!(collect.contains("1 done, 0 running, 1 failed, 0 not started, of 2"), "collect log:\n{collect}");
-    let md = std::fs::read_to_string(Path::new(&remote).join("suite/suite.md")).unwrap();
+    let md = std::fs::read_to_string(Path::new(&remote).join("suite.md")).unwrap();
     assert!(md.contains("| noisy U(-0.1,0.1) | failed |"), "{md}");
     // A resubmission runs only the cancelled task.
     let t = Instant::now();
@@ -243,14 +243,15 @@ fn grids_on_slurm() {
     assert!(String::from_utf8_lossy(&again.stdout).contains("(1 tasks)"), "{}", text(&again));
     cluster.wait_idle();
     eprintln!("resubmitted task and collect job: {:.1} s", t.elapsed().as_secs_f64());
-    assert_eq!(tables(&Path::new(&local).join("suite/suite.md")), tables(&Path::new(&remote).join("suite/suite.md")));
+    assert_eq!(tables(&Path::new(&local).join("suite.md")), tables(&Path::new(&remote).join("suite.md")));
     let t = Instant::now();
     let status = supervisor(&cluster, &suite_args(&remote, &["--status"]));
     eprintln!("the collect step's work (suite --status) here: {:.1} s", t.elapsed().as_secs_f64());
     assert!(String::from_utf8_lossy(&status.stdout).contains("2 done, 0 running, 0 failed, 0 not started, of 2"));
 
     // The small tuning grid in 3 shards against the same grid here.
-    let rec = dir("drive.mcap");
+    // A record folder: tune finds its recording.mcap.
+    let rec = dir("drive");
     let recorded = supervisor(
         &cluster,
         &["record", "--town", "town1", "--weather", "clear,wet", "--segments", "0", "--max-frames-per-segment", "120", "--out", &rec, "--quiet"],

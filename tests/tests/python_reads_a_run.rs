@@ -30,20 +30,20 @@ fn python_reads_a_run() {
     let d = dir.path();
     std::fs::write(d.join("short.toml"), SHORT_EXPERIMENT).unwrap();
     let s = |p: &Path| p.display().to_string();
-    run(&bins.join("supervisor"), &["run", "--config", &s(&d.join("short.toml")), "--out", &s(d), "--name", "py"]);
     let run_dir = d.join("py");
+    run(&bins.join("supervisor"), &["run", "--config", &s(&d.join("short.toml")), "--out", &s(&run_dir), "--name", "py"]);
     let model = run_dir.join("model.qhebb");
     run(&bins.join("learner-proc"), &["export", &s(&model), "--npy", &s(&d.join("export"))]);
-    let rec = d.join("drive.mcap");
+    let rec_dir = d.join("drive");
     let recorded = run(
         &bins.join("supervisor"),
-        &["record", "--town", "town1", "--segments", "0", "--max-frames-per-segment", "30", "--out", &s(&rec), "--quiet"],
+        &["record", "--town", "town1", "--segments", "0", "--max-frames-per-segment", "30", "--out", &s(&rec_dir), "--quiet"],
     );
 
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/python/read_run.py");
     let out = Command::new("python3")
         .arg(&script)
-        .args([&run_dir, &d.join("export"), &rec])
+        .args([&run_dir, &d.join("export"), &rec_dir])
         .output()
         .expect("python3 (with `pip install numpy mcap`, as .ci/run does)");
     let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));

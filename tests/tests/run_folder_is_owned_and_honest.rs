@@ -7,7 +7,8 @@
 //! - a run killed with SIGKILL at each step of writing its folder (its
 //!   configuration written, its model saved, its first figure written)
 //!   never leaves the folder looking finished, and a rerun over it without
-//!   `--force` is refused;
+//!   `--force` is refused, and so is `--out` naming the folder of these
+//!   runs (it is the run's own folder, not their parent);
 //! - SIGINT stops a run with exit code 130 and no `summary.json`.
 
 use std::os::unix::process::CommandExt;
@@ -31,7 +32,7 @@ impl Runs {
 
     fn args(&self, name: &str, extra: &[&str]) -> Vec<String> {
         let d = self.dir.path();
-        let mut a: Vec<String> = ["run", "--config", &d.join("short.toml").display().to_string(), "--out", &d.display().to_string(), "--name", name]
+        let mut a: Vec<String> = ["run", "--config", &d.join("short.toml").display().to_string(), "--out", &d.join(name).display().to_string(), "--name", name]
             .map(String::from)
             .to_vec();
         a.extend(extra.iter().map(|s| s.to_string()));
@@ -66,7 +67,7 @@ fn assert_not_finished(dir: &Path, when: &str) {
 fn a_huge_repeat_count_is_refused_within_bounded_memory() {
     let dir = tempfile::tempdir().expect("tempdir");
     let mut cmd = Command::new(bin_dir().join("supervisor"));
-    cmd.args(["train", "--train-set", "4294967295xtown1", "--name", "huge", "--out"]).arg(dir.path());
+    cmd.args(["train", "--train-set", "4294967295xtown1", "--name", "huge", "--out"]).arg(dir.path().join("huge"));
     // SAFETY: setrlimit is async-signal-safe and touches only the child.
     unsafe {
         cmd.pre_exec(|| {
@@ -124,6 +125,17 @@ fn a_killed_run_never_looks_finished() {
         assert_eq!(again.status.code(), Some(1), "a rerun over the killed run's folder without --force");
         assert!(String::from_utf8_lossy(&again.stderr).contains("pass --force"), "{}", String::from_utf8_lossy(&again.stderr));
     }
+    // `--out` is the run's own folder: the folder holding these runs is
+    // refused, even with --force, and gets no run of its own.
+    let parent = Command::new(bin_dir().join("supervisor"))
+        .args(["run", "--config", &runs.dir.path().join("short.toml").display().to_string(), "--force", "--out"])
+        .arg(runs.dir.path())
+        .output()
+        .expect("run into the parent");
+    let stderr = String::from_utf8_lossy(&parent.stderr);
+    assert_eq!(parent.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("not their parent"), "{stderr}");
+    assert!(!runs.dir.path().join("run.toml").exists(), "the parent got a run");
 }
 
 #[test]

@@ -152,7 +152,7 @@ fn teach_under_xvfb() {
     let first = x.screenshot(&window, &dir.path().join("first.png"));
     let reference = dir.path().join("reference.png");
     let ok = Command::new(bin_dir().join("sim-proc"))
-        .args(["render", "--town", "town1", "--segment", "0", "--out"])
+        .args(["render", "--town", "town1", "--segment", "0", "--png"])
         .arg(&reference)
         .status()
         .unwrap();

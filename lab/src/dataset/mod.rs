@@ -13,7 +13,7 @@ pub mod tap;
 pub mod teach_record;
 pub mod writer;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use qhebb::offline::Sample;
 use serde::{Deserialize, Serialize};
@@ -23,6 +23,18 @@ pub use reader::{read, Damage, Recording};
 pub use writer::RecordingWriter;
 
 use schema::{StateMsg, SteeringMsg};
+
+/// The recording's file in a run folder (`record --out DIR`, `teach --record`).
+pub const RECORDING: &str = "recording.mcap";
+
+/// A recording named by its file or by the run folder that holds it.
+pub fn recording_path(p: &Path) -> PathBuf {
+    if p.is_dir() {
+        p.join(RECORDING)
+    } else {
+        p.to_path_buf()
+    }
+}
 
 /// Simulated frame rate of the pipeline (one step = 50 ms).
 pub const SIM_HZ: u32 = 20;

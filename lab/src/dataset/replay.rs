@@ -99,8 +99,8 @@ pub struct ReplaySpec {
     /// Start from this model, frozen (nothing is trained): scores a saved model.
     pub model: Option<PathBuf>,
     pub bin_dir: Option<PathBuf>,
-    /// Where the learner's configuration is written for learner-proc.
-    pub work_dir: PathBuf,
+    /// The replay's run folder: the learner's configuration for learner-proc goes here.
+    pub out: PathBuf,
 }
 
 /// What a replay measured.
@@ -127,8 +127,8 @@ pub struct ReplayResult {
 pub fn replay(spec: &ReplaySpec) -> Result<ReplayResult, DatasetError> {
     let rec = read(&spec.data, false)?;
     let data = std::path::absolute(&spec.data).map_err(|source| DatasetError::Io { path: spec.data.clone(), source })?;
-    std::fs::create_dir_all(&spec.work_dir).map_err(|source| DatasetError::Io { path: spec.work_dir.clone(), source })?;
-    let learner_toml = spec.work_dir.join("learner.toml");
+    std::fs::create_dir_all(&spec.out).map_err(|source| DatasetError::Io { path: spec.out.clone(), source })?;
+    let learner_toml = spec.out.join("learner.toml");
     let text = toml::to_string_pretty(&spec.learner).map_err(|e| DatasetError::Invalid(e.to_string()))?;
     std::fs::write(&learner_toml, text).map_err(|source| DatasetError::Io { path: learner_toml.clone(), source })?;
     let mut run = RunSpec {
@@ -192,8 +192,10 @@ pub fn replay(spec: &ReplaySpec) -> Result<ReplayResult, DatasetError> {
     })
 }
 
-/// The work folder of a replay of `data` under `out`.
-pub fn work_dir(out: &Path, data: &Path) -> PathBuf {
-    let stem = data.file_stem().map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
-    out.join(format!("replay-{stem}"))
+/// The default folder of a replay of `data` (a recording, or the run
+/// folder that holds it): runs/replay-NAME.
+pub fn default_dir(data: &Path) -> PathBuf {
+    let name = if data.is_dir() { data.file_name() } else { data.file_stem() };
+    let name = name.map_or_else(|| "recording".into(), |s| s.to_string_lossy().into_owned());
+    crate::out_dir::default_dir(&format!("replay-{name}"))
 }

@@ -100,7 +100,7 @@ pub const PERSON: ChannelDef = ChannelDef {
 "frame":{"type":"integer"},
 "steer":{"type":"number","minimum":-1,"maximum":1},
 "touched":{"type":"boolean","description":"a steering key was held"},
-"driver":{"type":"string","enum":["person","model","autopilot"]},
+"driver":{"type":"string","enum":["strategy","person","model","autopilot"]},
 "applied":{"type":"number","minimum":-1,"maximum":1},
 "label":{"type":"number"},
 "trained":{"type":"boolean"}}}"#,

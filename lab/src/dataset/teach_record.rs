@@ -78,16 +78,11 @@ impl TeachRecorder {
         let weather = sim::render::Weather::NAMES.get(info.weather as usize).copied().unwrap_or("clear");
         let index = self.index;
         let recorded = RecordedFrame::from_tap(index, 0, weather, frame, gist);
-        let driver = match info.hands.driver {
-            driver::PERSON => "person",
-            driver::MODEL => "model",
-            _ => "autopilot",
-        };
         let person = PersonMsg {
             frame: index,
             steer: info.hands.steer,
             touched: info.hands.touched != 0,
-            driver: driver.into(),
+            driver: driver::name(info.hands.driver).into(),
             applied: c.applied,
             label: c.label,
             trained: c.trained != 0,

@@ -41,8 +41,8 @@ pub enum ExperimentError {
     Report(String),
     #[error(transparent)]
     Lock(#[from] runtime::folder_lock::LockError),
-    #[error("run folder {path} holds an earlier run (its run.toml); pass --force to replace it, or pick another --name")]
-    Exists { path: String },
+    #[error(transparent)]
+    OutDir(#[from] crate::out_dir::OutDirError),
 }
 
 fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> ExperimentError + 'a {
@@ -227,9 +227,7 @@ pub const RESULT_FILES: [&str; 3] = ["summary.json", "report.md", "report.json"]
 pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path, replace: bool) -> Result<runtime::folder_lock::FolderLock, ExperimentError> {
     std::fs::create_dir_all(dir).map_err(io("creating", dir))?;
     let guard = runtime::folder_lock::FolderLock::acquire(dir)?;
-    if !replace && dir.join("run.toml").exists() {
-        return Err(ExperimentError::Exists { path: dir.display().to_string() });
-    }
+    crate::out_dir::claim(dir, crate::out_dir::RunKind::Experiment, replace)?;
     // The marker of a finished run goes first.
     for f in RESULT_FILES.iter().chain(["failed.txt"].iter()) {
         let p = dir.join(f);
@@ -292,7 +290,7 @@ mod tests {
         let cfg = ExperimentConfig::default();
         // An earlier run's folder is refused unless replacing is asked for.
         std::fs::write(dir.path().join("run.toml"), "old").unwrap();
-        assert!(matches!(prepare_dir(&cfg, dir.path(), false), Err(ExperimentError::Exists { .. })));
+        assert!(matches!(prepare_dir(&cfg, dir.path(), false), Err(ExperimentError::OutDir(crate::out_dir::OutDirError::Earlier { .. }))));
         assert!(dir.path().join("summary.json").exists(), "a refused run removes nothing");
         let lock = prepare_dir(&cfg, dir.path(), true).unwrap();
         for f in RESULT_FILES.iter().chain(["failed.txt"].iter()) {

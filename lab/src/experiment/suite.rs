@@ -140,11 +140,11 @@ pub struct Entry {
     pub config: ExperimentConfig,
 }
 
-/// The folder a split's suite writes under `out`.
-pub fn suite_dir(out: &Path, split: Split) -> std::path::PathBuf {
+/// The default folder of a split's suite: runs/suite, runs/suite-validation.
+pub fn suite_dir(split: Split) -> std::path::PathBuf {
     match split {
-        Split::Test => out.join("suite"),
-        _ => out.join(format!("suite-{split}")),
+        Split::Test => crate::out_dir::default_dir("suite"),
+        _ => crate::out_dir::default_dir(&format!("suite-{split}")),
     }
 }
 

@@ -59,7 +59,7 @@ fn record_replay_and_tune_a_short_drive() {
 
     // Replay: every frame through vision and learner; vision reproduces the features.
     let work = dir.path().join("replay");
-    let r = replay(&ReplaySpec { data: data.clone(), learner: LearnerConfig::default(), model: None, bin_dir: Some(bins), work_dir: work })
+    let r = replay(&ReplaySpec { data: data.clone(), learner: LearnerConfig::default(), model: None, bin_dir: Some(bins), out: work })
         .unwrap();
     assert_eq!(r.frames, recorded);
     assert_eq!(r.controlled + r.misses, r.frames);

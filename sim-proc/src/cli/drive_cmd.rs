@@ -15,8 +15,8 @@ pub struct DriveArgs {
     #[arg(long)]
     pub town: String,
     /// Output CSV path.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[arg(long, value_name = "FILE")]
+    pub csv: PathBuf,
     /// Drive only this segment (default: all, in order).
     #[arg(long)]
     pub segment: Option<usize>,
@@ -35,8 +35,8 @@ pub fn run_drive(args: &DriveArgs) -> Result<(), CliError> {
         }
         None => (0..town.segments.len()).collect(),
     };
-    let write_err = |source| CliError::Write { path: args.out.clone(), source };
-    let file = std::fs::File::create(&args.out).map_err(write_err)?;
+    let write_err = |source| CliError::Write { path: args.csv.clone(), source };
+    let file = std::fs::File::create(&args.csv).map_err(write_err)?;
     let mut csv = BufWriter::new(file);
     writeln!(csv, "{CSV_HEADER}").map_err(write_err)?;
     let mut completed = 0;

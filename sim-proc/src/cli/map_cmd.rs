@@ -11,14 +11,14 @@ pub struct MapArgs {
     #[arg(long)]
     pub town: String,
     /// Output PNG path.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[arg(long, value_name = "FILE")]
+    pub png: PathBuf,
 }
 
 pub fn run_map(args: &MapArgs) -> Result<(), CliError> {
     let town = Town::from_spec(&args.town)?;
-    sim::map::write_map(&town, &args.out)?;
-    println!("wrote {} ({} segments) to {}", town.name, town.segments.len(), args.out.display());
+    sim::map::write_map(&town, &args.png)?;
+    println!("wrote {} ({} segments) to {}", town.name, town.segments.len(), args.png.display());
     // The numbers drawn on the map, spelled out: what a training set's
     // `TOWN@SEGMENTS` selection picks.
     for (i, seg) in town.segments.iter().enumerate() {

@@ -20,8 +20,8 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 0.0, value_parser = finite_non_negative)]
     pub ahead: f32,
     /// Output PNG path.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[arg(long, value_name = "FILE")]
+    pub png: PathBuf,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -52,8 +52,8 @@ pub fn run_render(args: &RenderArgs) -> Result<(), RenderCmdError> {
     let mut r = Renderer::new(FRAME_WIDTH, FRAME_HEIGHT, &town)?;
     let mut frame = vec![0u8; r.frame_len()];
     r.render(&pose, args.weather, &mut frame)?;
-    image::save_buffer(&args.out, &frame, r.width(), r.height(), image::ExtendedColorType::Rgb8)
-        .map_err(|source| RenderCmdError::Write { path: args.out.clone(), source })?;
+    image::save_buffer(&args.png, &frame, r.width(), r.height(), image::ExtendedColorType::Rgb8)
+        .map_err(|source| RenderCmdError::Write { path: args.png.clone(), source })?;
     let info = r.adapter_info();
     println!(
         "wrote {} segment {} ({}) weather {} to {} [{} via {:?}]",
@@ -61,7 +61,7 @@ pub fn run_render(args: &RenderArgs) -> Result<(), RenderCmdError> {
         args.segment,
         seg.kind.name(),
         args.weather,
-        args.out.display(),
+        args.png.display(),
         info.name,
         info.backend
     );

@@ -30,8 +30,6 @@ pub enum RuntimeError {
     Spec(String),
     #[error(transparent)]
     Lock(#[from] crate::folder_lock::LockError),
-    #[error("{path} holds an earlier soak ({what}); pass --force to replace it, or pick another --out")]
-    Exists { path: PathBuf, what: &'static str },
     #[error("cannot start {path}: {source} (build the workspace binaries: cargo build --workspace --bins)")]
     ObserverSpawn { path: PathBuf, source: std::io::Error },
     #[error("viewer-proc exited before its window opened ({status}); its error is above")]

@@ -1,0 +1,143 @@
+//! The run folder: `--out DIR` of every command is the folder of that
+//! run's own outputs, never their parent (docs/outputs.md has each
+//! command's layout). A folder that holds an earlier run of the same
+//! command is refused unless the caller replaces it, and a folder that
+//! holds other runs' folders is refused always: it is somebody's `runs/`,
+//! given where one run's folder was meant.
+
+use std::path::{Path, PathBuf};
+
+/// What each command leaves in its run folder that says "a run was here".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunKind {
+    /// `run`, `train`, `test`.
+    Experiment,
+    Suite,
+    Record,
+    Replay,
+    Tune,
+    Soak,
+    Profile,
+    Teach,
+}
+
+impl RunKind {
+    pub const ALL: [RunKind; 8] = [
+        RunKind::Experiment,
+        RunKind::Suite,
+        RunKind::Record,
+        RunKind::Replay,
+        RunKind::Tune,
+        RunKind::Soak,
+        RunKind::Profile,
+        RunKind::Teach,
+    ];
+
+    /// The command's word in messages ("an earlier soak").
+    pub fn name(self) -> &'static str {
+        match self {
+            RunKind::Experiment => "experiment",
+            RunKind::Suite => "suite",
+            RunKind::Record => "recording",
+            RunKind::Replay => "replay",
+            RunKind::Tune => "tuning run",
+            RunKind::Soak => "soak",
+            RunKind::Profile => "profile",
+            RunKind::Teach => "teach run",
+        }
+    }
+
+    /// The files (or folders) whose presence marks a folder as this kind's
+    /// run, the first being the one a finished run always leaves.
+    pub fn markers(self) -> &'static [&'static str] {
+        match self {
+            RunKind::Experiment => &["run.toml"],
+            RunKind::Suite => &["suite.json"],
+            RunKind::Record => &[crate::dataset::RECORDING],
+            RunKind::Replay => &["replay.json"],
+            RunKind::Tune => &["tune.md"],
+            // A soak cut short by a killed supervisor leaves only its learner's state.
+            RunKind::Soak => &["soak.json", "learner-state"],
+            RunKind::Profile => &["profile.json"],
+            RunKind::Teach => &["frames.csv"],
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum OutDirError {
+    #[error("{path} holds an earlier {kind} (its {marker}); pass --force to replace it, or give another --out")]
+    Earlier { path: PathBuf, kind: &'static str, marker: &'static str },
+    #[error(
+        "{path} holds other runs' folders (e.g. {example}): --out is the folder of this run's own outputs, \
+         not their parent; give --out {path}/NAME, or leave --out out for the default under runs/"
+    )]
+    Parent { path: PathBuf, example: PathBuf },
+    #[error("creating {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+}
+
+/// Refuses `dir` when one of its sub-folders is a run folder of any kind.
+pub fn check_not_parent(dir: &Path) -> Result<(), OutDirError> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    for e in entries.flatten() {
+        let sub = e.path();
+        if sub.is_dir() && RunKind::ALL.iter().any(|k| k.markers().iter().any(|m| sub.join(m).exists())) {
+            return Err(OutDirError::Parent { path: dir.to_path_buf(), example: sub });
+        }
+    }
+    Ok(())
+}
+
+/// Checks that `dir` may take a new run of `kind` and creates it: refused
+/// when it holds other runs' folders, or an earlier run of `kind` and
+/// `replace` is false. Replacing is the caller's to do: it knows which of
+/// its files a new run rewrites.
+pub fn claim(dir: &Path, kind: RunKind, replace: bool) -> Result<(), OutDirError> {
+    check_not_parent(dir)?;
+    if !replace {
+        if let Some(marker) = kind.markers().iter().find(|m| dir.join(m).exists()) {
+            return Err(OutDirError::Earlier { path: dir.to_path_buf(), kind: kind.name(), marker });
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|source| OutDirError::Io { path: dir.to_path_buf(), source })
+}
+
+/// The folder under which the commands' run folders go by default.
+pub const RUNS: &str = "runs";
+
+/// The default run folder of a command: `runs/NAME`.
+pub fn default_dir(name: &str) -> PathBuf {
+    Path::new(RUNS).join(name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_earlier_run_is_refused_unless_replaced() {
+        let d = tempfile::tempdir().unwrap();
+        let dir = d.path().join("p");
+        claim(&dir, RunKind::Profile, false).unwrap();
+        std::fs::write(dir.join("profile.json"), "{}").unwrap();
+        let e = claim(&dir, RunKind::Profile, false).unwrap_err();
+        assert!(e.to_string().contains("holds an earlier profile (its profile.json)"), "{e}");
+        claim(&dir, RunKind::Profile, true).unwrap();
+        // Another kind's run in the same folder is not this kind's earlier run.
+        claim(&dir, RunKind::Soak, false).unwrap();
+    }
+
+    #[test]
+    fn a_parent_of_run_folders_is_refused_even_when_replacing() {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(d.path().join("a/learner-state")).unwrap();
+        let e = claim(d.path(), RunKind::Experiment, true).unwrap_err();
+        assert!(matches!(e, OutDirError::Parent { .. }), "{e}");
+        assert!(e.to_string().contains("not their parent"), "{e}");
+        // A folder whose sub-folders are no runs' is fine.
+        let d = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(d.path().join("figures")).unwrap();
+        claim(d.path(), RunKind::Experiment, false).unwrap();
+    }
+}

@@ -91,19 +91,31 @@ struct ShardFile {
 }
 
 /// What a shard must share with the collect step: the grid, the
-/// training settings and the frames.
+/// training settings and the frames, as JSON (stable across builds,
+/// unlike Debug output).
 fn identity(spec: &TuneSpec, split: &Split) -> String {
-    format!(
-        "{:?}; tau {}; steer range {:?}; seed {}; range {:?}; {} training and {} test frames; {}",
-        spec.grid,
-        spec.tau,
-        spec.steer_range,
-        spec.seed,
-        spec.range,
-        split.train.len(),
-        split.test.len(),
-        split.description
-    )
+    #[derive(Serialize)]
+    struct Identity<'a> {
+        grid: &'a Grid,
+        tau: f32,
+        steer_range: [f32; 2],
+        seed: u64,
+        range: &'a FeatureRange,
+        train_frames: usize,
+        test_frames: usize,
+        split: &'a str,
+    }
+    let id = Identity {
+        grid: &spec.grid,
+        tau: spec.tau,
+        steer_range: spec.steer_range,
+        seed: spec.seed,
+        range: &spec.range,
+        train_frames: split.train.len(),
+        test_frames: split.test.len(),
+        split: &split.description,
+    };
+    serde_json::to_string(&id).unwrap_or_else(|e| unreachable!("plain data serialises: {e}"))
 }
 
 /// Whether shard `index` of `count` has written its results under `out`.

@@ -125,7 +125,8 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
                 Seen::New => {}
                 Seen::Logged(out) => {
                     // Logged by a previous incarnation, maybe never acknowledged: acknowledge it now.
-                    publish(&controls, &link, &f, stamps, &out, f.info.autopilot)?;
+                    let label = learner.label(person(&f.info.hands), f.info.autopilot);
+                    publish(&controls, &link, &f, stamps, &out, label)?;
                     continue;
                 }
                 Seen::Old => continue,

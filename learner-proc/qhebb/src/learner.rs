@@ -167,6 +167,15 @@ impl Learner {
         self.mode = Mode::Frozen;
     }
 
+    /// The label a frame with this person at the wheel is (or was) trained
+    /// on, without stepping: what a re-acknowledged frame's control carries.
+    pub fn label(&self, person: Option<Person>, autopilot: f32) -> f32 {
+        match &self.mode {
+            Mode::Frozen => autopilot,
+            Mode::Training(s) => s.label(person, autopilot),
+        }
+    }
+
     pub fn is_frozen(&self) -> bool {
         matches!(self.mode, Mode::Frozen)
     }

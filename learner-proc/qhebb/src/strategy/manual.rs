@@ -50,12 +50,16 @@ impl ManualStrategy {
 }
 
 impl Strategy for ManualStrategy {
-    fn take_person(&mut self, person: Option<Person>, autopilot: f32) -> f32 {
-        self.person = person;
+    fn label(&self, person: Option<Person>, autopilot: f32) -> f32 {
         match person {
             Some(p) if p.steers() => p.steer,
             _ => autopilot,
         }
+    }
+
+    fn take_person(&mut self, person: Option<Person>, autopilot: f32) -> f32 {
+        self.person = person;
+        self.label(person, autopilot)
     }
 
     /// `label` is what [`Strategy::take_person`] returned. Without a person

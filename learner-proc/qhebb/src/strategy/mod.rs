@@ -101,11 +101,17 @@ pub trait Strategy: Send + std::fmt::Debug {
 
     fn counters(&self) -> StrategyCounters;
 
-    /// Sees the person at the wheel of this frame, if any, and returns the
-    /// frame's label. Every strategy but manual ignores the person: the
-    /// label is the auto-pilot's steering.
-    fn take_person(&mut self, _person: Option<Person>, autopilot: f32) -> f32 {
+    /// The label of a frame with this person at the wheel (or none). Every
+    /// strategy but manual ignores the person: the label is the
+    /// auto-pilot's steering.
+    fn label(&self, _person: Option<Person>, autopilot: f32) -> f32 {
         autopilot
+    }
+
+    /// Sees the person at the wheel of this frame, if any, and returns the
+    /// frame's [`Strategy::label`].
+    fn take_person(&mut self, person: Option<Person>, autopilot: f32) -> f32 {
+        self.label(person, autopilot)
     }
 
     /// Replays a logged frame (durability.md): by default decides again from

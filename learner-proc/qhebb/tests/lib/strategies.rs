@@ -145,6 +145,8 @@ fn manual_follows_whoever_the_person_chose() {
             _ => a,
         };
         assert_eq!(label, want_label, "case {i}");
+        // The same label without stepping (a re-acknowledged frame's control).
+        assert_eq!(s.label(who, a), label, "case {i}");
         let d = s.decide(label, p(pred));
         assert_eq!((d.applied, d.train, d.mode), want, "case {i}");
     }

@@ -75,6 +75,8 @@ pub enum OutDirError {
     Parent { path: PathBuf, example: PathBuf },
     #[error("creating {path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
+    #[error(transparent)]
+    Lock(#[from] runtime::folder_lock::LockError),
 }
 
 /// Refuses `dir` when one of its sub-folders is a run folder of any kind.
@@ -95,11 +97,31 @@ pub fn check_not_parent(dir: &Path) -> Result<(), OutDirError> {
 /// its files a new run rewrites.
 pub fn claim(dir: &Path, kind: RunKind, replace: bool) -> Result<(), OutDirError> {
     check_not_parent(dir)?;
-    if !replace {
-        if let Some(marker) = kind.markers().iter().find(|m| dir.join(m).exists()) {
-            return Err(OutDirError::Earlier { path: dir.to_path_buf(), kind: kind.name(), marker });
-        }
+    check_earlier(dir, kind, replace)?;
+    create(dir)
+}
+
+/// [`claim`] for a run that holds its folder's lock for its lifetime
+/// (experiments, soaks). The lock is taken before the check for an earlier
+/// run, so that a live run is named by its pid rather than taken for an
+/// earlier one, and after the check for a parent, so that a parent gets no
+/// lock file.
+pub fn claim_locked(dir: &Path, kind: RunKind, replace: bool) -> Result<runtime::folder_lock::FolderLock, OutDirError> {
+    check_not_parent(dir)?;
+    create(dir)?;
+    let lock = runtime::folder_lock::FolderLock::acquire(dir)?;
+    check_earlier(dir, kind, replace)?;
+    Ok(lock)
+}
+
+fn check_earlier(dir: &Path, kind: RunKind, replace: bool) -> Result<(), OutDirError> {
+    match kind.markers().iter().find(|m| dir.join(m).exists()) {
+        Some(marker) if !replace => Err(OutDirError::Earlier { path: dir.to_path_buf(), kind: kind.name(), marker }),
+        _ => Ok(()),
     }
+}
+
+fn create(dir: &Path) -> Result<(), OutDirError> {
     std::fs::create_dir_all(dir).map_err(|source| OutDirError::Io { path: dir.to_path_buf(), source })
 }
 
@@ -139,5 +161,19 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         std::fs::create_dir_all(d.path().join("figures")).unwrap();
         claim(d.path(), RunKind::Experiment, false).unwrap();
+    }
+
+    #[test]
+    fn a_live_run_is_named_and_a_parent_gets_no_lock_file() {
+        let d = tempfile::tempdir().unwrap();
+        let dir = d.path().join("soak");
+        let live = claim_locked(&dir, RunKind::Soak, false).unwrap();
+        std::fs::create_dir_all(dir.join("learner-state")).unwrap();
+        let e = claim_locked(&dir, RunKind::Soak, true).unwrap_err();
+        assert!(matches!(e, OutDirError::Lock(runtime::folder_lock::LockError::InUse { .. })), "{e}");
+        drop(live);
+        assert!(matches!(claim_locked(&dir, RunKind::Soak, false), Err(OutDirError::Earlier { .. })));
+        assert!(matches!(claim_locked(d.path(), RunKind::Soak, true), Err(OutDirError::Parent { .. })));
+        assert!(!d.path().join(".lock").exists());
     }
 }

@@ -103,12 +103,10 @@ const SHM_GROWTH: (f64, f64) = (0.0, 2.0);
 pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakError> {
     spec.mode = Mode::Lockstep;
     let opts = &SoakOptions { restart: spec.restart, ..opts.clone() };
-    std::fs::create_dir_all(&opts.out).map_err(|source| RuntimeError::Io { path: opts.out.clone(), source })?;
-    let _lock = runtime::folder_lock::FolderLock::acquire(&opts.out).map_err(RuntimeError::from)?;
     // The learner's write-ahead log and checkpoints, for every incarnation.
     // An earlier soak's (finished, or cut short by a killed supervisor)
     // belongs to another run: replaced only when asked.
-    crate::out_dir::claim(&opts.out, crate::out_dir::RunKind::Soak, opts.replace)?;
+    let _lock = crate::out_dir::claim_locked(&opts.out, crate::out_dir::RunKind::Soak, opts.replace)?;
     let state = opts.out.join("learner-state");
     for f in ["soak.json", "soak.txt", "soak_resources.png"] {
         let _ = std::fs::remove_file(opts.out.join(f));

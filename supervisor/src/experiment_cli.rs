@@ -104,9 +104,7 @@ impl ExperimentArgs {
 
     /// The run folder: `--out`, or runs/NAME.
     fn run_dir(&self, cfg: &ExperimentConfig) -> anyhow::Result<PathBuf> {
-        let dir = self.out.clone().unwrap_or_else(|| experiment::run_dir(cfg, Path::new(lab::out_dir::RUNS)));
-        lab::out_dir::check_not_parent(&dir)?;
-        Ok(dir)
+        Ok(self.out.clone().unwrap_or_else(|| experiment::run_dir(cfg, Path::new(lab::out_dir::RUNS))))
     }
 
     fn launch(&self) -> Launch {

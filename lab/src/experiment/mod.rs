@@ -40,8 +40,6 @@ pub enum ExperimentError {
     #[error("report: {0}")]
     Report(String),
     #[error(transparent)]
-    Lock(#[from] runtime::folder_lock::LockError),
-    #[error(transparent)]
     OutDir(#[from] crate::out_dir::OutDirError),
 }
 
@@ -225,9 +223,7 @@ pub const RESULT_FILES: [&str; 3] = ["summary.json", "report.md", "report.json"]
 /// Creates the run folder, takes its lock (held until the returned guard
 /// drops), removes an earlier run's results and writes the configuration.
 pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path, replace: bool) -> Result<runtime::folder_lock::FolderLock, ExperimentError> {
-    std::fs::create_dir_all(dir).map_err(io("creating", dir))?;
-    let guard = runtime::folder_lock::FolderLock::acquire(dir)?;
-    crate::out_dir::claim(dir, crate::out_dir::RunKind::Experiment, replace)?;
+    let guard = crate::out_dir::claim_locked(dir, crate::out_dir::RunKind::Experiment, replace)?;
     // The marker of a finished run goes first.
     for f in RESULT_FILES.iter().chain(["failed.txt"].iter()) {
         let p = dir.join(f);
@@ -298,7 +294,7 @@ mod tests {
         }
         let written = ExperimentConfig::load(&dir.path().join("run.toml")).unwrap();
         assert_eq!(written, cfg);
-        assert!(matches!(prepare_dir(&cfg, dir.path(), true), Err(ExperimentError::Lock(runtime::folder_lock::LockError::InUse { .. }))));
+        assert!(matches!(prepare_dir(&cfg, dir.path(), true), Err(ExperimentError::OutDir(crate::out_dir::OutDirError::Lock(runtime::folder_lock::LockError::InUse { .. })))));
         drop(lock);
         let fresh = tempfile::tempdir().unwrap();
         drop(prepare_dir(&cfg, &fresh.path().join("new"), false).unwrap());

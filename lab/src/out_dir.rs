@@ -91,14 +91,39 @@ pub fn check_not_parent(dir: &Path) -> Result<(), OutDirError> {
     Ok(())
 }
 
+/// A claimed run folder, held for the run. The folders the claim created
+/// are removed again when it drops while they are still empty, so that a
+/// run refused before it wrote anything (a recording that is not there, a
+/// town that does not exist) leaves nothing behind; a folder with anything
+/// in it is never removed.
+#[must_use = "the claim removes the folders it created when it drops while they are empty"]
+#[derive(Debug)]
+pub struct Claim {
+    /// Created by the claim, the run folder first.
+    created: Vec<PathBuf>,
+}
+
+impl Drop for Claim {
+    fn drop(&mut self) {
+        for d in &self.created {
+            // remove_dir removes only an empty folder.
+            if std::fs::remove_dir(d).is_err() {
+                break;
+            }
+        }
+    }
+}
+
 /// Checks that `dir` may take a new run of `kind` and creates it: refused
 /// when it holds other runs' folders, or an earlier run of `kind` and
 /// `replace` is false. Replacing is the caller's to do: it knows which of
 /// its files a new run rewrites.
-pub fn claim(dir: &Path, kind: RunKind, replace: bool) -> Result<(), OutDirError> {
+pub fn claim(dir: &Path, kind: RunKind, replace: bool) -> Result<Claim, OutDirError> {
     check_not_parent(dir)?;
     check_earlier(dir, kind, replace)?;
-    create(dir)
+    let created = dir.ancestors().take_while(|d| !d.as_os_str().is_empty() && !d.exists()).map(Path::to_path_buf).collect();
+    create(dir)?;
+    Ok(Claim { created })
 }
 
 /// [`claim`] for a run that holds its folder's lock for its lifetime
@@ -141,13 +166,13 @@ mod tests {
     fn an_earlier_run_is_refused_unless_replaced() {
         let d = tempfile::tempdir().unwrap();
         let dir = d.path().join("p");
-        claim(&dir, RunKind::Profile, false).unwrap();
+        let _c = claim(&dir, RunKind::Profile, false).unwrap();
         std::fs::write(dir.join("profile.json"), "{}").unwrap();
         let e = claim(&dir, RunKind::Profile, false).unwrap_err();
         assert!(e.to_string().contains("holds an earlier profile (its profile.json)"), "{e}");
-        claim(&dir, RunKind::Profile, true).unwrap();
+        let _c = claim(&dir, RunKind::Profile, true).unwrap();
         // Another kind's run in the same folder is not this kind's earlier run.
-        claim(&dir, RunKind::Soak, false).unwrap();
+        let _c = claim(&dir, RunKind::Soak, false).unwrap();
     }
 
     #[test]
@@ -160,7 +185,24 @@ mod tests {
         // A folder whose sub-folders are no runs' is fine.
         let d = tempfile::tempdir().unwrap();
         std::fs::create_dir_all(d.path().join("figures")).unwrap();
-        claim(d.path(), RunKind::Experiment, false).unwrap();
+        let _c = claim(d.path(), RunKind::Experiment, false).unwrap();
+    }
+
+    #[test]
+    fn a_refused_run_leaves_no_folder_and_a_run_keeps_its_own() {
+        let d = tempfile::tempdir().unwrap();
+        let dir = d.path().join("runs/replay-x");
+        drop(claim(&dir, RunKind::Replay, false).unwrap());
+        assert!(!d.path().join("runs").exists(), "the empty folders the claim made are gone");
+        let c = claim(&dir, RunKind::Replay, false).unwrap();
+        std::fs::write(dir.join("replay.json"), "{}").unwrap();
+        drop(c);
+        assert!(dir.join("replay.json").is_file());
+        // A folder that was there before the claim stays, empty or not.
+        let empty = d.path().join("empty");
+        std::fs::create_dir(&empty).unwrap();
+        drop(claim(&empty, RunKind::Profile, false).unwrap());
+        assert!(empty.is_dir());
     }
 
     #[test]

@@ -48,7 +48,7 @@ pub struct RecordArgs {
 /// `supervisor record`.
 pub fn record(a: &RecordArgs) -> anyhow::Result<()> {
     let dir = a.out.clone().unwrap_or_else(|| out_dir::default_dir(&format!("record-{}", a.town.replace(':', "-"))));
-    out_dir::claim(&dir, RunKind::Record, a.force)?;
+    let _claim = out_dir::claim(&dir, RunKind::Record, a.force)?;
     let mut spec = RecordSpec::new(&a.town, a.weather.clone(), a.hz, &dir.join(lab::dataset::RECORDING));
     spec.segments = a.segments.clone();
     if let Some(m) = a.max_frames_per_segment {
@@ -117,7 +117,7 @@ pub struct ReplayArgs {
 pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
     let data = lab::dataset::recording_path(&a.data);
     let dir = a.out.clone().unwrap_or_else(|| replay::default_dir(&a.data));
-    out_dir::claim(&dir, RunKind::Replay, a.force)?;
+    let _claim = out_dir::claim(&dir, RunKind::Replay, a.force)?;
     let mut learner = match &a.learner_config {
         Some(p) => {
             let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
@@ -289,9 +289,7 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
     }
     anyhow::ensure!(!grid.is_empty(), "the grid is empty");
     // A shard is one of many writers to the folder; the report's step claims it.
-    if a.shard.is_none() {
-        out_dir::claim(&a.out, RunKind::Tune, a.force)?;
-    }
+    let _claim = a.shard.is_none().then(|| out_dir::claim(&a.out, RunKind::Tune, a.force)).transpose()?;
     let recordings = |v: &[PathBuf]| v.iter().map(|p| lab::dataset::recording_path(p)).collect::<Vec<_>>();
     let steer_range =
         a.steer_range.unwrap_or_else(|| lab::experiment::config::ExperimentConfig::default().learner.model.steer_range);

@@ -132,7 +132,7 @@ pub struct ProfileArgs {
 pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(a.seconds.is_finite() && a.seconds > 0.0, "--seconds must be positive");
     let out = a.pipeline.out("profile");
-    lab::out_dir::claim(&out, lab::out_dir::RunKind::Profile, a.pipeline.force)?;
+    let _claim = lab::out_dir::claim(&out, lab::out_dir::RunKind::Profile, a.pipeline.force)?;
     let mut spec = a.pipeline.spec();
     spec.period = Duration::from_millis(a.period_ms.max(1));
     if a.viewer {

@@ -132,7 +132,7 @@ pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
     a.weather.parse::<sim::render::Weather>()?;
     sim::town::Town::from_spec(&a.town)?;
     let model = a.out.join("model.qhebb");
-    lab::out_dir::claim(&a.out, lab::out_dir::RunKind::Teach, a.force)?;
+    let _claim = lab::out_dir::claim(&a.out, lab::out_dir::RunKind::Teach, a.force)?;
     let state = a.out.join("learner-state");
     // What an earlier run left that this one might not write again.
     let _ = std::fs::remove_dir_all(&state);

@@ -7,7 +7,9 @@
 //! - a second run into a folder holding an earlier one of its kind is
 //!   refused without --force, and the earlier one is left as it was;
 //! - a folder holding run folders (somebody's runs/) is refused even with
-//!   --force, before anything starts.
+//!   --force, before anything starts;
+//! - a run refused for its input (a recording that is not there) leaves no
+//!   folder behind.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -45,6 +47,11 @@ fn out_is_the_run_folder() {
     assert!(supervisor(&["--quiet", "replay", "runs/record-town1"]).status.success());
     let replayed = json(&dir.path().join("runs/replay-record-town1/replay.json"));
     assert_eq!(replayed["frames"].as_u64(), Some(frames), "{replayed}");
+
+    let missing = supervisor(&["replay", "nothing-here.mcap"]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("nothing-here.mcap"));
+    assert!(!dir.path().join("runs/replay-nothing-here").exists(), "a refused replay left its folder");
 
     let parent = supervisor(&["profile", "--seconds", "1", "--force", "--out", "runs"]);
     assert_eq!(parent.status.code(), Some(1));

@@ -171,8 +171,8 @@ pub enum DatasetError {
     Write { path: PathBuf, detail: String },
     #[error("frame image: {0}")]
     Image(String),
-    #[error("recording: {0}")]
+    #[error("pipeline: {0}")]
     Pipeline(#[from] runtime::RuntimeError),
-    #[error("recording: {0}")]
+    #[error("{0}")]
     Invalid(String),
 }

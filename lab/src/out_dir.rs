@@ -105,11 +105,21 @@ pub struct Claim {
 
 impl Drop for Claim {
     fn drop(&mut self) {
-        for d in &self.created {
-            // remove_dir removes only an empty folder.
-            if std::fs::remove_dir(d).is_err() {
-                break;
-            }
+        remove_empty(&self.created);
+    }
+}
+
+/// The folders that creating `dir` would make, `dir` first.
+pub fn missing(dir: &Path) -> Vec<PathBuf> {
+    dir.ancestors().take_while(|d| !d.as_os_str().is_empty() && !d.exists()).map(Path::to_path_buf).collect()
+}
+
+/// Removes `folders` (from [`missing`]) in order while they are empty.
+pub fn remove_empty(folders: &[PathBuf]) {
+    for d in folders {
+        // remove_dir removes only an empty folder.
+        if std::fs::remove_dir(d).is_err() {
+            break;
         }
     }
 }
@@ -121,7 +131,7 @@ impl Drop for Claim {
 pub fn claim(dir: &Path, kind: RunKind, replace: bool) -> Result<Claim, OutDirError> {
     check_not_parent(dir)?;
     check_earlier(dir, kind, replace)?;
-    let created = dir.ancestors().take_while(|d| !d.as_os_str().is_empty() && !d.exists()).map(Path::to_path_buf).collect();
+    let created = missing(dir);
     create(dir)?;
     Ok(Claim { created })
 }

@@ -186,15 +186,16 @@ pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()
         cfg.name = Some(format!("test-{stem}"));
     }
     let dir = args.run_dir(&cfg)?;
-    let existed = dir.exists();
+    let made = lab::out_dir::missing(&dir);
     let lock = experiment::prepare_dir(&cfg, &dir, args.force)?;
     let result = match experiment::test(&cfg, model, &dir, &args.launch()) {
         Ok(r) => r,
         Err(e) => {
             // A test that could not run leaves no folder it made.
-            if !existed {
+            if !made.is_empty() {
                 drop(lock);
                 let _ = std::fs::remove_dir_all(&dir);
+                lab::out_dir::remove_empty(&made[1..]);
             }
             return Err(e).context("testing");
         }

@@ -140,9 +140,10 @@ pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
         spec.viewer = Some(runtime::ViewerSpec { driver: "watch".into(), paused: false });
     }
     spec.foxglove = a.foxglove.clone();
+    // A previous profile's learner state (with --durable) is not this run's.
+    let state = out.join("learner-state");
+    let _ = std::fs::remove_dir_all(&state);
     if a.durable {
-        let state = out.join("learner-state");
-        let _ = std::fs::remove_dir_all(&state); // a previous profile's run
         spec.child_args.entry(shm_schemas::Stage::Learner).or_default().push(format!("--state-dir={}", state.display()));
     }
     let report = profile::profile(spec, a.seconds, &out).context("profile")?;

@@ -118,6 +118,21 @@ fn identity(spec: &TuneSpec, split: &Split) -> String {
     serde_json::to_string(&id).unwrap_or_else(|e| unreachable!("plain data serialises: {e}"))
 }
 
+/// Removes what a whole run writes into `out` (the report, the figures,
+/// the range file), so that a run replacing it (`--force`) leaves none of
+/// the earlier run's beside its own; the shards' results stay (a collect
+/// step reads them).
+pub fn remove_report(out: &std::path::Path) {
+    let Ok(entries) = std::fs::read_dir(out) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let figure = name.starts_with("top") && (name.ends_with(".png") || name.ends_with(".svg"));
+        if figure || ["tune.md", "tune.json", "feature-range.toml"].contains(&name.as_str()) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 /// Whether shard `index` of `count` has written its results under `out`.
 pub fn shard_done(out: &std::path::Path, index: usize, count: usize) -> bool {
     shard_path(out, index, count).is_file()
@@ -518,4 +533,23 @@ pub fn tune(job: &TuneJob) -> Result<Tuned, TuneError> {
     };
     report.write(&job.out, job.top)?;
     Ok(Tuned::Report(Box::new(report)))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_replaced_report_leaves_no_figure_of_the_earlier_run_but_keeps_the_shards() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path();
+        for f in ["tune.md", "tune.json", "feature-range.toml", "top1-random.png", "top3-chronological.svg", "notes.txt"] {
+            std::fs::write(out.join(f), "x").unwrap();
+        }
+        std::fs::create_dir(out.join("shards")).unwrap();
+        std::fs::write(out.join("shards/0-of-2.json"), "{}").unwrap();
+        super::remove_report(out);
+        let mut left: Vec<String> = std::fs::read_dir(out).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+        left.sort();
+        assert_eq!(left, ["notes.txt", "shards"]);
+        assert!(out.join("shards/0-of-2.json").is_file());
+    }
 }

@@ -173,6 +173,8 @@ pub enum DatasetError {
     Image(String),
     #[error("pipeline: {0}")]
     Pipeline(#[from] runtime::RuntimeError),
+    #[error("the model to score: {0}")]
+    Model(#[source] qhebb::persist::PersistError),
     #[error("{0}")]
     Invalid(String),
 }

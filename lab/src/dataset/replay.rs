@@ -126,6 +126,10 @@ pub struct ReplayResult {
 /// Replays `spec.data` through vision and learner.
 pub fn replay(spec: &ReplaySpec) -> Result<ReplayResult, DatasetError> {
     let rec = read(&spec.data, false)?;
+    // A model learner-proc cannot load is refused here, before anything is written.
+    if let Some(m) = &spec.model {
+        qhebb::QHebbModel::load(m).map_err(DatasetError::Model)?;
+    }
     let data = std::path::absolute(&spec.data).map_err(|source| DatasetError::Io { path: spec.data.clone(), source })?;
     std::fs::create_dir_all(&spec.out).map_err(|source| DatasetError::Io { path: spec.out.clone(), source })?;
     let learner_toml = spec.out.join("learner.toml");

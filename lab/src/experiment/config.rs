@@ -23,7 +23,7 @@ pub enum ConfigError {
     Town { spec: String, message: String },
     #[error("weather {name:?}: {message}")]
     Weather { name: String, message: String },
-    #[error("run name {0:?} must be one folder name (no `/`, `..` or absolute path): runs stay inside --out")]
+    #[error("run name {0:?} must be one folder name (no `/`, `..` or absolute path): its default folder is runs/NAME")]
     Name(String),
 }
 

@@ -175,6 +175,18 @@ pub enum DatasetError {
     Pipeline(#[from] runtime::RuntimeError),
     #[error("the model to score: {0}")]
     Model(#[source] qhebb::persist::PersistError),
-    #[error("{0}")]
-    Invalid(String),
+    #[error("--hz {hz}: the pipeline runs at {SIM_HZ} Hz simulated; use a rate that divides it (20, 10, 5, 4, 2, 1)")]
+    Rate { hz: f64 },
+    #[error("no weather given")]
+    NoWeather,
+    #[error(transparent)]
+    Weather(#[from] sim::render::UnknownWeather),
+    #[error(transparent)]
+    Town(#[from] sim::town::TownError),
+    #[error("the recording's writer thread panicked")]
+    WriterPanicked,
+    #[error("the recording's writer stopped")]
+    WriterStopped,
+    #[error("the learner configuration: {0}")]
+    LearnerConfig(#[from] toml::ser::Error),
 }

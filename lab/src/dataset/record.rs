@@ -52,10 +52,7 @@ impl RecordSpec {
     pub fn stride(&self) -> Result<u32, DatasetError> {
         let s = f64::from(SIM_HZ) / self.hz;
         if !(s.is_finite() && s >= 1.0 && (s - s.round()).abs() < 1e-9) {
-            return Err(DatasetError::Invalid(format!(
-                "--hz {}: the pipeline runs at {SIM_HZ} Hz simulated; use a rate that divides it (20, 10, 5, 4, 2, 1)",
-                self.hz
-            )));
+            return Err(DatasetError::Rate { hz: self.hz });
         }
         Ok(s.round() as u32)
     }
@@ -85,12 +82,12 @@ pub struct RecordSummary {
 pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
     let stride = spec.stride()?;
     if spec.weathers.is_empty() {
-        return Err(DatasetError::Invalid("no weather given".into()));
+        return Err(DatasetError::NoWeather);
     }
     for w in &spec.weathers {
-        w.parse::<sim::render::Weather>().map_err(|e| DatasetError::Invalid(e.to_string()))?;
+        w.parse::<sim::render::Weather>()?;
     }
-    sim::town::Town::from_spec(&spec.town).map_err(|e| DatasetError::Invalid(e.to_string()))?;
+    sim::town::Town::from_spec(&spec.town)?;
     let meta = RecordingMeta {
         town: spec.town.clone(),
         weathers: spec.weathers.clone(),
@@ -112,7 +109,7 @@ pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
         });
         let passes = drive_passes(spec, stride, &tx);
         drop(tx);
-        let written = handle.join().unwrap_or_else(|_| Err(DatasetError::Invalid("the writer thread panicked".into())));
+        let written = handle.join().unwrap_or(Err(DatasetError::WriterPanicked));
         (passes, written)
     });
     let passes = passes?;
@@ -168,7 +165,7 @@ fn drive_passes(
             };
             let f = RecordedFrame::from_tap(index, pass as u32, weather, frame, gist);
             if tx.send(f).is_err() {
-                failure.get_or_insert(DatasetError::Invalid("the writer stopped".into()));
+                failure.get_or_insert(DatasetError::WriterStopped);
                 return;
             }
             index += 1;

@@ -133,7 +133,7 @@ pub fn replay(spec: &ReplaySpec) -> Result<ReplayResult, DatasetError> {
     let data = std::path::absolute(&spec.data).map_err(|source| DatasetError::Io { path: spec.data.clone(), source })?;
     std::fs::create_dir_all(&spec.out).map_err(|source| DatasetError::Io { path: spec.out.clone(), source })?;
     let learner_toml = spec.out.join("learner.toml");
-    let text = toml::to_string_pretty(&spec.learner).map_err(|e| DatasetError::Invalid(e.to_string()))?;
+    let text = toml::to_string_pretty(&spec.learner)?;
     std::fs::write(&learner_toml, text).map_err(|source| DatasetError::Io { path: learner_toml.clone(), source })?;
     let mut run = RunSpec {
         mode: Mode::Lockstep,

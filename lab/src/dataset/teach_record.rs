@@ -102,7 +102,7 @@ impl TeachRecorder {
         drop(self.tx.take());
         let frames = match self.writer.take().map(JoinHandle::join) {
             Some(Ok(r)) => r?,
-            _ => return Err(DatasetError::Invalid("the recording's writer thread panicked".into())),
+            _ => return Err(DatasetError::WriterPanicked),
         };
         Ok(TeachRecording { path: self.path.clone(), frames, dropped: self.dropped })
     }

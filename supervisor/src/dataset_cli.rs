@@ -186,7 +186,7 @@ pub struct TuneArgs {
     /// Without --test: the chronological fraction of --data that trains.
     #[arg(long, default_value_t = 0.8)]
     train_fraction: f64,
-    /// full: docs/tuning.md's grid; small: 16 configurations (tests, CI).
+    /// full: docs/tuning.md's grid (5,250 configurations); small: 32 (16 per order; tests, CI).
     #[arg(long, value_enum, default_value = "full")]
     grid: GridSize,
     /// Only this order of the training frames (default: both).

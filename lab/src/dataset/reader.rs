@@ -316,7 +316,7 @@ impl FrameStream {
                     *p = Partial { state: Some(serde_json::from_slice(&m.data).map_err(e)?), ..Partial::default() }
                 }
                 t if t == schema::STEERING.topic => p.steering = Some(serde_json::from_slice(&m.data).map_err(e)?),
-                t if t == schema::GIST.topic && encoding == "protobuf" => {
+                t if t == schema::GIST.topic && encoding == schema::Encoding::Protobuf.message_encoding() => {
                     p.gist = Some(super::proto::decode_gist(&m.data).map_err(|e| e.to_string())?.1)
                 }
                 t if t == schema::GIST.topic => p.gist = Some(serde_json::from_slice::<GistMsg>(&m.data).map_err(e)?.gist),

@@ -14,6 +14,24 @@ pub enum Encoding {
     Protobuf,
 }
 
+impl Encoding {
+    /// The MCAP schema encoding of the channel's schema record.
+    pub fn schema_encoding(self) -> &'static str {
+        match self {
+            Encoding::Json => "jsonschema",
+            Encoding::Protobuf => "protobuf",
+        }
+    }
+
+    /// The MCAP message encoding of the channel.
+    pub fn message_encoding(self) -> &'static str {
+        match self {
+            Encoding::Json => "json",
+            Encoding::Protobuf => "protobuf",
+        }
+    }
+}
+
 /// One channel: topic, schema name, schema text and encoding.
 #[derive(Debug, Clone, Copy)]
 pub struct ChannelDef {

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
@@ -13,7 +13,7 @@ use image::{ExtendedColorType, ImageEncoder};
 use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
 
 use super::proto;
-use super::schema::{self, Encoding, ImageMsg, PersonMsg, PoseMsg, Timestamp, CHANNELS};
+use super::schema::{self, ChannelDef, Encoding, ImageMsg, PersonMsg, PoseMsg, Timestamp, CHANNELS};
 use super::{DatasetError, RecordedFrame, RecordingMeta};
 
 /// Chunk size: a few frames per chunk, so damage costs a few frames.
@@ -41,6 +41,16 @@ pub fn encode_png(rgb: &[u8]) -> Result<Vec<u8>, DatasetError> {
         .write_image(rgb, FRAME_WIDTH as u32, FRAME_HEIGHT as u32, ExtendedColorType::Rgb8)
         .map_err(|e| DatasetError::Image(e.to_string()))?;
     Ok(png)
+}
+
+/// Adds `def`'s schema record and channel; the channel's id.
+fn add_channel<W: Write + Seek>(writer: &mut mcap::Writer<W>, def: &ChannelDef) -> Result<u16, mcap::McapError> {
+    let data = match def.encoding {
+        Encoding::Json => def.schema.as_bytes().to_vec(),
+        Encoding::Protobuf => proto::descriptor_set(),
+    };
+    let schema = writer.add_schema(def.schema_name, def.encoding.schema_encoding(), &data)?;
+    writer.add_channel(schema, def.topic, def.encoding.message_encoding(), &BTreeMap::new())
 }
 
 impl RecordingWriter {
@@ -71,16 +81,7 @@ impl RecordingWriter {
             .map_err(wr)?;
         let mut channels = [0u16; CHANNELS.len()];
         for (id, def) in channels.iter_mut().zip(CHANNELS) {
-            let schema = match def.encoding {
-                Encoding::Json => writer.add_schema(def.schema_name, "jsonschema", def.schema.as_bytes()),
-                Encoding::Protobuf => writer.add_schema(def.schema_name, "protobuf", &proto::descriptor_set()),
-            }
-            .map_err(wr)?;
-            let encoding = match def.encoding {
-                Encoding::Json => "json",
-                Encoding::Protobuf => "protobuf",
-            };
-            *id = writer.add_channel(schema, def.topic, encoding, &BTreeMap::new()).map_err(wr)?;
+            *id = add_channel(&mut writer, &def).map_err(wr)?;
         }
         Ok(Self { writer, channels, person: None, meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
     }
@@ -126,12 +127,7 @@ impl RecordingWriter {
     pub fn write_person(&mut self, person: &PersonMsg) -> Result<(), DatasetError> {
         let channel_id = match self.person {
             Some(id) => id,
-            None => {
-                let def = schema::PERSON;
-                let schema = self.writer.add_schema(def.schema_name, "jsonschema", def.schema.as_bytes()).map_err(|e| self.err(e))?;
-                let id = self.writer.add_channel(schema, def.topic, "json", &BTreeMap::new()).map_err(|e| self.err(e))?;
-                *self.person.insert(id)
-            }
+            None => *self.person.insert(add_channel(&mut self.writer, &schema::PERSON).map_err(|e| self.err(e))?),
         };
         let time = self.meta.log_time_ns(person.frame);
         let sequence = u32::try_from(person.frame).map_err(|_| self.err("more than 2^32 frames"))?;

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use lab::dataset::reader::DamageKind;
-use lab::dataset::schema::{StateMsg, SteeringMsg};
+use lab::dataset::schema::{PersonMsg, StateMsg, SteeringMsg};
 use lab::dataset::{read, DatasetError, RecordedFrame, RecordingMeta, RecordingWriter};
 
 const FRAMES: u64 = 24;
@@ -140,6 +140,32 @@ fn standard_mcap_readers_accept_the_file() {
     let pose = messages.iter().find(|m| m.channel.topic == "/tf").unwrap();
     let tf: serde_json::Value = serde_json::from_slice(&pose.data).unwrap();
     assert_eq!((tf["parent_frame_id"].as_str(), tf["child_frame_id"].as_str()), (Some("world"), Some("car")));
+}
+
+#[test]
+fn a_taught_recording_has_the_person_channel_and_still_reads() {
+    // teach --record: a sixth message per frame, which replay and tune skip.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("t.mcap");
+    let meta = RecordingMeta { town: "town1".into(), weathers: vec!["clear".into()], stride: 1, schema_version: shm_schemas::SCHEMA_VERSION, start_unix_ns: 1_766_000_000_000_000_000 };
+    let mut w = RecordingWriter::create(&p, &meta).unwrap();
+    let frames: Vec<RecordedFrame> = (0..3).map(frame).collect();
+    for f in &frames {
+        w.write(f, None).unwrap();
+        let person = PersonMsg { frame: f.index(), steer: 0.25, touched: true, driver: "person".into(), applied: 0.25, label: 0.25, trained: true };
+        w.write_person(&person).unwrap();
+    }
+    assert_eq!(w.finish().unwrap(), 3);
+    let bytes = std::fs::read(&p).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+    let person = summary.channels.values().find(|c| c.topic == "/person/steering").expect("the person channel");
+    let schema = person.schema.as_ref().expect("a schema");
+    assert!(person.message_encoding == "json" && schema.encoding == "jsonschema" && schema.name == "qhebb.Person");
+    let messages = mcap::MessageStream::new(&bytes).unwrap().collect::<Result<Vec<_>, _>>().unwrap();
+    let people: Vec<PersonMsg> =
+        messages.iter().filter(|m| m.channel.topic == "/person/steering").map(|m| serde_json::from_slice(&m.data).unwrap()).collect();
+    assert_eq!(people.iter().map(|m| m.frame).collect::<Vec<_>>(), [0, 1, 2]);
+    assert_eq!(read(&p, true).unwrap().frames, frames);
 }
 
 /// Re-saved the way another MCAP tool would (every record through the

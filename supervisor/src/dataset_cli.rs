@@ -289,10 +289,16 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
     }
     anyhow::ensure!(!grid.is_empty(), "the grid is empty");
     // A shard is one of many writers to the folder; the report's step claims it.
-    let _claim = a.shard.is_none().then(|| out_dir::claim(&a.out, RunKind::Tune, a.force)).transpose()?;
-    if a.force && a.shard.is_none() {
-        tune::remove_report(&a.out);
-    }
+    let _claim = match a.shard {
+        Some(_) => None,
+        None => {
+            let claim = out_dir::claim(&a.out, RunKind::Tune, a.force)?;
+            if a.force {
+                tune::remove_report(&a.out);
+            }
+            Some(claim)
+        }
+    };
     let recordings = |v: &[PathBuf]| v.iter().map(|p| lab::dataset::recording_path(p)).collect::<Vec<_>>();
     let steer_range =
         a.steer_range.unwrap_or_else(|| lab::experiment::config::ExperimentConfig::default().learner.model.steer_range);

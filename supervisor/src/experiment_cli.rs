@@ -103,8 +103,8 @@ impl ExperimentArgs {
     }
 
     /// The run folder: `--out`, or runs/NAME.
-    fn run_dir(&self, cfg: &ExperimentConfig) -> anyhow::Result<PathBuf> {
-        Ok(self.out.clone().unwrap_or_else(|| experiment::run_dir(cfg, Path::new(lab::out_dir::RUNS))))
+    fn run_dir(&self, cfg: &ExperimentConfig) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| experiment::run_dir(cfg, Path::new(lab::out_dir::RUNS)))
     }
 
     fn launch(&self) -> Launch {
@@ -158,7 +158,7 @@ fn print_results(report: &Report, dir: &std::path::Path) {
 /// `supervisor run`: train, freeze, test, report.
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     let cfg = args.config()?;
-    let dir = args.run_dir(&cfg)?;
+    let dir = args.run_dir(&cfg);
     let report = experiment::run(&cfg, &dir, &args.launch()).context("running the experiment")?;
     print_results(&report, &dir);
     Ok(())
@@ -167,7 +167,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
 /// `supervisor train`: the training half; the model is saved in the run folder.
 pub fn train(args: &ExperimentArgs) -> anyhow::Result<()> {
     let cfg = args.config()?;
-    let dir = args.run_dir(&cfg)?;
+    let dir = args.run_dir(&cfg);
     let _lock = experiment::prepare_dir(&cfg, &dir, args.force)?;
     let t = experiment::train(&cfg, &dir, &args.launch()).context("training")?;
     println!(
@@ -185,7 +185,7 @@ pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()
         let stem = model.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "model".into());
         cfg.name = Some(format!("test-{stem}"));
     }
-    let dir = args.run_dir(&cfg)?;
+    let dir = args.run_dir(&cfg);
     let made = lab::out_dir::missing(&dir);
     let lock = experiment::prepare_dir(&cfg, &dir, args.force)?;
     let result = match experiment::test(&cfg, model, &dir, &args.launch()) {

@@ -107,9 +107,8 @@ struct DriveArgs {
     /// Watch the run in the viewer window (needs a display; Esc ends the run).
     #[arg(long)]
     viewer: bool,
-    /// Stream the run live to Foxglove (camera, steering, pose) on HOST:PORT (default 127.0.0.1:8765).
-    #[arg(long, num_args = 0..=1, default_missing_value = "127.0.0.1:8765", value_name = "ADDR")]
-    foxglove: Option<String>,
+    #[command(flatten)]
+    live: crate::teach_cli::FoxgloveArg,
 }
 
 fn parse_child_arg(s: &str) -> Result<(Stage, String), String> {
@@ -166,7 +165,7 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
         hang_timeout: Duration::from_millis(a.hang_ms),
         bin_dir: a.bin_dir,
         viewer: a.viewer.then(|| runtime::ViewerSpec { driver: "watch".into(), paused: false }),
-        foxglove: a.foxglove.clone(),
+        foxglove: a.live.foxglove.clone(),
         ..RunSpec::default()
     };
     for (stage, arg) in a.child_args {

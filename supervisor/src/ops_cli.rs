@@ -121,9 +121,8 @@ pub struct ProfileArgs {
     /// Open the teach window beside the run (needs a display), to measure its cost.
     #[arg(long)]
     viewer: bool,
-    /// Stream the run live to Foxglove (camera, steering, pose) on HOST:PORT (default 127.0.0.1:8765).
-    #[arg(long, num_args = 0..=1, default_missing_value = "127.0.0.1:8765", value_name = "ADDR")]
-    foxglove: Option<String>,
+    #[command(flatten)]
+    live: crate::teach_cli::FoxgloveArg,
 
     #[command(flatten)]
     pipeline: PipelineArgs,
@@ -139,7 +138,7 @@ pub fn profile(a: &ProfileArgs) -> anyhow::Result<ExitCode> {
         crate::teach_cli::check_display()?;
         spec.viewer = Some(runtime::ViewerSpec { driver: "watch".into(), paused: false });
     }
-    spec.foxglove = a.foxglove.clone();
+    spec.foxglove = a.live.foxglove.clone();
     // A previous profile's learner state (with --durable) is not this run's.
     let state = out.join("learner-state");
     let _ = std::fs::remove_dir_all(&state);

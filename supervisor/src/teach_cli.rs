@@ -51,9 +51,16 @@ pub struct TeachArgs {
     /// Directory of the child binaries (default: next to this executable).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
+    #[command(flatten)]
+    live: crate::teach_cli::FoxgloveArg,
+}
+
+/// `--foxglove [ADDR]` of the real-time commands: drive, teach, profile.
+#[derive(clap::Args, Debug, Clone)]
+pub struct FoxgloveArg {
     /// Stream the run live to Foxglove (camera, steering, pose) on HOST:PORT (default 127.0.0.1:8765).
     #[arg(long, num_args = 0..=1, default_missing_value = "127.0.0.1:8765", value_name = "ADDR")]
-    foxglove: Option<String>,
+    pub foxglove: Option<String>,
 }
 
 /// Where the viewer runs; `--viewer` on `drive` shares it.
@@ -146,7 +153,7 @@ pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
         period: Duration::from_millis(a.period_ms),
         bin_dir: a.bin_dir.clone(),
         viewer: Some(ViewerSpec { driver: a.driver.clone(), paused: a.paused }),
-        foxglove: a.foxglove.clone(),
+        foxglove: a.live.foxglove.clone(),
         ..RunSpec::default()
     };
     spec.child_args.entry(Stage::Sim).or_default().push(format!("--weather={}", a.weather));
@@ -162,14 +169,11 @@ pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
     let journal_path = a.out.join("frames.csv");
     let mut journal = std::io::BufWriter::new(std::fs::File::create(&journal_path).with_context(|| format!("creating {}", journal_path.display()))?);
     writeln!(journal, "{JOURNAL_HEADER}")?;
-    let mut recorder = match a.record {
-        true => Some(lab::dataset::teach_record::TeachRecorder::start(
-            pipeline.run(),
-            &a.town,
-            &a.weather,
-            &a.out.join(lab::dataset::RECORDING),
-        )?),
-        false => None,
+    let mut recorder = if a.record {
+        let path = a.out.join(lab::dataset::RECORDING);
+        Some(lab::dataset::teach_record::TeachRecorder::start(pipeline.run(), &a.town, &a.weather, &path)?)
+    } else {
+        None
     };
     let outcome = teach_loop(&mut pipeline, a, &model, &mut journal, recorder.as_mut());
     journal.flush().with_context(|| format!("writing {}", journal_path.display()))?;

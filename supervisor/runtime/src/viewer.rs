@@ -17,8 +17,8 @@ use crate::error::RuntimeError;
 pub const VIEWER_BINARY: &str = "viewer-proc";
 pub const BRIDGE_BINARY: &str = "foxglove-bridge";
 
-/// The window's nice value.
-pub const VIEWER_NICE: libc::c_int = 10;
+/// The observers' nice value, where SCHED_IDLE is refused.
+pub const OBSERVER_NICE: libc::c_int = 10;
 
 /// How the window starts.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -66,7 +66,7 @@ impl ObserverProc {
             std::os::unix::process::CommandExt::pre_exec(&mut cmd, || {
                 let param = libc::sched_param { sched_priority: 0 };
                 libc::sched_setscheduler(0, libc::SCHED_IDLE, &param);
-                libc::setpriority(libc::PRIO_PROCESS, 0, VIEWER_NICE);
+                libc::setpriority(libc::PRIO_PROCESS, 0, OBSERVER_NICE);
                 // An observer never outlives a supervisor killed by SIGKILL.
                 libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
                 Ok(())

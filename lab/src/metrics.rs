@@ -1,6 +1,8 @@
-//! The thesis' test metrics (section 4.4, docs/learning-impl.md): mean deviation from
-//! the auto-pilot's route, average sequence length difference, minimum
-//! relative distance to goal, and completed segments.
+//! The thesis' test metrics (section 4.4, docs/learning-impl.md): mean
+//! deviation from the route the auto-pilot took (equation 4.1), average
+//! sequence length difference (4.2), minimum relative distance to goal
+//! (4.3), and completed segments; the first two also against the lane
+//! centre, as extra figures.
 
 use serde::{Deserialize, Serialize};
 
@@ -17,27 +19,36 @@ pub enum Outcome {
     TimeOut,
 }
 
-/// One driven test segment: what the model did against the auto-pilot's route.
+/// One driven test segment: what the model did against what the auto-pilot did.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SegmentTrace {
     pub segment: usize,
     /// Positions of the car driven by the frozen model, one per frame.
     pub model: Vec<Point>,
-    /// The auto-pilot's route on the same segment (its driven positions).
+    /// The auto-pilot's own driven positions on the same segment (a_s).
     pub autopilot: Vec<Point>,
+    /// The segment's planned route (the lane centre).
+    pub route: Vec<Point>,
     pub outcome: Outcome,
 }
 
 /// The metrics of one test town.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TownMetrics {
-    /// Mean distance of the model's positions to the auto-pilot's route, metres.
+    /// Mean distance of the model's positions to the route the auto-pilot
+    /// took, metres (equation 4.1).
     pub mu_delta: f64,
-    /// Mean over segments of len(model) / len(auto-pilot).
+    /// Mean over segments of the model's traversed distance over the
+    /// auto-pilot's (equation 4.2).
     pub asld: f64,
-    /// Minimum over segments of the closest approach to the route's end,
-    /// relative to the route's length.
+    /// Minimum over segments of the closest approach of the model's
+    /// trajectory to the auto-pilot's final position, relative to the
+    /// auto-pilot's traversed distance (equation 4.3).
     pub mrdg: f64,
+    /// As `mu_delta`, against the lane centre instead.
+    pub mu_delta_lane: f64,
+    /// As `asld`, over the lane centre's length instead.
+    pub asld_lane: f64,
     pub completed: usize,
     pub segments: usize,
 }
@@ -80,24 +91,29 @@ pub fn town_metrics(traces: &[SegmentTrace]) -> Option<TownMetrics> {
     if traces.is_empty() {
         return None;
     }
-    let (mut dev_sum, mut n) = (0.0, 0usize);
-    let (mut asld_sum, mut mrdg) = (0.0, f64::INFINITY);
+    let (mut dev, mut dev_lane, mut n) = (0.0, 0.0, 0usize);
+    let (mut asld, mut asld_lane, mut mrdg) = (0.0, 0.0, f64::INFINITY);
     for t in traces {
         for &p in &t.model {
-            dev_sum += distance_to_route(p, &t.autopilot);
+            dev += distance_to_route(p, &t.autopilot);
+            dev_lane += distance_to_route(p, &t.route);
             n += 1;
         }
-        let ref_len = path_length(&t.autopilot).max(1e-9);
-        asld_sum += path_length(&t.model) / ref_len;
+        let driven = path_length(&t.model);
+        let ap_len = path_length(&t.autopilot).max(1e-9);
+        asld += driven / ap_len;
+        asld_lane += driven / path_length(&t.route).max(1e-9);
         if let Some(&end) = t.autopilot.last() {
-            let closest = t.model.iter().map(|&p| dist(p, end)).fold(f64::INFINITY, f64::min);
-            mrdg = mrdg.min(closest / ref_len);
+            mrdg = f64::min(mrdg, distance_to_route(end, &t.model) / ap_len);
         }
     }
+    let per_frame = |sum: f64| if n > 0 { sum / n as f64 } else { 0.0 };
     Some(TownMetrics {
-        mu_delta: if n > 0 { dev_sum / n as f64 } else { 0.0 },
-        asld: asld_sum / traces.len() as f64,
+        mu_delta: per_frame(dev),
+        asld: asld / traces.len() as f64,
         mrdg,
+        mu_delta_lane: per_frame(dev_lane),
+        asld_lane: asld_lane / traces.len() as f64,
         completed: traces.iter().filter(|t| t.outcome == Outcome::Completed).count(),
         segments: traces.len(),
     })
@@ -138,7 +154,7 @@ mod tests {
     #[test]
     fn identical_drive_is_perfect() {
         let route = straight(11, 0.0);
-        let t = SegmentTrace { segment: 0, model: route.clone(), autopilot: route, outcome: Outcome::Completed };
+        let t = SegmentTrace { segment: 0, model: route.clone(), autopilot: route.clone(), route, outcome: Outcome::Completed };
         let m = town_metrics(&[t]).unwrap();
         assert_eq!(m.mu_delta, 0.0);
         assert!((m.asld - 1.0).abs() < 1e-12);
@@ -153,6 +169,7 @@ mod tests {
             segment: 3,
             model: straight(6, 1.0),
             autopilot: straight(11, 0.0),
+            route: straight(11, 0.0),
             outcome: Outcome::OffRoad,
         };
         let m = town_metrics(&[t]).unwrap();
@@ -161,6 +178,24 @@ mod tests {
         // Closest approach to (10, 0) is from (5, 1): sqrt(26) over length 10.
         assert!((m.mrdg - 26f64.sqrt() / 10.0).abs() < 1e-6);
         assert_eq!(m.completed, 0);
+    }
+
+    /// The thesis measures against the route the auto-pilot took, not the
+    /// lane centre: an auto-pilot that cuts a corner by 0.5 m and a model
+    /// that follows it exactly have mu_delta 0 and a lane-centre deviation
+    /// of 0.5 m; ASLD and MRDG use the auto-pilot's traversed distance.
+    #[test]
+    fn mu_delta_is_against_the_autopilots_driven_path() {
+        let route = straight(11, 0.0);
+        let ap = straight(9, 0.5);
+        let t = SegmentTrace { segment: 0, model: straight(5, 0.5), autopilot: ap, route, outcome: Outcome::Collision };
+        let m = town_metrics(&[t]).unwrap();
+        assert!(m.mu_delta.abs() < 1e-9, "{}", m.mu_delta);
+        assert!((m.mu_delta_lane - 0.5).abs() < 1e-6, "{}", m.mu_delta_lane);
+        assert!((m.asld - 0.5).abs() < 1e-9, "4 m of the auto-pilot's 8: {}", m.asld);
+        assert!((m.asld_lane - 0.4).abs() < 1e-9, "4 m of the route's 10: {}", m.asld_lane);
+        // The auto-pilot ends at (8, 0.5); the model's trajectory ends at (4, 0.5).
+        assert!((m.mrdg - 0.5).abs() < 1e-6, "{}", m.mrdg);
     }
 
     #[test]

@@ -22,6 +22,8 @@ enum Command {
     Drive(cli::DriveArgs),
     /// Render the hood-camera frame at a segment's start (PNG).
     Render(cli::RenderArgs),
+    /// Drive the grid of auto-pilot controllers over the training towns and choose one.
+    TuneAutopilot(cli::TuneArgs),
     /// Run as the pipeline's simulator node (started by the supervisor).
     Serve(node::ServeArgs),
 }
@@ -36,6 +38,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Map(a) => cli::run_map(a)?,
         Command::Drive(a) => cli::run_drive(a)?,
         Command::Render(a) => cli::run_render(a)?,
+        Command::TuneAutopilot(a) => cli::run_tune(a)?,
         Command::Serve(a) => {
             if let Err(e) = node::serve(a) {
                 eprintln!("sim-proc: error: {e}");

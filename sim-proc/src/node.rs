@@ -29,6 +29,9 @@ pub struct ServeArgs {
     /// docs/sim.md, "Start-pose jitter").
     #[arg(long, default_value_t = 0)]
     pub start_jitter: u64,
+    /// Auto-pilot preset: tuned or carla-0.9.8 (docs/sim.md).
+    #[arg(long, default_value_t = sim::world::Autopilot::Tuned)]
+    pub autopilot: sim::world::Autopilot,
     /// Speak this schema version instead of the built one (tests of the schema check).
     #[arg(long, hide = true)]
     pub schema_version: Option<u32>,
@@ -55,7 +58,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     let frames = link.endpoint.sender::<CameraFrame>(&Services::FRAME)?;
     let town = Arc::new(Town::from_spec(&args.town).map_err(err)?);
     let mut renderer = Renderer::new(FRAME_WIDTH as u32, FRAME_HEIGHT as u32, &town).map_err(err)?;
-    let config = WorldConfig { start_jitter: args.start_jitter, ..WorldConfig::default() };
+    let config = WorldConfig { start_jitter: args.start_jitter, ..args.autopilot.world() };
     link.segments = town.segments.len() as u32;
     let ws = link.endpoint.waitset()?;
     let _guard = link.attach(&ws, link.commands.listener())?;

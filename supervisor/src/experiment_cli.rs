@@ -149,6 +149,9 @@ pub fn parse_range(s: &str) -> Result<[f32; 2], String> {
 
 fn print_results(report: &Report, dir: &std::path::Path) {
     println!("{}", report.training_line());
+    if let Some(line) = report.disagreement_line() {
+        println!("{line}");
+    }
     println!();
     print!("{}", report.table());
     println!();

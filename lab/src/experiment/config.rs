@@ -209,6 +209,10 @@ pub struct ExperimentConfig {
     pub test: TestConfig,
     /// Model, strategy, feature range and the learner's seed.
     pub learner: LearnerConfig,
+    /// The auto-pilot that labels, takes over and is the metrics' reference:
+    /// `tuned` (docs/sim.md, "Tuning the auto-pilot") or `carla-0.9.8`, the
+    /// untuned one of the results before the junction towns.
+    pub autopilot: sim::world::Autopilot,
 }
 
 impl Default for ExperimentConfig {
@@ -234,7 +238,7 @@ impl ExperimentConfig {
         learner.model.tau = 0.05;
         learner.feature_range = crate::feature_range::default_range();
         learner.seed = 1;
-        Self { name: None, train: TrainConfig::default(), test: TestConfig::default(), learner }
+        Self { name: None, train: TrainConfig::default(), test: TestConfig::default(), learner, autopilot: sim::world::Autopilot::Tuned }
     }
 }
 

@@ -45,12 +45,14 @@ impl SegmentDrive {
         self.samples.windows(2).filter(|w| w[0].mode != 0 && w[1].mode == 0).count()
     }
 
-    /// The trace for the metrics, against the segment's auto-pilot route.
-    pub fn trace(&self, route: &[Point]) -> SegmentTrace {
+    /// The trace for the metrics: the segment's lane-centre route and the
+    /// auto-pilot's own driven positions on it.
+    pub fn trace(&self, route: &[Point], autopilot: Vec<Point>) -> SegmentTrace {
         SegmentTrace {
             segment: self.segment,
             model: self.samples.iter().map(|s| [s.x, s.y]).collect(),
-            autopilot: route.to_vec(),
+            autopilot,
+            route: route.to_vec(),
             outcome: self.outcome,
         }
     }

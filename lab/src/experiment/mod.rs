@@ -101,7 +101,7 @@ fn run_spec(cfg: &ExperimentConfig, drive: Drive<'_>, learner_config: &Path, lau
         bin_dir: launch.bin_dir.clone(),
         ..RunSpec::default()
     };
-    let mut sim = vec![format!("--weather={}", drive.weather)];
+    let mut sim = vec![format!("--weather={}", drive.weather), format!("--autopilot={}", cfg.autopilot)];
     if drive.start_jitter != 0 {
         sim.push(format!("--start-jitter={}", drive.start_jitter));
     }
@@ -205,7 +205,16 @@ pub fn test(cfg: &ExperimentConfig, model: &Path, dir: &Path, launch: &Launch) -
         let run = pipeline.finish();
         let t = sim::town::Town::from_spec(town)
             .map_err(|e| config::ConfigError::Town { spec: town.clone(), message: e.to_string() })?;
-        let traces: Vec<_> = drives.iter().map(|d| d.trace(&t.segments[d.segment].route)).collect();
+        let t = std::sync::Arc::new(t);
+        let world = cfg.autopilot.world();
+        let mut traces = Vec::with_capacity(drives.len());
+        for d in &drives {
+            // The thesis' reference: the auto-pilot's own driven positions on the same segment.
+            let mut driven = Vec::new();
+            sim::drive::drive_segment(std::sync::Arc::clone(&t), d.segment, &world, |o| driven.push([o.state.pose.x, o.state.pose.y]))
+                .map_err(|e| ExperimentError::Report(format!("auto-pilot on {town}: {e}")))?;
+            traces.push(d.trace(&t.segments[d.segment].route, driven));
+        }
         towns.push(TestTown { metrics: town_metrics(&traces), drive: TownDrive { town: town.clone(), segments: drives, run } });
     }
     Ok(TestResult { towns, wall_s: t0.elapsed().as_secs_f64() })

@@ -18,6 +18,12 @@ pub struct TownRow {
     pub mu_delta: Option<f64>,
     pub asld: Option<f64>,
     pub mrdg: Option<f64>,
+    /// mu_delta and ASLD against the lane centre (not the thesis' metrics;
+    /// absent in summaries written before they were recorded).
+    #[serde(default)]
+    pub mu_delta_lane: Option<f64>,
+    #[serde(default)]
+    pub asld_lane: Option<f64>,
     pub frames: usize,
     pub misses: u64,
     /// Outcome per segment, in order (`completed`, `collision`, ...).
@@ -61,6 +67,9 @@ pub struct Report {
     /// Limits that decide a segment's failure (docs/learning-impl.md: report the limits used).
     pub limits: Limits,
 }
+
+/// The thesis' training thresholds on the disagreement (tau, t_low, t_high).
+pub const DISAGREEMENT_THRESHOLDS: [f32; 5] = [0.01, 0.05, 0.1, 0.15, 0.4];
 
 /// The failure limits of the simulator, as used.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -107,6 +116,8 @@ impl Report {
                 mu_delta: t.metrics.map(|m| m.mu_delta),
                 asld: t.metrics.map(|m| m.asld),
                 mrdg: t.metrics.map(|m| m.mrdg),
+                mu_delta_lane: t.metrics.map(|m| m.mu_delta_lane),
+                asld_lane: t.metrics.map(|m| m.asld_lane),
                 frames: t.drive.segments.iter().map(|s| s.samples.len()).sum(),
                 misses: t.drive.run.misses,
                 outcomes: t.drive.segments.iter().map(|s| outcome_name(s.outcome)).collect(),
@@ -141,19 +152,21 @@ impl Report {
     pub fn table(&self) -> String {
         let s = &self.summary;
         let mut out = String::new();
-        let _ = writeln!(out, "| test town | completed | mu_delta (m) | ASLD | MRDG | jumps/100 | frames | misses |");
-        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(out, "| test town | completed | mu_delta (m) | ASLD | MRDG | lane dev (m) | lane ASLD | jumps/100 | frames | misses |");
+        let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
         let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
         for t in &s.towns {
             let _ = writeln!(
                 out,
-                "| {} | {} of {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} of {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 t.town,
                 t.completed,
                 t.segments,
                 f(t.mu_delta),
                 f(t.asld),
                 f(t.mrdg),
+                f(t.mu_delta_lane),
+                f(t.asld_lane),
                 t.jumps_per_100.map_or("-".into(), |v| format!("{v:.1}")),
                 t.frames,
                 t.misses
@@ -171,6 +184,29 @@ impl Report {
         )
     }
 
+    /// How often the model's prediction disagreed with the auto-pilot by
+    /// more than each of the thesis' thresholds during training (tau 0.01
+    /// and 0.1, siphon's t_low 0.01 and 0.05, t_high 0.15 and 0.40), over the
+    /// frames with a prediction: that every threshold is reached in the
+    /// tuned world is a check, not an assumption (docs/sim.md).
+    pub fn disagreement_line(&self) -> Option<String> {
+        let train = self.train.as_ref()?;
+        let gaps: Vec<f32> = train
+            .towns
+            .iter()
+            .flat_map(|t| t.segments.iter().flat_map(|s| s.samples.iter()))
+            .filter_map(|s| s.predicted.map(|p| (p - s.autopilot).abs()))
+            .collect();
+        if gaps.is_empty() {
+            return None;
+        }
+        let cells: Vec<String> = DISAGREEMENT_THRESHOLDS
+            .iter()
+            .map(|&t| format!("> {t}: {:.1} %", 100.0 * gaps.iter().filter(|&&g| g > t).count() as f64 / gaps.len() as f64))
+            .collect();
+        Some(format!("training |prediction - auto-pilot| over {} frames: {}", gaps.len(), cells.join(", ")))
+    }
+
     /// report.md.
     pub fn markdown(&self) -> String {
         let s = &self.summary;
@@ -178,6 +214,9 @@ impl Report {
         let _ = writeln!(md, "# {}\n", s.name);
         let _ = writeln!(md, "Strategy `{}`, training set `{}`.\n", s.strategy, s.training_set);
         let _ = writeln!(md, "{}\n", self.training_line());
+        if let Some(line) = self.disagreement_line() {
+            let _ = writeln!(md, "{line}\n");
+        }
         if !s.render_adapters.is_empty() {
             let _ = writeln!(md, "Frames rendered by `{}`.\n", s.render_adapters.join("`, `"));
         }

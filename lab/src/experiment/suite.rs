@@ -246,12 +246,12 @@ pub struct AutopilotRow {
 
 /// Drives every segment of `town` (the first `limit`, if given) with the
 /// auto-pilot (in-process physics).
-pub fn autopilot_reference(town: &str, limit: Option<usize>) -> Result<AutopilotRow, ExperimentError> {
+pub fn autopilot_reference(town: &str, limit: Option<usize>, autopilot: sim::world::Autopilot) -> Result<AutopilotRow, ExperimentError> {
     let t = Arc::new(
         sim::town::Town::from_spec(town)
             .map_err(|e| super::config::ConfigError::Town { spec: town.into(), message: e.to_string() })?,
     );
-    let config = sim::world::WorldConfig::default();
+    let config = autopilot.world();
     let (mut completed, mut steering) = (0, Vec::new());
     let count = limit.map_or(t.segments.len(), |n| n.min(t.segments.len()));
     for i in 0..count {
@@ -331,7 +331,7 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
     let autopilot = if task_only {
         Vec::new()
     } else {
-        towns.iter().map(|t| autopilot_reference(t, opts.segments)).collect::<Result<Vec<_>, _>>()?
+        towns.iter().map(|t| autopilot_reference(t, opts.segments, base.autopilot)).collect::<Result<Vec<_>, _>>()?
     };
     // A status report keeps the provenance of the suite that ran the experiments.
     let earlier = std::fs::read_to_string(root.join("suite.json"))
@@ -414,9 +414,17 @@ fn model_line(base: &ExperimentConfig) -> String {
         qhebb::PredictionRule::Coherence { kappa } => format!("coherence kappa {kappa}"),
         qhebb::PredictionRule::Plain => "plain C x".into(),
     };
+    let defaults = qhebb::ModelParams::default();
+    let working = m.k_out == defaults.k_out && m.steer_range == defaults.steer_range && m.gamma == defaults.gamma && m.q == defaults.q;
+    let source = if working {
+        "the project's working defaults, not values the thesis text gives"
+    } else {
+        "chosen on the validation towns"
+    };
     format!(
-        "K {} output channels over [{}, {}], {} input channels x {} features, gamma {}, q {}, prediction {rule}",
-        m.k_out, m.steer_range[0], m.steer_range[1], m.k_in, m.features, m.gamma, m.q
+        "K {} output channels over [{}, {}], {} input channels x {} features, gamma {}, q {}, prediction {rule} ({source}; \
+         docs/learning-impl.md, \"Where every value comes from\"); auto-pilot {}",
+        m.k_out, m.steer_range[0], m.steer_range[1], m.k_in, m.features, m.gamma, m.q, base.autopilot
     )
 }
 
@@ -503,13 +511,13 @@ pub fn markdown(r: &SuiteResults) -> String {
         }
     }
     let _ = writeln!(md, "\n## Metrics per test town (variation 0)\n");
-    let _ = writeln!(md, "| method | training set | test town | completed | mu_delta (m) | ASLD | MRDG | jumps/100 |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| method | training set | test town | completed | mu_delta (m) | ASLD | MRDG | lane dev (m) | lane ASLD | jumps/100 |\n|---|---|---|---|---|---|---|---|---|---|");
     for row in r.rows.iter().filter(|row| row.variation == 0) {
         let Some(s) = &row.summary else { continue };
         for t in &s.towns {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {}/{} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} | {} |",
                 row.method.label,
                 s.training_set,
                 t.town,
@@ -518,6 +526,8 @@ pub fn markdown(r: &SuiteResults) -> String {
                 f3(t.mu_delta),
                 f3(t.asld),
                 f3(t.mrdg),
+                f3(t.mu_delta_lane),
+                f3(t.asld_lane),
                 f1(t.jumps_per_100)
             );
         }
@@ -648,6 +658,8 @@ mod tests {
             mu_delta: Some(0.3),
             asld: Some(0.5),
             mrdg: Some(0.1),
+            mu_delta_lane: Some(0.3),
+            asld_lane: Some(0.5),
             frames: 100,
             misses: 0,
             outcomes: vec!["completed".into(); 10],

@@ -15,3 +15,5 @@ pub mod world;
 pub mod map;
 /// Auto-pilot drives over segments (physics only).
 pub mod drive;
+/// The structured search of the auto-pilot's controller on training towns.
+pub mod tuning;

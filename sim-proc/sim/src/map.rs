@@ -73,18 +73,19 @@ pub fn base_map(town: &Town) -> (Canvas, View) {
             c.polyline(&view.line(&road.centerline), 2.0 * (road.half_width() + sw.width) * scale, SIDEWALK);
         }
     }
-    for j in &town.junctions {
-        if let Some(sw) = j.sidewalk {
-            let r = j.outline.iter().map(|p| (p[0] - j.center[0]).abs()).fold(0.0, f32::max) + sw.width;
-            fill_rotated_rect(&mut c, &view, j.center, 2.0 * r, 2.0 * r, 0.0, SIDEWALK);
-        }
-    }
     for road in &town.roads {
         c.polyline(&view.line(&road.centerline), 2.0 * road.paved_half_width() * scale, ASPHALT);
     }
     for j in &town.junctions {
-        let r = j.outline.iter().map(|p| (p[0] - j.center[0]).abs()).fold(0.0, f32::max);
+        let r = j.half_size();
         fill_rotated_rect(&mut c, &view, j.center, 2.0 * r, 2.0 * r, 0.0, ASPHALT);
+    }
+    for j in &town.junctions {
+        if let Some(sw) = j.sidewalk {
+            for curb in &j.curbs {
+                c.polyline(&view.line(&offset_along_normals(curb, 0.5 * sw.width)), sw.width * scale, SIDEWALK);
+            }
+        }
     }
     let mark_w = (0.3 * scale).max(1.0);
     for road in &town.roads {

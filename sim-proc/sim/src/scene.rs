@@ -459,22 +459,16 @@ pub fn build_town(town: &crate::town::Town) -> SceneMesh {
     }
     for j in &town.junctions {
         let outline: Vec<[f64; 2]> = j.outline.iter().map(|&p| f64x2(p)).collect();
-        if let Some(s) = j.sidewalk {
-            // Pavement under the corners between the road mouths, below the
-            // roads' own sidewalks and the junction asphalt.
-            let c = f64x2(j.center);
-            let grow = f64::from(s.width) + 0.5;
-            let big: Vec<[f64; 2]> = outline
-                .iter()
-                .map(|p| {
-                    let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
-                    let l = dx.hypot(dy).max(1e-6);
-                    [p[0] + dx / l * grow * std::f64::consts::SQRT_2, p[1] + dy / l * grow * std::f64::consts::SQRT_2]
-                })
-                .collect();
-            b.polygon(&big, GROUND_Z + 0.015, colors::CONCRETE, Material::Concrete);
-        }
         b.polygon(&outline, ROAD_Z, colors::ASPHALT, Material::Asphalt);
+        if let Some(s) = j.sidewalk {
+            // Each curb carries its sidewalk on the left (positive offset).
+            for curb in &j.curbs {
+                let line: Vec<[f64; 2]> = curb.iter().map(|&p| f64x2(p)).collect();
+                let (width, h) = (f64::from(s.width), f64::from(s.curb_height));
+                b.band(&line, 0.0, width, h, colors::CONCRETE, Material::Concrete);
+                b.wall(&line, 0.0, ROAD_Z, h, colors::CURB, Material::Concrete);
+            }
+        }
     }
     for prop in &town.props {
         let at = f64x2(prop.position);

@@ -23,10 +23,17 @@ pub struct DriveArgs {
     /// TOML file with a `WorldConfig` (gains, speed, limits).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Auto-pilot preset, applied over `--config`: tuned (the default) or
+    /// carla-0.9.8 (the untuned LocalPlanner with its bursts).
+    #[arg(long)]
+    pub autopilot: Option<sim::world::Autopilot>,
 }
 
 pub fn run_drive(args: &DriveArgs) -> Result<(), CliError> {
-    let config = load_world_config(args.config.as_deref())?;
+    let mut config = load_world_config(args.config.as_deref())?;
+    if let Some(a) = args.autopilot {
+        a.apply(&mut config);
+    }
     let town = Arc::new(Town::from_spec(&args.town)?);
     let segments: Vec<usize> = match args.segment {
         Some(i) => {

@@ -5,10 +5,12 @@
 mod drive_cmd;
 mod map_cmd;
 mod render_cmd;
+mod tune_cmd;
 
 pub use drive_cmd::{run_drive, DriveArgs};
 pub use map_cmd::{run_map, MapArgs};
 pub use render_cmd::{run_render, RenderArgs};
+pub use tune_cmd::{run_tune, TuneArgs};
 
 use std::path::{Path, PathBuf};
 

@@ -6,11 +6,13 @@
 //! plane z = 0. Everything here is plain data with public fields so that the
 //! renderer, the map writer and the physics build their own representation.
 
+mod junction;
 mod props;
 mod rural;
 mod segments;
 mod spec;
 mod urban;
+mod urban_segments;
 
 pub use crate::geometry::route::{resample, wrap_angle, Polyline, Projection};
 pub use spec::{TownError, TownSpec, CANONICAL_TOWNS};
@@ -111,16 +113,37 @@ impl Road {
     }
 }
 
-/// A paved junction area where roads meet (drawn as plain asphalt, no lane
-/// markings). Roads end at its border.
+/// A paved junction area where three or four streets meet, as in CARLA's
+/// Town01 and Town02: plain asphalt with no markings, roads end at its
+/// border, and turn segments drive through it along a 90° arc.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Junction {
     /// Centre of the junction.
     pub center: [f32; 2],
-    /// Convex outline of the paved area, counter-clockwise.
+    /// Convex outline of the paved area (a square), counter-clockwise.
     pub outline: Vec<[f32; 2]>,
-    /// Sidewalk around the junction corners (urban), if any.
+    /// Unit directions (east, north, west or south) of the streets that
+    /// meet here: three for a T junction, four for an X junction.
+    pub arms: Vec<[f32; 2]>,
+    /// The carriageway's edge inside the junction, each line with its
+    /// sidewalk on the left: a rounded corner between two neighbouring
+    /// arms, a straight edge across the mouth of a missing arm.
+    pub curbs: Vec<Vec<[f32; 2]>>,
+    /// Sidewalk behind the curbs (urban), if any.
     pub sidewalk: Option<Sidewalk>,
+}
+
+impl Junction {
+    /// Half the side of the paved square (centre to where the roads end).
+    pub fn half_size(&self) -> f32 {
+        self.outline.iter().map(|p| (p[0] - self.center[0]).abs()).fold(0.0, f32::max)
+    }
+
+    /// Whether `p` lies inside the paved square.
+    pub fn contains(&self, p: [f32; 2]) -> bool {
+        let h = self.half_size();
+        (p[0] - self.center[0]).abs() < h && (p[1] - self.center[1]).abs() < h
+    }
 }
 
 /// What a prop is, with its dimensions (metres).
@@ -189,16 +212,19 @@ impl SegmentKind {
     }
 }
 
-/// One driving task: start pose, the auto-pilot's route along one lane of
-/// one road (never through a junction), and the end.
+/// One driving task: start pose, the auto-pilot's route along one lane
+/// (urban turns through a junction onto the next street), and the end.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
-    /// Road the segment lies on.
+    /// Road the segment starts on.
     pub road: usize,
-    /// Lane index (0 = next to the centre line).
+    /// Lane index (0 = next to the centre line) at the start.
     pub lane: u8,
-    /// Whether it runs along the centreline order.
+    /// Whether it starts along the centreline order.
     pub forward: bool,
+    /// The junction the route drives through (index in `Town::junctions`),
+    /// if any.
+    pub junction: Option<usize>,
     /// Start pose: the first waypoint, heading along the route.
     pub start: Pose2,
     /// Waypoints along the lane centre, at most 2 m apart, first = start.
@@ -216,12 +242,14 @@ impl Segment {
         crate::geometry::route::length(&self.route)
     }
 
-    /// One line for reports: kind, net turn, length and the lane driven
-    /// (lane 1 is next to the centre line), e.g. `left 122°, 170 m, lane 1 of 2`.
+    /// One line for reports: kind, net turn, the junction it goes through,
+    /// length and the lane driven (lane 1 is next to the centre line), e.g.
+    /// `left 122°, 170 m, lane 1 of 2` or `right 90° through junction 3, 52 m, lane 1 of 1`.
     pub fn summary(&self, roads: &[Road]) -> String {
         let lanes = roads.get(self.road).map_or(1, |r| r.lanes_per_direction);
+        let through = self.junction.map(|j| format!(" through junction {j}")).unwrap_or_default();
         format!(
-            "{} {:.0}°, {:.0} m, lane {} of {}",
+            "{} {:.0}°{through}, {:.0} m, lane {} of {}",
             self.kind.name(),
             self.heading_change.to_degrees().abs(),
             self.length(),

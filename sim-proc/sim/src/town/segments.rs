@@ -40,17 +40,17 @@ const MERGE_GAP: f32 = 25.0;
 const TURN_ANGLE: f32 = 0.35;
 
 #[derive(Debug, Clone)]
-struct Candidate {
-    road: usize,
-    lane: u8,
-    forward: bool,
-    s0: f32,
-    s1: f32,
-    kind: SegmentKind,
+pub(crate) struct Candidate {
+    pub road: usize,
+    pub lane: u8,
+    pub forward: bool,
+    pub s0: f32,
+    pub s1: f32,
+    pub kind: SegmentKind,
 }
 
 /// Lane centre polyline of a road in a direction, sampled <= 1 m.
-fn lane_line(road: &Road, lane: u8, forward: bool) -> Polyline {
+pub(crate) fn lane_line(road: &Road, lane: u8, forward: bool) -> Polyline {
     let mut pts = offset_along_normals(&resample(&road.centerline, 1.0), road.lane_center_offset(lane, true));
     if !forward {
         pts = offset_along_normals(&resample(&road.centerline, 1.0), road.lane_center_offset(lane, false));
@@ -60,7 +60,7 @@ fn lane_line(road: &Road, lane: u8, forward: bool) -> Polyline {
 }
 
 /// Unwrapped heading at every vertex of a polyline.
-fn headings(pl: &Polyline) -> Vec<f32> {
+pub(crate) fn headings(pl: &Polyline) -> Vec<f32> {
     let n = pl.points.len();
     let mut out = Vec::with_capacity(n);
     let mut prev = 0.0f32;
@@ -74,7 +74,7 @@ fn headings(pl: &Polyline) -> Vec<f32> {
     out
 }
 
-fn candidates_on(road: &Road, lane: u8, forward: bool, t: &SegmentTargets, out: &mut Vec<Candidate>) {
+pub(crate) fn candidates_on(road: &Road, lane: u8, forward: bool, t: &SegmentTargets, out: &mut Vec<Candidate>) {
     let pl = lane_line(road, lane, forward);
     let len = pl.length();
     let (lo, hi) = (t.end_margin, len - t.end_margin);
@@ -182,9 +182,14 @@ pub(crate) fn pick_segments(roads: &[Road], t: &SegmentTargets, rng: &mut ChaCha
     Ok(chosen.iter().map(|c| build_segment(&roads[c.road], c)).collect())
 }
 
-fn build_segment(road: &Road, c: &Candidate) -> Segment {
+pub(crate) fn build_segment(road: &Road, c: &Candidate) -> Segment {
     let pl = lane_line(road, c.lane, c.forward);
-    let route = resample(&pl.slice(c.s0, c.s1), 2.0);
+    segment_on_route(road.id, c.lane, c.forward, None, c.kind, &pl.slice(c.s0, c.s1))
+}
+
+/// A segment along `line` (any sampling; resampled to 2 m waypoints).
+pub(crate) fn segment_on_route(road: usize, lane: u8, forward: bool, junction: Option<usize>, kind: SegmentKind, line: &[[f32; 2]]) -> Segment {
+    let route = resample(line, 2.0);
     let rpl = Polyline::new(route.clone());
     let start_yaw = rpl.heading_at(0.0);
     let end_yaw = rpl.heading_at(rpl.length());
@@ -193,13 +198,14 @@ fn build_segment(road: &Road, c: &Candidate) -> Segment {
     let first = route[0];
     let last = route[route.len() - 1];
     Segment {
-        road: road.id,
-        lane: c.lane,
-        forward: c.forward,
+        road,
+        lane,
+        forward,
+        junction,
         start: Pose2 { x: first[0], y: first[1], yaw: start_yaw },
         route,
         end: Pose2 { x: last[0], y: last[1], yaw: end_yaw },
         heading_change,
-        kind: c.kind,
+        kind,
     }
 }

@@ -1,13 +1,17 @@
-//! Urban generator: a street grid of two-lane streets with rounded 90°
-//! corners (not junctions), junction squares where three or four streets
-//! meet, blocks of buildings, sidewalks with curbs, poles and trees.
+//! Urban generator, after CARLA's Town01 and Town02: a grid of straight
+//! two-lane streets meeting at T junctions (X junctions too in generated
+//! towns), a rounded corner where the outer loop turns, blocks of
+//! buildings, sidewalks with curbs, poles and trees. The figures it is
+//! matched to are in docs/sim.md ("Urban towns against Town01").
 
+use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::geometry::route::{dist, offset_along_normals, Polyline, Turtle};
+use super::junction::{curbs, AXES};
 use super::props::{clear_of_carriageways, clear_of_roads, rect_clear_of_roads};
-use super::segments::{pick_segments, SegmentTargets};
+use super::urban_segments::{pick, RoadEnds};
 use super::{Junction, Prop, PropKind, Road, Sidewalk, Style, Town};
 
 /// Parameters of one urban layout.
@@ -20,31 +24,43 @@ pub struct UrbanParams {
     pub spacing: (f32, f32),
     /// Probability of removing an interior street (creates interior corners).
     pub remove_prob: f32,
+    /// Whether a node where four streets meet loses one of them, so that
+    /// every junction is a T junction (Town01 and Town02 have no other).
+    pub t_junctions_only: bool,
     pub lane_width: f32,
+    /// Paved strip between the edge line and the curb (metres).
+    pub shoulder: f32,
     pub sidewalk: Sidewalk,
-    /// Radius of the road centre at a corner.
+    /// Half the side of a junction's square: a right turn's lane radius is
+    /// this less half a lane, a left turn's this plus half a lane.
+    pub junction_half: f32,
+    /// Centre-line radius of a corner of one street (not a junction).
     pub corner_radius: f32,
 }
 
 impl UrbanParams {
     /// Training town (like CARLA Town01).
     pub fn town1() -> Self {
-        Self { cols: 5, rows: 4, spacing: (70.0, 100.0), remove_prob: 0.3, ..Self::base() }
+        Self { cols: 5, rows: 4, spacing: (48.0, 92.0), remove_prob: 0.15, ..Self::base() }
     }
 
     /// Test town, smaller than town1 (like CARLA Town02).
     pub fn town2() -> Self {
-        Self { cols: 4, rows: 3, spacing: (60.0, 80.0), remove_prob: 0.25, ..Self::base() }
+        Self { cols: 4, rows: 3, spacing: (45.0, 75.0), remove_prob: 0.1, ..Self::base() }
     }
 
     /// A random layout for `urban:SEED`.
     pub fn random(seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x75_72_62_61_6e);
+        let lo = rng.random_range(42.0..60.0);
         Self {
             cols: rng.random_range(3..=5),
             rows: rng.random_range(3..=4),
-            spacing: (rng.random_range(75.0..80.0), rng.random_range(85.0..105.0)),
-            remove_prob: rng.random_range(0.0..0.4),
+            spacing: (lo, lo + rng.random_range(20.0..50.0)),
+            remove_prob: rng.random_range(0.0..0.35),
+            t_junctions_only: rng.random::<bool>(),
+            junction_half: rng.random_range(9.3..10.3),
+            corner_radius: rng.random_range(9.0..11.0),
             ..Self::base()
         }
     }
@@ -55,9 +71,12 @@ impl UrbanParams {
             rows: 3,
             spacing: (60.0, 80.0),
             remove_prob: 0.0,
-            lane_width: 3.5,
-            sidewalk: Sidewalk { width: 2.5, curb_height: 0.15 },
-            corner_radius: 22.0,
+            t_junctions_only: true,
+            lane_width: 4.0,
+            shoulder: 0.3,
+            sidewalk: Sidewalk { width: 4.0, curb_height: 0.15 },
+            junction_half: 9.5,
+            corner_radius: 10.0,
         }
     }
 }
@@ -76,16 +95,16 @@ pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, String> 
         return Err("urban grid needs at least 3x3 nodes".into());
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut xs = vec![0.0f32];
-    for _ in 1..p.cols {
-        let d = rng.random_range(p.spacing.0..=p.spacing.1);
-        xs.push(xs[xs.len() - 1] + d.round());
-    }
-    let mut ys = vec![0.0f32];
-    for _ in 1..p.rows {
-        let d = rng.random_range(p.spacing.0..=p.spacing.1);
-        ys.push(ys[ys.len() - 1] + d.round());
-    }
+    let line = |n: usize, rng: &mut ChaCha8Rng| {
+        let mut v = vec![0.0f32];
+        for _ in 1..n {
+            let d: f32 = rng.random_range(p.spacing.0..=p.spacing.1);
+            v.push(v[v.len() - 1] + d.round());
+        }
+        v
+    };
+    let xs = line(p.cols, &mut rng);
+    let ys = line(p.rows, &mut rng);
     let node = |i: usize, j: usize| j * p.cols + i;
     let pos = |n: usize| [xs[n % p.cols], ys[n / p.cols]];
     let n_nodes = p.cols * p.rows;
@@ -107,28 +126,44 @@ pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, String> 
     };
     // Remove some interior streets, keeping every node at degree >= 2 and
     // the grid connected.
+    let remove_if_allowed = |edges: &mut Vec<Edge>, e: usize| {
+        let Edge { a, b, .. } = edges[e];
+        edges[e].alive = false;
+        let ok = degree(edges, a) >= 2 && degree(edges, b) >= 2 && connected(edges, n_nodes);
+        edges[e].alive = !ok;
+        ok
+    };
     for e in 0..edges.len() {
         let Edge { a, b, .. } = edges[e];
         if on_border(a) && on_border(b) {
             continue;
         }
-        if rng.random::<f32>() >= p.remove_prob {
-            continue;
+        if rng.random::<f32>() < p.remove_prob {
+            remove_if_allowed(&mut edges, e);
         }
-        edges[e].alive = false;
-        let deg_ok = degree(&edges, a) >= 2 && degree(&edges, b) >= 2;
-        if !deg_ok || !connected(&edges, n_nodes) {
-            edges[e].alive = true;
+    }
+    if p.t_junctions_only {
+        for n in 0..n_nodes {
+            if degree(&edges, n) < 4 {
+                continue;
+            }
+            let mut incident: Vec<usize> = (0..edges.len()).filter(|&k| edges[k].alive && (edges[k].a == n || edges[k].b == n)).collect();
+            incident.shuffle(&mut rng);
+            if !incident.into_iter().any(|e| remove_if_allowed(&mut edges, e)) {
+                return Err(format!("the node at {:?} keeps four streets", pos(n)));
+            }
         }
     }
 
-    let half = p.lane_width;
-    let junction_trim = half + p.sidewalk.width + 1.0;
+    let edge = p.lane_width + p.shoulder;
     let is_junction = |n: usize| degree(&edges, n) >= 3;
+    let junction_nodes: Vec<usize> = (0..n_nodes).filter(|&n| is_junction(n)).collect();
+    let junction_of = |n: usize| junction_nodes.iter().position(|&m| m == n);
 
     // Trace roads: chains of edges between junctions.
     let mut used = vec![false; edges.len()];
     let mut roads = Vec::new();
+    let mut ends = Vec::new();
     for e0 in 0..edges.len() {
         if used[e0] || !edges[e0].alive {
             continue;
@@ -168,36 +203,52 @@ pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, String> 
         }
         let pts: Vec<[f32; 2]> = chain.iter().map(|&n| pos(n)).collect();
         let closed = chain.first() == chain.last() && !is_junction(chain[0]);
-        let trim0 = if is_junction(chain[0]) { junction_trim } else { 0.0 };
-        let trim1 = if is_junction(*chain.last().unwrap_or(&0)) { junction_trim } else { 0.0 };
+        let last = *chain.last().unwrap_or(&0);
+        let trim0 = if is_junction(chain[0]) { p.junction_half } else { 0.0 };
+        let trim1 = if is_junction(last) { p.junction_half } else { 0.0 };
         let centerline = fillet(&pts, p.corner_radius, trim0, trim1);
+        ends.push(RoadEnds { start: junction_of(chain[0]), end: junction_of(last) });
         roads.push(Road {
             id: roads.len(),
             centerline,
             closed,
             lanes_per_direction: 1,
             lane_width: p.lane_width,
-            shoulder: 0.0,
+            shoulder: p.shoulder,
             sidewalk: Some(p.sidewalk),
             dashed_center: true,
         });
     }
 
-    let junctions: Vec<Junction> = (0..n_nodes)
-        .filter(|&n| is_junction(n))
-        .map(|n| {
+    let junctions: Vec<Junction> = junction_nodes
+        .iter()
+        .map(|&n| {
             let c = pos(n);
-            let h = half;
+            let h = p.junction_half;
+            let arms: Vec<[f32; 2]> = AXES
+                .iter()
+                .copied()
+                .filter(|d| {
+                    edges.iter().any(|e| {
+                        e.alive && (e.a == n || e.b == n) && {
+                            let q = pos(other(e, n));
+                            (q[0] - c[0]) * d[0] + (q[1] - c[1]) * d[1] > 0.0
+                        }
+                    })
+                })
+                .collect();
             Junction {
                 center: c,
                 outline: vec![[c[0] - h, c[1] - h], [c[0] + h, c[1] - h], [c[0] + h, c[1] + h], [c[0] - h, c[1] + h]],
+                curbs: curbs(c, &arms, h, edge),
+                arms,
                 sidewalk: Some(p.sidewalk),
             }
         })
         .collect();
 
     let props = place_props(&mut rng, &xs, &ys, &roads, p);
-    let segments = pick_segments(&roads, &SegmentTargets::urban(), &mut rng)?;
+    let segments = pick(&roads, &ends, &junctions, 10, &mut rng)?;
     let bounds = Town::compute_bounds(&roads, &props, 10.0);
     Ok(Town { name: name.to_string(), style: Style::Urban, roads, junctions, props, segments, bounds })
 }
@@ -260,8 +311,8 @@ fn fillet(pts: &[[f32; 2]], radius: f32, trim0: f32, trim1: f32) -> Vec<[f32; 2]
 /// in courtyards; everything kept clear of the roads.
 fn place_props(rng: &mut ChaCha8Rng, xs: &[f32], ys: &[f32], roads: &[Road], p: &UrbanParams) -> Vec<Prop> {
     let mut props = Vec::new();
-    let street = p.lane_width + p.sidewalk.width;
-    let clearance = street + 1.0;
+    let street = p.lane_width + p.shoulder + p.sidewalk.width;
+    let clearance = (street + 1.0).max(p.junction_half + 1.0);
     for i in 0..xs.len() - 1 {
         for j in 0..ys.len() - 1 {
             let (x0, x1) = (xs[i] + clearance, xs[i + 1] - clearance);
@@ -308,7 +359,7 @@ fn place_props(rng: &mut ChaCha8Rng, xs: &[f32], ys: &[f32], roads: &[Road], p: 
     }
     // Poles and street trees on the sidewalks, both sides of every road.
     for road in roads {
-        let offset = road.half_width() + p.sidewalk.width - 0.6;
+        let offset = road.paved_half_width() + p.sidewalk.width - 0.6;
         for side in [1.0f32, -1.0] {
             let line = offset_along_normals(&road.centerline, side * offset);
             let poly = Polyline::new(line);

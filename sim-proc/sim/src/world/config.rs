@@ -96,10 +96,9 @@ pub struct WorldConfig {
     pub substeps: u32,
     /// Cruise speed held by the longitudinal PID (km/h).
     pub target_speed_kmh: f32,
-    /// Lateral PID on the heading error to the target waypoint: CARLA
-    /// 0.9.8's K_D 0.01 and K_I 1.4 in its form, with K_P 1.0 (CARLA's
-    /// scenario-runner NPC value) instead of its LocalPlanner's 1.95, which
-    /// cuts right-hand urban corners onto the curb (docs/sim.md).
+    /// Lateral PID on the heading error to the target point, in CARLA
+    /// 0.9.8's form; the default is the tuned auto-pilot of docs/sim.md
+    /// ("Tuning the auto-pilot"), [`Autopilot::Carla098`] the untuned one.
     pub lateral: PidGains,
     /// Longitudinal PID on the speed error in km/h, output throttle/brake.
     pub longitudinal: PidGains,
@@ -107,10 +106,12 @@ pub struct WorldConfig {
     pub pid_form: PidForm,
     /// How the lateral PID's target point is chosen.
     pub planner: Planner,
-    /// Shortest look-ahead distance (metres) of the continuous planner; the
-    /// look-ahead is otherwise the distance covered in one second at the
-    /// target speed (also the waypoint spacing).
+    /// Shortest look-ahead distance (metres) of the continuous planner.
     pub min_lookahead: f32,
+    /// Waypoint spacing of the waypoint planner and look-ahead distance of
+    /// the continuous one (metres); 0 is the distance covered in one second
+    /// at the target speed, CARLA 0.9.8's sampling radius.
+    pub lookahead_m: f32,
     /// UE4's steering input rates (per second), which CARLA's cars apply
     /// between the steering command and the wheels: rising magnitude 2.5,
     /// falling 5.0 (`FVehicleInputRate` defaults).
@@ -131,17 +132,90 @@ pub struct WorldConfig {
     pub vehicle: VehicleParams,
 }
 
+/// The auto-pilot's lateral controller, as a named preset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Autopilot {
+    /// Tuned on the training towns as the thesis tuned CARLA's PID to damp
+    /// its bursts (docs/sim.md, "Tuning the auto-pilot").
+    #[default]
+    Tuned,
+    /// CARLA 0.9.8's LocalPlanner with K_P 1.0: waypoints one second apart
+    /// and K_D 0.01, whose derivative kick at every waypoint switch gives
+    /// the bursts of near-maximum steering (the world of the results before
+    /// the junction towns).
+    #[serde(rename = "carla-0.9.8")]
+    Carla098,
+}
+
+impl Autopilot {
+    /// Planner, look-ahead and lateral gains of the preset.
+    pub fn apply(self, config: &mut WorldConfig) {
+        let (planner, lookahead_m, lateral) = match self {
+            Autopilot::Tuned => (TUNED_PLANNER, TUNED_LOOKAHEAD_M, TUNED_LATERAL),
+            Autopilot::Carla098 => (Planner::Waypoints, 0.0, PidGains { kp: 1.0, kd: 0.01, ki: 1.4 }),
+        };
+        config.planner = planner;
+        config.lookahead_m = lookahead_m;
+        config.lateral = lateral;
+    }
+
+    /// The world configuration with this auto-pilot and every other value default.
+    pub fn world(self) -> WorldConfig {
+        let mut c = WorldConfig::default();
+        self.apply(&mut c);
+        c
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Autopilot::Tuned => "tuned",
+            Autopilot::Carla098 => "carla-0.9.8",
+        }
+    }
+}
+
+impl std::fmt::Display for Autopilot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An auto-pilot name that is none of the presets.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("unknown auto-pilot {0:?}; valid: tuned, carla-0.9.8")]
+pub struct UnknownAutopilot(pub String);
+
+impl std::str::FromStr for Autopilot {
+    type Err = UnknownAutopilot;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "tuned" => Ok(Autopilot::Tuned),
+            "carla-0.9.8" => Ok(Autopilot::Carla098),
+            other => Err(UnknownAutopilot(other.to_string())),
+        }
+    }
+}
+
+/// The tuned auto-pilot, chosen by `sim-proc tune-autopilot` on the
+/// training towns (docs/sim.md, "Tuning the auto-pilot").
+pub const TUNED_PLANNER: Planner = Planner::Continuous;
+pub const TUNED_LOOKAHEAD_M: f32 = 3.0;
+pub const TUNED_LATERAL: PidGains = PidGains { kp: 0.75, kd: 0.0, ki: 1.4 };
+
 impl Default for WorldConfig {
     fn default() -> Self {
         Self {
             dt: 0.05,
             substeps: 3,
             target_speed_kmh: 20.0,
-            lateral: PidGains { kp: 1.0, kd: 0.01, ki: 1.4 },
+            lateral: TUNED_LATERAL,
             longitudinal: PidGains { kp: 1.0, kd: 0.0, ki: 1.0 },
             pid_form: PidForm::Carla098,
-            planner: Planner::Waypoints,
+            planner: TUNED_PLANNER,
             min_lookahead: 3.0,
+            lookahead_m: TUNED_LOOKAHEAD_M,
             steer_rise_rate: 2.5,
             steer_fall_rate: 5.0,
             start_jitter: 0,
@@ -163,6 +237,16 @@ impl WorldConfig {
     /// Physics sub-step length (seconds).
     pub fn substep_dt(&self) -> f32 {
         self.dt / self.substeps.max(1) as f32
+    }
+
+    /// Waypoint spacing / look-ahead distance in metres (`lookahead_m`, or
+    /// one second at the target speed when it is 0).
+    pub fn lookahead(&self) -> f32 {
+        if self.lookahead_m > 0.0 {
+            self.lookahead_m
+        } else {
+            self.target_speed_kmh / 3.6
+        }
     }
 
     /// Checks the limits the rest of the code relies on.
@@ -187,6 +271,9 @@ impl WorldConfig {
                 "steering input rates must be positive, got rise {} and fall {}",
                 self.steer_rise_rate, self.steer_fall_rate
             ));
+        }
+        if self.lookahead_m.is_nan() || self.lookahead_m < 0.0 {
+            return Err(format!("lookahead_m must be 0 (one second) or positive, got {}", self.lookahead_m));
         }
         if self.offroad_limit.is_nan() || self.offroad_limit <= 0.0 {
             return Err(format!("offroad_limit must be positive, got {}", self.offroad_limit));

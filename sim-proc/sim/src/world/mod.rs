@@ -18,7 +18,7 @@ mod config;
 mod physics;
 
 pub use autopilot::{heading_error, rate_limit, LateralController, LongitudinalController, Pid, WaypointQueue};
-pub use config::{PidForm, PidGains, Planner, VehicleParams, WorldConfig};
+pub use config::{Autopilot, UnknownAutopilot, PidForm, PidGains, Planner, VehicleParams, WorldConfig};
 pub use physics::Obstacle;
 
 use std::sync::Arc;
@@ -156,7 +156,7 @@ impl World {
         let route = Polyline::new(seg.route.clone());
         let route_length = route.length();
         let target = config.target_speed_kmh / 3.6;
-        let waypoints = WaypointQueue::new(&route, target);
+        let waypoints = WaypointQueue::new(&route, config.lookahead());
         let timeout_s = f64::from(config.timeout_factor * route_length / target + config.timeout_margin_s);
         let state = VehicleState {
             frame: 0,
@@ -319,7 +319,7 @@ impl World {
         let target = match self.config.planner {
             Planner::Waypoints => self.waypoints.target(),
             Planner::Continuous => {
-                let lookahead = (self.config.target_speed_kmh / 3.6).max(self.config.min_lookahead);
+                let lookahead = self.config.lookahead().max(self.config.min_lookahead);
                 self.route.point_at(s.progress + lookahead)
             }
         };

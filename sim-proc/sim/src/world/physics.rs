@@ -58,9 +58,19 @@ pub fn add_static_colliders(world: &mut PhysicsWorld, town: &Town) {
 
     for road in &town.roads {
         let Some(sw) = road.sidewalk else { continue };
-        let offset = road.half_width() + 0.5 * sw.width;
+        let offset = road.paved_half_width() + 0.5 * sw.width;
         for side in [1.0f32, -1.0] {
             let line = crate::geometry::route::offset_along_normals(&road.centerline, side * offset);
+            for (a, b) in curb_pieces(&line) {
+                add_box(world, a, b, sw.width, sw.curb_height, Obstacle::Curb);
+            }
+        }
+    }
+    // A junction's curbs carry their sidewalk on the left.
+    for junction in &town.junctions {
+        let Some(sw) = junction.sidewalk else { continue };
+        for curb in &junction.curbs {
+            let line = crate::geometry::route::offset_along_normals(curb, 0.5 * sw.width);
             for (a, b) in curb_pieces(&line) {
                 add_box(world, a, b, sw.width, sw.curb_height, Obstacle::Curb);
             }

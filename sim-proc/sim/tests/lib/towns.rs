@@ -49,21 +49,24 @@ fn check_segments(town: &Town) {
         }
         assert_eq!([seg.start.x, seg.start.y], seg.route[0]);
         assert_eq!([seg.end.x, seg.end.y], *seg.route.last().unwrap());
-        // Never through a junction: no waypoint inside a junction area.
-        for j in &town.junctions {
-            let r = j.outline.iter().map(|p| (p[0] - j.center[0]).abs()).fold(0.0, f32::max);
+        // Through at most its own junction, and on its lane everywhere else:
+        // every waypoint outside a junction at the lane offset from a road.
+        for (k, j) in town.junctions.iter().enumerate() {
+            if seg.junction == Some(k) {
+                assert!(seg.route.iter().any(|p| j.contains(*p)), "{} segment {i} misses its junction {k}", town.name);
+                continue;
+            }
             for p in &seg.route {
-                let inside = (p[0] - j.center[0]).abs() < r && (p[1] - j.center[1]).abs() < r;
-                assert!(!inside, "{} segment {i} passes through the junction at {:?}", town.name, j.center);
+                assert!(!j.contains(*p), "{} segment {i} passes through junction {k} at {:?}", town.name, j.center);
             }
         }
-        // On its own lane: every waypoint at the lane offset from its road.
-        let road = &town.roads[seg.road];
-        let want = road.lane_center_offset(seg.lane, seg.forward).abs();
-        let line = sim::town::Polyline::new(road.centerline.clone());
-        for p in seg.route.iter().step_by(5) {
-            let d = line.project(*p).distance;
-            assert!((d - want).abs() < 0.3, "{} segment {i}: waypoint {d} m off the road centre, want {want}", town.name);
+        for p in seg.route.iter().step_by(5).filter(|p| !town.junctions.iter().any(|j| j.contains(**p))) {
+            let on_lane = town.roads.iter().any(|road| {
+                let want = road.lane_center_offset(seg.lane, seg.forward).abs();
+                let d = sim::town::Polyline::new(road.centerline.clone()).project(*p).distance;
+                (d - want).abs() < 0.3
+            });
+            assert!(on_lane, "{} segment {i}: waypoint {p:?} on no lane centre", town.name);
         }
     }
 }
@@ -115,4 +118,63 @@ fn segment_summaries_name_kind_turn_length_and_lane() {
     assert!(summaries.iter().any(|s| s.ends_with("lane 1 of 2")) && summaries.iter().any(|s| s.ends_with("lane 2 of 2")), "{summaries:?}");
     let t1 = Town::from_spec("town1").unwrap();
     assert!(t1.segments.iter().all(|s| s.summary(&t1.roads).ends_with("lane 1 of 1")));
+    let through = t1.segments.iter().find(|s| s.junction.is_some()).expect("a junction segment");
+    assert!(through.summary(&t1.roads).contains(&format!("through junction {}", through.junction.unwrap())));
+}
+
+/// Radius of the circle through three points (infinite when collinear).
+fn circumradius(a: [f32; 2], b: [f32; 2], c: [f32; 2]) -> f32 {
+    let (ab, bc, ca) = (polyline_length(&[a, b]), polyline_length(&[b, c]), polyline_length(&[c, a]));
+    let cross = ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
+    if cross < 1e-6 { f32::INFINITY } else { ab * bc * ca / (2.0 * cross) }
+}
+
+/// The urban towns are Town01's kind (docs/sim.md, "Urban towns against
+/// Town01"): every junction a T (or, in a generated town, an X), every
+/// junction turn a quarter circle whose lane radius lies within 20 % of
+/// Town01's connecting roads (7.3 to 13.1 m), 4 m lanes with a 0.3 m
+/// shoulder and 4 m sidewalks, straight streets between junctions, and
+/// junction turns of both directions among the segments of every urban town.
+#[test]
+fn urban_towns_have_town01_junction_turns() {
+    let specs: Vec<String> = ["town1", "town2"].iter().map(|s| s.to_string()).chain((0..24).map(|s| format!("urban:{s}"))).chain((101..=104).chain(301..=302).map(|s| format!("urban:{s}"))).collect();
+    for spec in &specs {
+        let town = Town::from_spec(spec).unwrap();
+        assert!(town.junctions.len() >= 4, "{spec}: {} junctions", town.junctions.len());
+        for j in &town.junctions {
+            assert!(j.arms.len() == 3 || (j.arms.len() == 4 && spec.starts_with("urban:")), "{spec}: a junction with {} arms", j.arms.len());
+        }
+        for road in &town.roads {
+            assert_eq!((road.lane_width, road.shoulder, road.lanes_per_direction), (4.0, 0.3, 1), "{spec}");
+            assert_eq!(road.sidewalk.map(|s| s.width), Some(4.0), "{spec}");
+        }
+        let mut turns = [0usize; 2];
+        for seg in town.segments.iter().filter(|s| s.junction.is_some() && s.kind != SegmentKind::Straight) {
+            let j = &town.junctions[seg.junction.unwrap()];
+            let inside: Vec<[f32; 2]> = seg.route.iter().copied().filter(|p| j.contains(*p)).collect();
+            assert!(inside.len() >= 3, "{spec}: a junction turn with {} waypoints inside", inside.len());
+            let r = circumradius(inside[0], inside[inside.len() / 2], inside[inside.len() - 1]);
+            assert!((7.3 * 0.8..=13.1 * 1.2).contains(&r), "{spec}: junction turn radius {r} m");
+            assert!((seg.heading_change.abs() - std::f32::consts::FRAC_PI_2).abs() < 0.1, "{spec}: {}", seg.heading_change);
+            turns[usize::from(seg.kind == SegmentKind::Left)] += 1;
+        }
+        assert!(turns[0] >= 1 && turns[1] >= 1, "{spec}: junction turns right/left {turns:?}");
+    }
+}
+
+/// No two urban towns drive the same sequence: the kinds' order or the
+/// segments' lengths differ between any two of the canonical and protocol
+/// towns and 24 generated ones.
+#[test]
+fn urban_towns_differ_in_order_and_lengths() {
+    let specs: Vec<String> = ["town1", "town2"].iter().map(|s| s.to_string()).chain((0..24).chain(101..=104).chain(301..=302).map(|s| format!("urban:{s}"))).collect();
+    let signature = |t: &Town| t.segments.iter().map(|s| format!("{}{:.0}", s.kind.name(), s.length())).collect::<Vec<_>>().join(",");
+    let sigs: Vec<String> = specs.iter().map(|s| signature(&Town::from_spec(s).unwrap())).collect();
+    for a in 0..sigs.len() {
+        for b in a + 1..sigs.len() {
+            assert_ne!(sigs[a], sigs[b], "{} and {} drive the same segments", specs[a], specs[b]);
+        }
+    }
+    let orders: std::collections::BTreeSet<String> = specs.iter().map(|s| Town::from_spec(s).unwrap().segments.iter().map(|g| g.kind.name()).collect::<Vec<_>>().join(",")).collect();
+    assert!(orders.len() > specs.len() / 2, "only {} distinct orders of segment kinds in {} towns", orders.len(), specs.len());
 }

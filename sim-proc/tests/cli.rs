@@ -20,7 +20,9 @@ fn map_is_written() {
     let stdout = String::from_utf8_lossy(&r.stdout);
     let listed: Vec<&str> = stdout.lines().filter(|l| l.trim_start().starts_with("segment ")).collect();
     assert_eq!(listed.len(), 10, "{stdout}");
-    assert!(listed[0].contains("segment 0: right 90°") && listed[0].contains("lane 1 of 1"), "{stdout}");
+    assert!(listed[0].contains("segment 0: left 90° through junction") && listed[0].contains("lane 1 of 1"), "{stdout}");
+    // And the junction figures docs/sim.md sets beside Town01's.
+    assert!(stdout.lines().any(|l| l.contains("junctions (") && l.contains(" T, ") && l.contains("median")), "{stdout}");
 }
 
 #[test]

@@ -218,11 +218,11 @@ pub struct ExperimentConfig {
 impl Default for ExperimentConfig {
     /// The main job: the thesis' siphon 0.05/0.40 with the output coding
     /// chosen on the validation towns (docs/protocol.md, "The choices
-    /// made"): K = 9 channels over [-0.3, 0.3], coherence kappa 16.
+    /// made"): K = 9 channels over [-0.5, 0.5], coherence kappa 16.
     fn default() -> Self {
         let mut c = Self::thesis();
         c.learner.model.k_out = 9;
-        c.learner.model.steer_range = [-0.3, 0.3];
+        c.learner.model.steer_range = [-0.5, 0.5];
         c.learner.model.prediction = qhebb::PredictionRule::Coherence { kappa: 16.0 };
         c
     }

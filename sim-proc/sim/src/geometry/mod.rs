@@ -16,7 +16,9 @@ mod tests {
     use crate::town::{Town, CANONICAL_TOWNS};
 
     /// Lane centre lines (route) and road markings (mesh) are offsets of the
-    /// same centre lines by different formulas: they agree within 2 mm.
+    /// same centre lines by different formulas: they agree within 2.5 mm
+    /// (d (1 - cos(a/2)) at a vertex turning by a: 2 m x 1 - cos(0.05) on
+    /// the 10 m urban corners sampled every metre).
     #[test]
     fn route_and_mesh_offsets_agree() {
         let mut worst = 0.0f64;
@@ -24,7 +26,8 @@ mod tests {
             let town = Town::from_spec(spec).unwrap();
             for road in &town.roads {
                 let wide: Vec<[f64; 2]> = road.centerline.iter().map(|p| [f64::from(p[0]), f64::from(p[1])]).collect();
-                for d in [-1.75f32, 1.75] {
+                let lane = road.lane_center_offset(0, true).abs();
+                for d in [-lane, lane] {
                     let a = super::route::offset_along_normals(&road.centerline, d);
                     let b = super::mesh::offset_mitred(&wide, f64::from(d));
                     for (p, q) in a.iter().zip(&b) {
@@ -33,6 +36,6 @@ mod tests {
                 }
             }
         }
-        assert!(worst < 2e-3, "route and mesh offsets differ by {worst} m");
+        assert!(worst < 2.5e-3, "route and mesh offsets differ by {worst} m");
     }
 }

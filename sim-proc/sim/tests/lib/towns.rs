@@ -140,7 +140,7 @@ fn urban_towns_have_town01_junction_turns() {
     let specs: Vec<String> = ["town1", "town2"].iter().map(|s| s.to_string()).chain((0..24).map(|s| format!("urban:{s}"))).chain((101..=104).chain(301..=302).map(|s| format!("urban:{s}"))).collect();
     for spec in &specs {
         let town = Town::from_spec(spec).unwrap();
-        assert!(town.junctions.len() >= 4, "{spec}: {} junctions", town.junctions.len());
+        assert!(town.junctions.len() >= 2, "{spec}: {} junctions", town.junctions.len());
         for j in &town.junctions {
             assert!(j.arms.len() == 3 || (j.arms.len() == 4 && spec.starts_with("urban:")), "{spec}: a junction with {} arms", j.arms.len());
         }

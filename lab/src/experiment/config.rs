@@ -389,6 +389,18 @@ mod tests {
         assert_eq!(chosen.learner, main.learner);
     }
 
+    /// The auto-pilot is part of an experiment: the tuned one unless the
+    /// TOML names the untuned CARLA 0.9.8 one; any other name is refused.
+    #[test]
+    fn the_autopilot_is_chosen_by_name() {
+        assert_eq!(ExperimentConfig::default().autopilot, sim::world::Autopilot::Tuned);
+        let old = ExperimentConfig::from_toml("autopilot = \"carla-0.9.8\"\n", "x.toml").unwrap();
+        assert_eq!(old.autopilot, sim::world::Autopilot::Carla098);
+        assert!(old.to_toml().contains("autopilot = \"carla-0.9.8\""));
+        let err = ExperimentConfig::from_toml("autopilot = \"carla\"\n", "x.toml").unwrap_err().to_string();
+        assert!(err.contains("carla-0.9.8") && err.contains("tuned"), "{err}");
+    }
+
     #[test]
     fn default_round_trips_through_toml() {
         let c = ExperimentConfig::default();

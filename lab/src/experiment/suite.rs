@@ -419,7 +419,7 @@ fn model_line(base: &ExperimentConfig) -> String {
     let source = if working {
         "the project's working defaults, not values the thesis text gives"
     } else {
-        "chosen on the validation towns"
+        "this suite's configuration; docs/protocol.md says how each choice was made"
     };
     format!(
         "K {} output channels over [{}, {}], {} input channels x {} features, gamma {}, q {}, prediction {rule} ({source}; \

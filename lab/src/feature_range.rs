@@ -5,9 +5,9 @@
 
 use std::path::Path;
 
+use qhebb::channel::ChannelCoder;
 use qhebb::input::FeatureRange;
 use serde::{Deserialize, Serialize};
-use qhebb::channel::ChannelCoder;
 
 /// The committed file, relative to the repository root.
 pub const REPO_PATH: &str = "config/feature-range.toml";

@@ -69,10 +69,7 @@ pub fn distance_to_route(q: Point, route: &[Point]) -> f64 {
     match route {
         [] => f64::INFINITY,
         [only] => dist(q, *only),
-        _ => route
-            .windows(2)
-            .map(|w| distance_to_segment(q, w[0], w[1]))
-            .fold(f64::INFINITY, f64::min),
+        _ => route.windows(2).map(|w| distance_to_segment(q, w[0], w[1])).fold(f64::INFINITY, f64::min),
     }
 }
 
@@ -165,13 +162,7 @@ mod tests {
     #[test]
     fn offset_and_short_drive() {
         // Model drives 1 m beside the route and stops half way.
-        let t = SegmentTrace {
-            segment: 3,
-            model: straight(6, 1.0),
-            autopilot: straight(11, 0.0),
-            route: straight(11, 0.0),
-            outcome: Outcome::OffRoad,
-        };
+        let t = SegmentTrace { segment: 3, model: straight(6, 1.0), autopilot: straight(11, 0.0), route: straight(11, 0.0), outcome: Outcome::OffRoad };
         let m = town_metrics(&[t]).unwrap();
         assert!((m.mu_delta - 1.0).abs() < 1e-9);
         assert!((m.asld - 0.5).abs() < 1e-9);

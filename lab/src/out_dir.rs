@@ -22,16 +22,8 @@ pub enum RunKind {
 }
 
 impl RunKind {
-    pub const ALL: [RunKind; 8] = [
-        RunKind::Experiment,
-        RunKind::Suite,
-        RunKind::Record,
-        RunKind::Replay,
-        RunKind::Tune,
-        RunKind::Soak,
-        RunKind::Profile,
-        RunKind::Teach,
-    ];
+    pub const ALL: [RunKind; 8] =
+        [RunKind::Experiment, RunKind::Suite, RunKind::Record, RunKind::Replay, RunKind::Tune, RunKind::Soak, RunKind::Profile, RunKind::Teach];
 
     /// The command's word in messages ("an earlier soak").
     pub fn name(self) -> &'static str {

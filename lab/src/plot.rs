@@ -105,7 +105,15 @@ impl Chart {
             // Bars stand on 0, or on a count of 1 on a log axis.
             y0 = y0.min(0.0);
         }
-        let fix = |a: f64, b: f64| if !(a.is_finite() && b.is_finite()) { (0.0, 1.0) } else if b - a < 1e-12 { (a - 0.5, b + 0.5) } else { (a, b) };
+        let fix = |a: f64, b: f64| {
+            if !(a.is_finite() && b.is_finite()) {
+                (0.0, 1.0)
+            } else if b - a < 1e-12 {
+                (a - 0.5, b + 0.5)
+            } else {
+                (a, b)
+            }
+        };
         let xr = fix(x0, x1);
         let yr = self.y_range.and_then(|(a, b)| Some((self.y(a)?, self.y(b)?))).unwrap_or_else(|| {
             let (a, b) = fix(y0, y1);
@@ -125,8 +133,7 @@ impl Chart {
             let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
             self.draw(&root).map_err(|e| draw_err(path, e.to_string()))?;
         }
-        image::save_buffer(path, &rgb, w, h, image::ExtendedColorType::Rgb8)
-            .map_err(|source| PlotError::Write { path: path.to_path_buf(), source })?;
+        image::save_buffer(path, &rgb, w, h, image::ExtendedColorType::Rgb8).map_err(|source| PlotError::Write { path: path.to_path_buf(), source })?;
         let svg = path.with_extension("svg");
         let root = SVGBackend::new(&svg, (w, h)).into_drawing_area();
         self.draw(&root).map_err(|e| draw_err(&svg, e.to_string()))
@@ -165,9 +172,7 @@ impl Chart {
             let anno = match s.style {
                 Style::Line => cc.draw_series(LineSeries::new(pts, color.stroke_width(2)))?,
                 Style::Points => cc.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))?,
-                Style::Bars => cc.draw_series(
-                    pts.into_iter().map(|(x, y)| Rectangle::new([(x - bar_w / 2.0, base), (x + bar_w / 2.0, y)], color.filled())),
-                )?,
+                Style::Bars => cc.draw_series(pts.into_iter().map(|(x, y)| Rectangle::new([(x - bar_w / 2.0, base), (x + bar_w / 2.0, y)], color.filled())))?,
             };
             anno.label(s.label.as_str()).legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
         }
@@ -190,7 +195,11 @@ impl Chart {
         xs.sort_by(f64::total_cmp);
         xs.dedup();
         let gap = xs.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
-        if gap.is_finite() { gap * 0.8 } else { x_span * 0.8 }
+        if gap.is_finite() {
+            gap * 0.8
+        } else {
+            x_span * 0.8
+        }
     }
 }
 

@@ -13,11 +13,11 @@ use serde::Serialize;
 use serde_json::json;
 use shm_schemas::{stamp, Header, Stage};
 
-use runtime::latency::{self, LatencyBook, SpanSummary, SPANS};
 use crate::output;
-use runtime::pipeline::{Flow, Outcome, Pipeline};
 use crate::plot::{Chart, Style};
 use crate::procfs;
+use runtime::latency::{self, LatencyBook, SpanSummary, SPANS};
+use runtime::pipeline::{Flow, Outcome, Pipeline};
 use runtime::report::RunReport;
 use runtime::{Mode, RunSpec, RuntimeError};
 
@@ -167,12 +167,14 @@ fn trace(stamped: &[Header], missed: &[(u64, Stage)], late: &[Header], pids: &BT
     let us = |ns: u64| ns.saturating_sub(t0) / 1000;
     // Stages without a pid (never started) get their own made-up one, so
     // that no two stages share a track.
-    let pid = |name: &str| pids.get(name).copied().unwrap_or(match name {
-        "supervisor" => 1,
-        "sim" => 2,
-        "vision" => 3,
-        _ => 4,
-    });
+    let pid = |name: &str| {
+        pids.get(name).copied().unwrap_or(match name {
+            "supervisor" => 1,
+            "sim" => 2,
+            "vision" => 3,
+            _ => 4,
+        })
+    };
     // Where each span is drawn: (process, thread).
     let place = |span: &str| -> (&'static str, u32) {
         match span {
@@ -225,7 +227,12 @@ impl ProfileReport {
         let mut row = |name: &str, x: &SpanSummary| {
             s += &format!(
                 "| {name} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |\n",
-                ms(x.p50_us), ms(x.p95_us), ms(x.p99_us), ms(x.p999_us), ms(x.max_us), ms(x.stdev_us)
+                ms(x.p50_us),
+                ms(x.p95_us),
+                ms(x.p99_us),
+                ms(x.p999_us),
+                ms(x.max_us),
+                ms(x.stdev_us)
             );
         };
         for (name, _, _) in SPANS {
@@ -286,8 +293,20 @@ mod tests {
     fn in_order(id: u64, start: u64, step: u64) -> Header {
         use stamp::*;
         let order = [
-            STEP_SENT, SIM_RECEIVED, PHYSICS_DONE, AUTOPILOT_DONE, FRAME_PUBLISHED, VISION_RECEIVED, GIST_DONE,
-            FEATURES_PUBLISHED, LEARNER_RECEIVED, PREDICT_DONE, TRAIN_DONE, LOGGED, CONTROL_PUBLISHED, CONTROL_RECEIVED,
+            STEP_SENT,
+            SIM_RECEIVED,
+            PHYSICS_DONE,
+            AUTOPILOT_DONE,
+            FRAME_PUBLISHED,
+            VISION_RECEIVED,
+            GIST_DONE,
+            FEATURES_PUBLISHED,
+            LEARNER_RECEIVED,
+            PREDICT_DONE,
+            TRAIN_DONE,
+            LOGGED,
+            CONTROL_PUBLISHED,
+            CONTROL_RECEIVED,
         ];
         let mut h = Header::new(1, shm_schemas::MessageKind::Control, 1, id);
         for (k, &i) in order.iter().enumerate() {

@@ -44,7 +44,11 @@ impl Progress {
             return "?".to_string();
         }
         let s = elapsed_s / timed as f64 * self.total.saturating_sub(done) as f64;
-        if s >= 120.0 { format!("{:.0} min", s / 60.0) } else { format!("{s:.0} s") }
+        if s >= 120.0 {
+            format!("{:.0} min", s / 60.0)
+        } else {
+            format!("{s:.0} s")
+        }
     }
 
     /// One more step that was already done (its time is not in the rate).
@@ -57,14 +61,7 @@ impl Progress {
         const WIDTH: usize = 30;
         let filled = (done * WIDTH).checked_div(self.total).map_or(WIDTH, |f| f.min(WIDTH));
         let left = self.eta(done, elapsed_s);
-        format!(
-            "{} [{}{}] {done}/{} ({:.0} s elapsed, ETA {left})",
-            self.label,
-            "#".repeat(filled),
-            "-".repeat(WIDTH - filled),
-            self.total,
-            elapsed_s
-        )
+        format!("{} [{}{}] {done}/{} ({:.0} s elapsed, ETA {left})", self.label, "#".repeat(filled), "-".repeat(WIDTH - filled), self.total, elapsed_s)
     }
 
     /// The bar's text now.

@@ -125,20 +125,9 @@ impl ArrayJob {
         let workdir = std::env::current_dir().map_err(|source| SlurmError::Io { what: "reading", path: ".".into(), source })?;
         let logs = self.dir.join("logs");
         // Each piece quoted, the task index spliced in between: `'--shard' ''"$SLURM_ARRAY_TASK_ID"'/8'`.
-        let task: Vec<String> = self
-            .task_command
-            .iter()
-            .map(|a| a.split(TASK).map(quote).collect::<Vec<_>>().join("\"$SLURM_ARRAY_TASK_ID\""))
-            .collect();
+        let task: Vec<String> = self.task_command.iter().map(|a| a.split(TASK).map(quote).collect::<Vec<_>>().join("\"$SLURM_ARRAY_TASK_ID\"")).collect();
         let collect: Vec<String> = self.collect_command.iter().map(|a| quote(a)).collect();
-        let array = script(
-            &self.name,
-            &logs.join("task-%a.out"),
-            &workdir,
-            Some(&array_spec(&self.tasks)),
-            res,
-            &format!("exec {}", task.join(" ")),
-        );
+        let array = script(&self.name, &logs.join("task-%a.out"), &workdir, Some(&array_spec(&self.tasks)), res, &format!("exec {}", task.join(" ")));
         let collect = script(
             &format!("{}-collect", self.name),
             &logs.join("collect.out"),
@@ -177,10 +166,7 @@ impl ArrayJob {
 fn sbatch(script: &Path, args: &[String]) -> Result<String, SlurmError> {
     let out = Command::new("sbatch").arg("--parsable").args(args).arg(script).output().map_err(|source| SlurmError::NoSbatch { source })?;
     if !out.status.success() {
-        return Err(SlurmError::Refused {
-            script: script.to_path_buf(),
-            stderr: String::from_utf8_lossy(&out.stderr).trim().to_string(),
-        });
+        return Err(SlurmError::Refused { script: script.to_path_buf(), stderr: String::from_utf8_lossy(&out.stderr).trim().to_string() });
     }
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     let id = stdout.trim().split(';').next().unwrap_or_default().to_string();
@@ -230,9 +216,8 @@ mod tests {
 
     #[test]
     fn rerun_drops_the_submission_options_only() {
-        let argv: Vec<String> = ["supervisor", "suite", "--slurm", "--partition", "debug", "--time=10", "--out", "runs/x", "--dry-run"]
-            .map(String::from)
-            .to_vec();
+        let argv: Vec<String> =
+            ["supervisor", "suite", "--slurm", "--partition", "debug", "--time=10", "--out", "runs/x", "--dry-run"].map(String::from).to_vec();
         let r = rerun_args(&argv, &["--slurm", "--dry-run"], &["--partition", "--time"]);
         assert_eq!(&r[1..], ["suite", "--out", "runs/x"]);
         assert!(Path::new(&r[0]).is_absolute());
@@ -244,9 +229,7 @@ mod tests {
             name: "qhebb-suite".into(),
             dir: "/tmp/x/slurm".into(),
             tasks: vec![0, 1, 4],
-            task_command: ["/bin/supervisor", "suite", "--vary", "noisy N(0,0.251^2)", "--task", TASK, "--shard", "{task}/8"]
-                .map(String::from)
-                .to_vec(),
+            task_command: ["/bin/supervisor", "suite", "--vary", "noisy N(0,0.251^2)", "--task", TASK, "--shard", "{task}/8"].map(String::from).to_vec(),
             collect_command: ["/bin/supervisor", "suite", "--status"].map(String::from).to_vec(),
         };
         let res = Resources { partition: Some("debug".into()), cpus_per_task: 2, ..Default::default() };
@@ -254,7 +237,8 @@ mod tests {
         assert!(array.contains("#SBATCH --array=0-1,4\n"), "{array}");
         assert!(array.contains("#SBATCH --partition=debug\n"), "{array}");
         assert!(array.contains("#SBATCH --output=/tmp/x/slurm/logs/task-%a.out\n"));
-        let tail = "exec '/bin/supervisor' 'suite' '--vary' 'noisy N(0,0.251^2)' '--task' ''\"$SLURM_ARRAY_TASK_ID\"'' '--shard' ''\"$SLURM_ARRAY_TASK_ID\"'/8'\n";
+        let tail =
+            "exec '/bin/supervisor' 'suite' '--vary' 'noisy N(0,0.251^2)' '--task' ''\"$SLURM_ARRAY_TASK_ID\"'' '--shard' ''\"$SLURM_ARRAY_TASK_ID\"'/8'\n";
         assert!(array.ends_with(tail), "{array}");
         // What bash makes of it: the index in place.
         let line = array.lines().last().unwrap().replacen("exec ", "printf '%s|' ", 1);

@@ -14,9 +14,9 @@ use std::time::{Duration, Instant};
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::{stamp, RunIdentity, Stage};
 
-use runtime::pipeline::{Flow, FrameRecord, Outcome, PidBoard, Pipeline};
 use crate::plot::{Chart, Style};
 use crate::procfs;
+use runtime::pipeline::{Flow, FrameRecord, Outcome, PidBoard, Pipeline};
 pub use runtime::soak_report::{Fault, FaultKind, Growth, RecoverySummary, Sample, SoakReport};
 use runtime::{Mode, RunSpec, RuntimeError};
 
@@ -229,8 +229,7 @@ fn watch(board: &PidBoard, run: &RunIdentity, shared: &Shared, samples: &Mutex<V
         let pids = board.lock().map(|b| b.clone()).unwrap_or_default();
         if now >= next_sample {
             next_sample += opts.sample_every;
-            let mut rss: BTreeMap<String, u64> =
-                pids.iter().filter_map(|(s, p)| procfs::rss_kib(*p).map(|k| (s.name().to_string(), k))).collect();
+            let mut rss: BTreeMap<String, u64> = pids.iter().filter_map(|(s, p)| procfs::rss_kib(*p).map(|k| (s.name().to_string(), k))).collect();
             if let Some(k) = procfs::rss_kib(std::process::id()) {
                 rss.insert("supervisor".into(), k);
             }
@@ -306,7 +305,6 @@ fn write(r: &SoakReport, out: &Path) -> Result<(), RuntimeError> {
     chart.spans = r.faults.iter().map(|f| (f.at_s, f.at_s + f.recovery_ms.unwrap_or(0.0) / 1e3)).collect();
     let png = out.join("soak_resources.png");
     chart.save(&png).map_err(|e| crate::output::err(&png, e))
-
 }
 
 #[cfg(test)]

@@ -211,12 +211,7 @@ fn on_command(link: &NodeLink, learner: &mut Learner, durable: &mut Option<Durab
 }
 
 /// `Ok(Err(_))`: the save command failed.
-fn command(
-    learner: &mut Learner,
-    durable: &mut Option<Durable>,
-    config: &LearnerConfig,
-    cmd: &Command,
-) -> Result<Result<(), qhebb::PersistError>, NodeError> {
+fn command(learner: &mut Learner, durable: &mut Option<Durable>, config: &LearnerConfig, cmd: &Command) -> Result<Result<(), qhebb::PersistError>, NodeError> {
     let path = PathBuf::from(text(&cmd.text));
     match CommandKind::from_u32(cmd.kind) {
         Some(CommandKind::SaveModel) => return Ok(learner.model().save(&path)),

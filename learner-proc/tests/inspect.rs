@@ -12,7 +12,8 @@ fn trained_model(n: usize) -> QHebbModel {
             Sample { features: (0..16).map(|j| (0.5 + a * (j as f32 - 7.5) / 16.0).clamp(0.0, 1.0)).collect(), steering: a }
         })
         .collect();
-    let params = ModelParams { k_out: 7, k_in: 7, features: 16, gamma: 0.4, q: 3.0, tau: 0.01, prediction: PredictionRule::default(), ..ModelParams::default() };
+    let params =
+        ModelParams { k_out: 7, k_in: 7, features: 16, gamma: 0.4, q: 3.0, tau: 0.01, prediction: PredictionRule::default(), ..ModelParams::default() };
     let coder = InputCoder::new(7, 16, &FeatureRange::default()).unwrap();
     let mut model = QHebbModel::new(params).unwrap();
     offline::train(&mut model, &coder, &samples, &TrainOptions::default());
@@ -37,12 +38,7 @@ fn inspect_prints_parameters_and_statistics() {
     assert!(!out.status.success());
     // An ordinary error: one line, its cause once, no backtrace even when asked for.
     let missing = dir.path().join("missing.qhebb");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_learner-proc"))
-        .arg("inspect")
-        .arg(&missing)
-        .env("RUST_BACKTRACE", "1")
-        .output()
-        .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_learner-proc")).arg("inspect").arg(&missing).env("RUST_BACKTRACE", "1").output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.starts_with("learner-proc: error: "), "{err}");

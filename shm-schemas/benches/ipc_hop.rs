@@ -37,12 +37,7 @@ fn main() -> Result<(), BoxError> {
     let us = |h: &Histogram<u64>, q: f64| h.value_at_quantile(q) as f64 / 1000.0;
     println!("one IPC hop, {FRAME_BYTES} B frame, {ITERS} frames, one way (us):");
     for (name, h) in [("iceoryx2 zero-copy", &iox), ("unix domain socket", &uds)] {
-        println!(
-            "  {name:<20} p50 {:>8.1}  p99 {:>8.1}  max {:>8.1}",
-            us(h, 0.5),
-            us(h, 0.99),
-            h.max() as f64 / 1000.0
-        );
+        println!("  {name:<20} p50 {:>8.1}  p99 {:>8.1}  max {:>8.1}", us(h, 0.5), us(h, 0.99), h.max() as f64 / 1000.0);
     }
     println!(
         "  ratio uds/iceoryx2: p50 {:.1}x  p99 {:.1}x   (target: iceoryx2 p99 <= 200 us: {})",

@@ -355,11 +355,7 @@ pub struct CameraFrame {
 
 impl fmt::Debug for CameraFrame {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("CameraFrame")
-            .field("header", &self.header)
-            .field("info", &self.info)
-            .field("size", &(self.width, self.height))
-            .finish_non_exhaustive()
+        f.debug_struct("CameraFrame").field("header", &self.header).field("info", &self.info).field("size", &(self.width, self.height)).finish_non_exhaustive()
     }
 }
 
@@ -546,12 +542,7 @@ impl Message for Command {
     }
     fn check_values(&self) -> Result<(), SchemaError> {
         if CommandKind::from_u32(self.kind).is_none() {
-            return Err(SchemaError::OutOfRange {
-                kind: Self::KIND,
-                frame_id: self.header.frame_id,
-                field: "kind",
-                value: self.kind as u64,
-            });
+            return Err(SchemaError::OutOfRange { kind: Self::KIND, frame_id: self.header.frame_id, field: "kind", value: self.kind as u64 });
         }
         finite(Self::KIND, self.header.frame_id, "control", self.control)?;
         self.hands.check(Self::KIND, self.header.frame_id)
@@ -595,12 +586,7 @@ pub struct Wheel {
 
 impl Wheel {
     pub fn new(version: u32, run_id: u64) -> Self {
-        Self {
-            header: Header::new(version, MessageKind::Wheel, run_id, 0),
-            hands: Hands::default(),
-            weather: 0,
-            presses: [0; action::COUNT],
-        }
+        Self { header: Header::new(version, MessageKind::Wheel, run_id, 0), hands: Hands::default(), weather: 0, presses: [0; action::COUNT] }
     }
 }
 
@@ -696,12 +682,7 @@ impl Message for Status {
     }
     fn check_values(&self) -> Result<(), SchemaError> {
         if Stage::from_u32(self.stage).is_none() || StageState::from_u32(self.state).is_none() {
-            return Err(SchemaError::OutOfRange {
-                kind: Self::KIND,
-                frame_id: 0,
-                field: "stage/state",
-                value: (self.stage as u64) << 32 | self.state as u64,
-            });
+            return Err(SchemaError::OutOfRange { kind: Self::KIND, frame_id: 0, field: "stage/state", value: (self.stage as u64) << 32 | self.state as u64 });
         }
         Ok(())
     }

@@ -6,8 +6,8 @@
 use core::cell::Cell;
 use core::time::Duration;
 
-use iceoryx2::prelude::*;
 use iceoryx2::port::listener::Listener;
+use iceoryx2::prelude::*;
 use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
 
 use crate::error::{SchemaError, TransportError};
@@ -26,7 +26,11 @@ pub enum NodeError {
     #[error("{stage}: {error}")]
     SchemaMismatch { stage: Stage, error: SchemaError },
     #[error("{stage}: {source}")]
-    Stage { stage: Stage, #[source] source: Box<dyn std::error::Error + Send + Sync>, },
+    Stage {
+        stage: Stage,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
 }
 
 impl NodeError {
@@ -83,13 +87,8 @@ impl NodeLink {
     }
 
     /// Attaches `listener` to the node's WaitSet; a failure is this stage's error.
-    pub fn attach<'w, 'a>(
-        &self,
-        ws: &'w WaitSet<ipc::Service>,
-        listener: &'a Listener<ipc::Service>,
-    ) -> Result<WaitSetGuard<'w, 'a, ipc::Service>, NodeError> {
-        ws.attach_notification(listener)
-            .map_err(|e| NodeError::stage(self.stage, std::io::Error::other(format!("waitset attach: {e:?}"))))
+    pub fn attach<'w, 'a>(&self, ws: &'w WaitSet<ipc::Service>, listener: &'a Listener<ipc::Service>) -> Result<WaitSetGuard<'w, 'a, ipc::Service>, NodeError> {
+        ws.attach_notification(listener).map_err(|e| NodeError::stage(self.stage, std::io::Error::other(format!("waitset attach: {e:?}"))))
     }
 
     /// Publishes a status.
@@ -158,11 +157,7 @@ impl NodeLink {
     /// Returns `false` when the node must exit (a stop command, or
     /// SIGINT/SIGTERM; the caller reports `Stopping`); the caller processes
     /// its inputs only when this returned `true`.
-    pub fn next_turn(
-        &self,
-        ws: &WaitSet<ipc::Service>,
-        mut on_command: impl FnMut(&Command) -> Result<(), NodeError>,
-    ) -> Result<bool, NodeError> {
+    pub fn next_turn(&self, ws: &WaitSet<ipc::Service>, mut on_command: impl FnMut(&Command) -> Result<(), NodeError>) -> Result<bool, NodeError> {
         if wait(ws, Duration::from_secs(1))? == Wake::Terminate {
             return Ok(false);
         }

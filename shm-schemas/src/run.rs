@@ -36,14 +36,10 @@ impl Services {
     pub const FRAME: Topic = Topic { data: "qhebb/sim/frame", event: "qhebb/sim/frame/ev", buffer: 2, publishers: 3 };
     /// Publishers: vision, a restarted vision's leftover, and the supervisor,
     /// which re-delivers a frame's features to a restarted learner (durability.md).
-    pub const FEATURES: Topic =
-        Topic { data: "qhebb/vision/features", event: "qhebb/vision/features/ev", buffer: 2, publishers: 4 };
-    pub const CONTROL: Topic =
-        Topic { data: "qhebb/learner/control", event: "qhebb/learner/control/ev", buffer: 4, publishers: 3 };
-    pub const COMMAND: Topic =
-        Topic { data: "qhebb/supervisor/command", event: "qhebb/supervisor/command/ev", buffer: 16, publishers: 1 };
-    pub const STATUS: Topic =
-        Topic { data: "qhebb/status", event: "qhebb/status/ev", buffer: 32, publishers: 10 };
+    pub const FEATURES: Topic = Topic { data: "qhebb/vision/features", event: "qhebb/vision/features/ev", buffer: 2, publishers: 4 };
+    pub const CONTROL: Topic = Topic { data: "qhebb/learner/control", event: "qhebb/learner/control/ev", buffer: 4, publishers: 3 };
+    pub const COMMAND: Topic = Topic { data: "qhebb/supervisor/command", event: "qhebb/supervisor/command/ev", buffer: 16, publishers: 1 };
+    pub const STATUS: Topic = Topic { data: "qhebb/status", event: "qhebb/status/ev", buffer: 32, publishers: 10 };
     /// The viewer's wheel and keys (`supervisor teach`); read by the supervisor.
     pub const WHEEL: Topic = Topic { data: "qhebb/viewer/wheel", event: "qhebb/viewer/wheel/ev", buffer: 8, publishers: 2 };
     /// Subscribers per topic (the consumer, the supervisor, a restarted consumer's leftover).
@@ -91,10 +87,8 @@ impl RunIdentity {
 
     /// The identity handed down by the supervisor through the environment.
     pub fn from_env() -> Result<Self, TransportError> {
-        let id = std::env::var(ENV_RUN_ID)
-            .map_err(|_| TransportError::Config(format!("{ENV_RUN_ID} is not set (start me through the supervisor)")))?;
-        let run_id = u64::from_str_radix(&id, 16)
-            .map_err(|e| TransportError::Config(format!("{ENV_RUN_ID}={id:?} is not a hex run id: {e}")))?;
+        let id = std::env::var(ENV_RUN_ID).map_err(|_| TransportError::Config(format!("{ENV_RUN_ID} is not set (start me through the supervisor)")))?;
+        let run_id = u64::from_str_radix(&id, 16).map_err(|e| TransportError::Config(format!("{ENV_RUN_ID}={id:?} is not a hex run id: {e}")))?;
         let mut run = Self::with_id(run_id);
         if let Ok(root) = std::env::var(ENV_IOX_ROOT) {
             run.root = PathBuf::from(root);
@@ -107,14 +101,12 @@ impl RunIdentity {
     pub fn iceoryx_config(&self) -> Result<Config, TransportError> {
         let mut config = Config::default();
         let prefix = self.prefix();
-        config.global.prefix = FileName::new(prefix.as_bytes())
-            .map_err(|e| TransportError::Config(format!("prefix {prefix:?}: {e:?}")))?;
+        config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| TransportError::Config(format!("prefix {prefix:?}: {e:?}")))?;
         let mut root = self.root.display().to_string();
         if !root.ends_with('/') {
             root.push('/');
         }
-        let path =
-            Path::new(root.as_bytes()).map_err(|e| TransportError::Config(format!("root {root:?}: {e:?}")))?;
+        let path = Path::new(root.as_bytes()).map_err(|e| TransportError::Config(format!("root {root:?}: {e:?}")))?;
         config.global.set_root_path(&path);
         Ok(config)
     }
@@ -124,8 +116,7 @@ impl RunIdentity {
     /// under their working directory), so that `cd ROOT && iox2 service
     /// list` lists this run's services. Returns the file.
     pub fn write_iceoryx_config(&self) -> Result<PathBuf, TransportError> {
-        let text = toml::to_string(&self.iceoryx_config()?)
-            .map_err(|e| TransportError::Config(format!("iceoryx2 config as TOML: {e}")))?;
+        let text = toml::to_string(&self.iceoryx_config()?).map_err(|e| TransportError::Config(format!("iceoryx2 config as TOML: {e}")))?;
         let dir = self.root.join("config");
         let path = dir.join("iceoryx2.toml");
         std::fs::create_dir_all(&dir)
@@ -142,13 +133,7 @@ impl RunIdentity {
     /// Paths in `dir` (normally /dev/shm) whose name starts with this run's prefix.
     pub fn files_in(&self, dir: &std::path::Path) -> Vec<PathBuf> {
         let prefix = self.prefix();
-        std::fs::read_dir(dir)
-            .into_iter()
-            .flatten()
-            .flatten()
-            .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-            .map(|e| e.path())
-            .collect()
+        std::fs::read_dir(dir).into_iter().flatten().flatten().filter(|e| e.file_name().to_string_lossy().starts_with(&prefix)).map(|e| e.path()).collect()
     }
 }
 

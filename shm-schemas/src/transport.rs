@@ -74,8 +74,7 @@ impl Endpoint {
     fn pubsub<T: Message>(
         &self,
         topic: &Topic,
-    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, TransportError>
-    {
+    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, TransportError> {
         let name = ServiceName::new(topic.data).map_err(|e| TransportError::iox(topic.data, e))?;
         self.node
             .service_builder(&name)
@@ -112,27 +111,16 @@ impl Endpoint {
             .backpressure_strategy(BackpressureStrategy::DiscardData)
             .create()
             .map_err(|e| TransportError::iox(format!("publisher on {}", topic.data), e))?;
-        let notifier = self
-            .event(topic)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| TransportError::iox(format!("notifier on {}", topic.event), e))?;
+        let notifier = self.event(topic)?.notifier_builder().create().map_err(|e| TransportError::iox(format!("notifier on {}", topic.event), e))?;
         Ok(Sender { publisher, notifier, topic: topic.data })
     }
 
     /// The subscribing side of `topic`.
     pub fn receiver<T: Message>(&self, topic: &Topic) -> Result<Receiver<T>, TransportError> {
         let service = self.pubsub::<T>(topic)?;
-        let subscriber = service
-            .subscriber_builder()
-            .buffer_size(topic.buffer)
-            .create()
-            .map_err(|e| TransportError::iox(format!("subscriber on {}", topic.data), e))?;
-        let listener = self
-            .event(topic)?
-            .listener_builder()
-            .create()
-            .map_err(|e| TransportError::iox(format!("listener on {}", topic.event), e))?;
+        let subscriber =
+            service.subscriber_builder().buffer_size(topic.buffer).create().map_err(|e| TransportError::iox(format!("subscriber on {}", topic.data), e))?;
+        let listener = self.event(topic)?.listener_builder().create().map_err(|e| TransportError::iox(format!("listener on {}", topic.event), e))?;
         let config = self.node.config().clone();
         Ok(Receiver { subscriber, listener, topic: topic.data, version: self.version, run_id: self.run.run_id, service, config })
     }
@@ -154,8 +142,7 @@ pub struct Loan<'a, T: Message> {
 impl<T: Message> Sender<T> {
     /// Loans a chunk for the next message; write it through [`Loan::msg`].
     pub fn loan(&self) -> Result<Loan<'_, T>, TransportError> {
-        let mut sample =
-            self.publisher.loan_uninit().map_err(|e| TransportError::iox(format!("loan on {}", self.topic), e))?;
+        let mut sample = self.publisher.loan_uninit().map_err(|e| TransportError::iox(format!("loan on {}", self.topic), e))?;
         if T::ZERO_ON_LOAN {
             sample.payload_mut().write(bytemuck::Zeroable::zeroed());
         }
@@ -220,17 +207,13 @@ impl<T: Message> Receiver<T> {
 
     /// Waits up to `timeout` for a wake-up on this topic alone (tests, benches).
     pub fn wait(&self, timeout: Duration) -> Result<(), TransportError> {
-        self.listener
-            .timed_wait(|_| {}, timeout)
-            .map(|_| ())
-            .map_err(|e| TransportError::iox(format!("wait on {}", self.topic), e))
+        self.listener.timed_wait(|_| {}, timeout).map(|_| ()).map_err(|e| TransportError::iox(format!("wait on {}", self.topic), e))
     }
 
     /// The next message, checked: `Some(Err(..))` for a message that must be
     /// refused (another schema version or run, NaN); `None` when empty.
     pub fn receive(&self) -> Result<Option<Checked<T>>, TransportError> {
-        let sample =
-            self.subscriber.receive().map_err(|e| TransportError::iox(format!("receive on {}", self.topic), e))?;
+        let sample = self.subscriber.receive().map_err(|e| TransportError::iox(format!("receive on {}", self.topic), e))?;
         Ok(sample.map(|s| match s.payload().validate(self.version, self.run_id) {
             Ok(()) => Ok(s),
             Err(error) => Err(Refused { sample: s, error }),

@@ -8,8 +8,7 @@ use std::sync::Arc;
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{
-    event, source, stamp, CameraFrame, Command, CommandKind, FrameInfo, MessageKind, Services, Stage,
-    StageState, VehicleState, FRAME_HEIGHT, FRAME_WIDTH,
+    event, source, stamp, CameraFrame, Command, CommandKind, FrameInfo, MessageKind, Services, Stage, StageState, VehicleState, FRAME_HEIGHT, FRAME_WIDTH,
 };
 
 use sim::render::{Renderer, VehiclePose, Weather};
@@ -128,14 +127,7 @@ fn publish(
 ) -> Result<(), NodeError> {
     let physics_done = monotonic_ns();
     let s = w.state();
-    info.state = VehicleState {
-        x: s.pose.x,
-        y: s.pose.y,
-        heading: s.pose.yaw,
-        speed: s.speed,
-        lateral_offset: s.route_distance,
-        progress: s.progress,
-    };
+    info.state = VehicleState { x: s.pose.x, y: s.pose.y, heading: s.pose.yaw, speed: s.speed, lateral_offset: s.route_distance, progress: s.progress };
     info.autopilot = w.autopilot_steer();
     let autopilot_done = monotonic_ns();
     info.segment = w.segment_index() as u32;

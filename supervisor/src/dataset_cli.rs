@@ -4,14 +4,14 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use qhebb::learner::LearnerConfig;
-use qhebb::params::PredictionRule;
-use qhebb::strategy::StrategyConfig;
 use lab::dataset::record::{record as record_drive, RecordSpec};
 use lab::dataset::replay::{self, ReplaySpec};
 use lab::out_dir::{self, RunKind};
 use lab::tune::grid::{Grid, GridSize, OrderKind};
 use lab::tune::{self, Phase, TuneJob, TuneSpec, Tuned};
+use qhebb::learner::LearnerConfig;
+use qhebb::params::PredictionRule;
+use qhebb::strategy::StrategyConfig;
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct RecordArgs {
@@ -131,13 +131,7 @@ pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
     if let Some(t) = a.tau {
         learner.model.tau = t;
     }
-    let spec = ReplaySpec {
-        data: data.clone(),
-        learner,
-        model: a.model.clone(),
-        bin_dir: a.bin_dir.clone(),
-        out: dir.clone(),
-    };
+    let spec = ReplaySpec { data: data.clone(), learner, model: a.model.clone(), bin_dir: a.bin_dir.clone(), out: dir.clone() };
     let r = replay::replay(&spec).context("replaying")?;
     if let Some(d) = &r.damage {
         println!("recording damaged: {d}; replayed the frames before it");
@@ -165,10 +159,7 @@ pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
         e.n_straight,
         e.n_no_prediction
     );
-    println!(
-        "vision's GIST features against the recorded ones: max |difference| {:.3e} over {} frames",
-        r.gist_max_abs_diff, r.gist_compared
-    );
+    println!("vision's GIST features against the recorded ones: max |difference| {:.3e} over {} frames", r.gist_max_abs_diff, r.gist_compared);
     let result = dir.join("replay.json");
     std::fs::write(&result, serde_json::to_string_pretty(&r)?).with_context(|| format!("writing {}", result.display()))?;
     println!("result: {}", result.display());
@@ -300,8 +291,7 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
         }
     };
     let recordings = |v: &[PathBuf]| v.iter().map(|p| lab::dataset::recording_path(p)).collect::<Vec<_>>();
-    let steer_range =
-        a.steer_range.unwrap_or_else(|| lab::experiment::config::ExperimentConfig::default().learner.model.steer_range);
+    let steer_range = a.steer_range.unwrap_or_else(|| lab::experiment::config::ExperimentConfig::default().learner.model.steer_range);
     if a.slurm.slurm {
         anyhow::ensure!(a.shard.is_none() && a.collect.is_none(), "--slurm submits the shards and the collect step itself");
         anyhow::ensure!(a.shards >= 1, "--shards must be at least 1");
@@ -319,22 +309,12 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
         data: recordings(&a.data),
         test: recordings(&a.test),
         train_fraction: a.train_fraction,
-        spec: TuneSpec {
-            grid,
-            tau: a.tau,
-            steer_range,
-            seed: a.seed,
-            threads,
-            range: Default::default(),
-            progress: !crate::quiet(),
-            shard: None,
-        },
+        spec: TuneSpec { grid, tau: a.tau, steer_range, seed: a.seed, threads, range: Default::default(), progress: !crate::quiet(), shard: None },
         top: a.top,
         plots: a.plots,
         out: a.out.clone(),
         // A shard writes no range: the collect step chooses it, as a whole run does.
-        range_file: (!a.no_write_range && a.shard.is_none())
-            .then(|| a.range_file.clone().unwrap_or_else(|| a.out.join("feature-range.toml"))),
+        range_file: (!a.no_write_range && a.shard.is_none()).then(|| a.range_file.clone().unwrap_or_else(|| a.out.join("feature-range.toml"))),
         phase: match (a.shard, a.collect, a.slurm.slurm) {
             (Some(s), _, _) => Phase::Shard(s),
             (None, Some(n), _) => Phase::Collect { shards: n },

@@ -4,10 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use qhebb::strategy::StrategyConfig;
 use lab::experiment::config::{ExperimentConfig, TrainingSet};
 use lab::experiment::protocol::Split;
 use lab::experiment::{self, report::Report, suite, Launch};
+use qhebb::strategy::StrategyConfig;
 
 /// Options shared by the experiment commands.
 #[derive(clap::Args, Debug, Clone)]
@@ -173,10 +173,7 @@ pub fn train(args: &ExperimentArgs) -> anyhow::Result<()> {
     let dir = args.run_dir(&cfg);
     let _lock = experiment::prepare_dir(&cfg, &dir, args.force)?;
     let t = experiment::train(&cfg, &dir, &args.launch()).context("training")?;
-    println!(
-        "trained on {}: {} frames driven, {} trained, {} take-overs, {} deadline misses",
-        cfg.train.set, t.frames, t.trained, t.takeovers, t.misses
-    );
+    println!("trained on {}: {} frames driven, {} trained, {} take-overs, {} deadline misses", cfg.train.set, t.frames, t.trained, t.takeovers, t.misses);
     println!("model: {}", t.model.display());
     Ok(())
 }
@@ -306,14 +303,7 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
     let c = results.counts();
     println!("{}", suite::markdown(&results));
     println!("suite: {}", root.join("suite.md").display());
-    println!(
-        "suite: {} done, {} running, {} failed, {} not started, of {}",
-        c.done,
-        c.running,
-        c.failed,
-        c.pending,
-        results.rows.len()
-    );
+    println!("suite: {} done, {} running, {} failed, {} not started, of {}", c.done, c.running, c.failed, c.pending, results.rows.len());
     anyhow::ensure!(a.status || c.failed == 0, "{} experiments failed; rerun the same command to retry them", c.failed);
     Ok(())
 }

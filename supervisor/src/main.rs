@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use shm_schemas::Stage;
 use runtime::{Flow, Mode, Pipeline, RunSpec, RuntimeError};
+use shm_schemas::Stage;
 
 mod dataset_cli;
 mod experiment_cli;
@@ -182,7 +182,11 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     let outcome = pipeline.drive(a.frames, &mut |r| {
         let q = r.wheel.map(|w| w.presses[shm_schemas::action::QUIT]);
         let first = *quits.get_or_insert(q);
-        if q > first || (a.viewer && q.is_none()) { Flow::Stop } else { Flow::Continue }
+        if q > first || (a.viewer && q.is_none()) {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
     });
     let code = match &outcome {
         Ok(()) => ExitCode::SUCCESS,

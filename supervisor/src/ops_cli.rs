@@ -6,8 +6,8 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::Context;
-use lab::soak::{self, SoakOptions};
 use lab::profile;
+use lab::soak::{self, SoakOptions};
 use runtime::RunSpec;
 
 /// What both commands run.

@@ -46,13 +46,7 @@ impl SlurmArgs {
         let base = slurm::rerun_args(&argv, FLAGS, &with_value);
         let with = |extra: &[&str]| base.iter().cloned().chain(extra.iter().map(|s| s.to_string())).collect::<Vec<_>>();
         let n = tasks.len();
-        let job = ArrayJob {
-            name: name.into(),
-            dir: dir.to_path_buf(),
-            tasks,
-            task_command: with(task_args),
-            collect_command: with(collect_args),
-        };
+        let job = ArrayJob { name: name.into(), dir: dir.to_path_buf(), tasks, task_command: with(task_args), collect_command: with(collect_args) };
         let res = Resources {
             partition: self.partition.clone(),
             time: self.time.clone(),

@@ -224,9 +224,11 @@ impl Drive {
         for r in self.readers.drain(..) {
             let _ = r.join();
         }
-        let report = self.json.as_ref().and_then(|j| std::fs::read_to_string(j).ok()).map(|t| {
-            serde_json::from_str(&t).unwrap_or_else(|e| panic!("the report is not a RunReport ({e}): {t}"))
-        });
+        let report = self
+            .json
+            .as_ref()
+            .and_then(|j| std::fs::read_to_string(j).ok())
+            .map(|t| serde_json::from_str(&t).unwrap_or_else(|e| panic!("the report is not a RunReport ({e}): {t}")));
         Finished { status, stderr: join(&self.stderr), stdout: join(&self.stdout), report }
     }
 }

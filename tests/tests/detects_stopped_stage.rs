@@ -45,10 +45,7 @@ fn assert_detected_and_recovered(run: &Finished, stop_ns: u64) {
     let o = r.outcomes.as_str();
     let period_ns = PERIOD_MS * 1_000_000;
     let events = &r.miss_events;
-    let first = events
-        .iter()
-        .find(|e| e.detected_ns >= stop_ns)
-        .unwrap_or_else(|| panic!("no miss detected after the stop: {o}"));
+    let first = events.iter().find(|e| e.detected_ns >= stop_ns).unwrap_or_else(|| panic!("no miss detected after the stop: {o}"));
     // The frame vision held at the stop is due within one period of it (at
     // most one more if vision had just finished its frame); the miss is seen
     // at its deadline.
@@ -77,8 +74,7 @@ fn stopped_stage_misses_then_recovers() {
     let (o, period_ns) = (r.outcomes.as_str(), PERIOD_MS * 1_000_000);
     let events = &r.miss_events;
     // Every frame due while vision was stopped missed, blamed on vision.
-    let during: Vec<_> =
-        events.iter().filter(|e| e.deadline_ns > stop_ns + period_ns && e.deadline_ns < cont_ns).collect();
+    let during: Vec<_> = events.iter().filter(|e| e.deadline_ns > stop_ns + period_ns && e.deadline_ns < cont_ns).collect();
     let due_while_stopped = (cont_ns - stop_ns) / period_ns - 1;
     assert!(during.len() as u64 >= due_while_stopped, "{} misses while stopped, {due_while_stopped} frames due: {o}", during.len());
     assert!(during.iter().all(|e| e.stage == "vision"), "{during:?}");

@@ -7,7 +7,6 @@
 
 use std::process::{Command, Stdio};
 
-
 use e2e_tests::{bin_dir, RunReport};
 
 #[test]
@@ -35,11 +34,9 @@ fn foxglove_streams_a_live_run() {
     let mut err = String::new();
     std::io::Read::read_to_string(drive.stderr.as_mut().unwrap(), &mut err).unwrap();
     assert!(out.status.success(), "client failed:\n{text}\n{}\nsupervisor:\n{err}", String::from_utf8_lossy(&out.stderr));
-    for line in [
-        "channel /camera/image foxglove.RawImage protobuf",
-        "channel /tf foxglove.FrameTransform protobuf",
-        "channel /steering qhebb.LiveSteering json",
-    ] {
+    for line in
+        ["channel /camera/image foxglove.RawImage protobuf", "channel /tf foxglove.FrameTransform protobuf", "channel /steering qhebb.LiveSteering json"]
+    {
         assert!(text.contains(line), "{line:?} not in:\n{text}");
     }
     // One RGB frame (500 x 350 x 3 bytes) and its protobuf fields.

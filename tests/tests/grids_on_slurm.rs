@@ -43,10 +43,8 @@ fn text(o: &Output) -> String {
 impl Cluster {
     /// A one-node cluster, or `None` (with the reason on stderr) where Slurm cannot run.
     fn start() -> Option<Self> {
-        let missing: Vec<&str> = ["munged", "mungekey", "slurmctld", "slurmd", "sbatch", "squeue", "scancel", "sinfo"]
-            .into_iter()
-            .filter(|p| !found(p))
-            .collect();
+        let missing: Vec<&str> =
+            ["munged", "mungekey", "slurmctld", "slurmd", "sbatch", "squeue", "scancel", "sinfo"].into_iter().filter(|p| !found(p)).collect();
         if !missing.is_empty() {
             eprintln!("SKIPPED grids_on_slurm: {missing:?} not installed (Debian: apt-get install slurm-wlm munge)");
             return None;
@@ -145,9 +143,7 @@ impl Cluster {
 
     /// Waits until no job is queued or running.
     fn wait_idle(&self) {
-        self.wait_for("the queue to empty", || {
-            self.cmd("squeue").args(["-h", "-o", "%i"]).output().is_ok_and(|o| o.status.success() && o.stdout.is_empty())
-        });
+        self.wait_for("the queue to empty", || self.cmd("squeue").args(["-h", "-o", "%i"]).output().is_ok_and(|o| o.status.success() && o.stdout.is_empty()));
     }
 }
 
@@ -182,10 +178,7 @@ fn suite_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
 /// A table file without its provenance lines (commit, date, machine; wall time, threads).
 fn tables(path: &Path) -> Vec<String> {
     let md = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    md.lines()
-        .filter(|l| !l.starts_with("Commit `") && !l.contains("wall") && !l.contains("threads"))
-        .map(String::from)
-        .collect()
+    md.lines().filter(|l| !l.starts_with("Commit `") && !l.contains("wall") && !l.contains("threads")).map(String::from).collect()
 }
 
 /// Seconds since midnight UTC of a log line's leading `2026-12-18T03:17:08.364292Z` (for the figures only).

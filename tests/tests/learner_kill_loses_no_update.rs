@@ -76,8 +76,7 @@ fn learner_kill_loses_no_update() {
     // received / logged / published; the outside kill mid-run (at ~10
     // frames/s before the updates; on a faster machine among them).
     let points = ["received", "logged", "published", "received"];
-    let die_at: Vec<String> =
-        points.iter().enumerate().map(|(i, p)| format!("{}@{p}", FIRST_UPDATE + 2 + 12 * i as u64 + draws.next(10))).collect();
+    let die_at: Vec<String> = points.iter().enumerate().map(|(i, p)| format!("{}@{p}", FIRST_UPDATE + 2 + 12 * i as u64 + draws.next(10))).collect();
     let kill_after = Duration::from_millis(7_000 + 100 * draws.next(20));
     let state = dir.path().join("state");
     let durable = [

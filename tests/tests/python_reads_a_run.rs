@@ -10,7 +10,6 @@ use std::process::Command;
 
 use e2e_tests::{bin_dir, SHORT_EXPERIMENT};
 
-
 fn run(program: &Path, args: &[&str]) -> String {
     let out = Command::new(program).args(args).output().unwrap_or_else(|e| panic!("{}: {e}", program.display()));
     let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
@@ -35,10 +34,8 @@ fn python_reads_a_run() {
     let model = run_dir.join("model.qhebb");
     run(&bins.join("learner-proc"), &["export", &s(&model), "--npy", &s(&d.join("export"))]);
     let rec_dir = d.join("drive");
-    let recorded = run(
-        &bins.join("supervisor"),
-        &["record", "--town", "town1", "--segments", "0", "--max-frames-per-segment", "30", "--out", &s(&rec_dir), "--quiet"],
-    );
+    let recorded =
+        run(&bins.join("supervisor"), &["record", "--town", "town1", "--segments", "0", "--max-frames-per-segment", "30", "--out", &s(&rec_dir), "--quiet"]);
 
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/python/read_run.py");
     let out = Command::new("python3")

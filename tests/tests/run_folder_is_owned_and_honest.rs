@@ -18,7 +18,6 @@ use std::time::{Duration, Instant};
 
 use e2e_tests::{bin_dir, signal, Drive, SHORT_EXPERIMENT};
 
-
 struct Runs {
     dir: tempfile::TempDir,
 }

@@ -151,16 +151,11 @@ fn teach_under_xvfb() {
     // Paused on the first frame: the camera is the start pose of segment 0.
     let first = x.screenshot(&window, &dir.path().join("first.png"));
     let reference = dir.path().join("reference.png");
-    let ok = Command::new(bin_dir().join("sim-proc"))
-        .args(["render", "--town", "town1", "--segment", "0", "--png"])
-        .arg(&reference)
-        .status()
-        .unwrap();
+    let ok = Command::new(bin_dir().join("sim-proc")).args(["render", "--town", "town1", "--segment", "0", "--png"]).arg(&reference).status().unwrap();
     assert!(ok.success());
     let want = image::open(&reference).unwrap().to_rgb8();
     let got = crop(&first, CAMERA);
-    let diffs: Vec<u32> =
-        got.pixels().zip(want.pixels()).map(|(a, b)| (0..3).map(|i| a.0[i].abs_diff(b.0[i]) as u32).max().unwrap()).collect();
+    let diffs: Vec<u32> = got.pixels().zip(want.pixels()).map(|(a, b)| (0..3).map(|i| a.0[i].abs_diff(b.0[i]) as u32).max().unwrap()).collect();
     let mean = diffs.iter().sum::<u32>() as f64 / diffs.len() as f64;
     let close = diffs.iter().filter(|&&d| d <= 16).count() as f64 / diffs.len() as f64;
     assert!(mean < 2.0 && close > 0.98, "the window's camera differs from sim-proc render: mean {mean:.2}, within 16: {close:.3}");
@@ -180,10 +175,8 @@ fn teach_under_xvfb() {
     // The model drives; the viewer is stopped, then its window moved.
     x.xdotool(&["key", "space"]);
     std::thread::sleep(Duration::from_millis(1500));
-    let viewer: i32 = log_text()
-        .lines()
-        .find_map(|l| l.split("viewer-proc pid ").nth(1).and_then(|p| p.trim().parse().ok()))
-        .expect("teach names the viewer's pid");
+    let viewer: i32 =
+        log_text().lines().find_map(|l| l.split("viewer-proc pid ").nth(1).and_then(|p| p.trim().parse().ok())).expect("teach names the viewer's pid");
     signal(viewer, libc::SIGSTOP);
     std::thread::sleep(Duration::from_millis(1500));
     signal(viewer, libc::SIGCONT);

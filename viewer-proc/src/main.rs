@@ -205,15 +205,11 @@ fn ended(events: u32) -> Option<&'static str> {
 
 impl App {
     fn publish_wheel(&mut self) -> anyhow::Result<()> {
-        let hands = Hands {
-            steer: self.controls.wheel.steer(),
-            touched: u32::from(self.controls.wheel.touched()),
-            driver: self.controls.driver.code(),
-        };
+        let hands = Hands { steer: self.controls.wheel.steer(), touched: u32::from(self.controls.wheel.touched()), driver: self.controls.driver.code() };
         let now = Instant::now();
-        let same = self.last_wheel.is_some_and(|(at, h, w, p)| {
-            h == hands && w == self.controls.weather && p == self.controls.presses && now.duration_since(at) < WHEEL_EVERY
-        });
+        let same = self
+            .last_wheel
+            .is_some_and(|(at, h, w, p)| h == hands && w == self.controls.weather && p == self.controls.presses && now.duration_since(at) < WHEEL_EVERY);
         if same {
             return Ok(());
         }
@@ -255,12 +251,7 @@ impl App {
                 heading: i.state.heading,
                 speed: i.state.speed,
                 weather: i.weather,
-                steering: Steering {
-                    person: i.hands.steer,
-                    autopilot: i.autopilot,
-                    model: (c.has_prediction != 0).then_some(c.predicted),
-                    applied: c.applied,
-                },
+                steering: Steering { person: i.hands.steer, autopilot: i.autopilot, model: (c.has_prediction != 0).then_some(c.predicted), applied: c.applied },
                 driven_by: driven_by(c.mode),
                 ended: ended(i.events),
             });
@@ -316,10 +307,7 @@ impl ApplicationHandler for App {
             return;
         }
         let l = self.screen.layout;
-        let attrs = Window::default_attributes()
-            .with_title(self.title.clone())
-            .with_inner_size(PhysicalSize::new(l.width, l.height))
-            .with_resizable(false);
+        let attrs = Window::default_attributes().with_title(self.title.clone()).with_inner_size(PhysicalSize::new(l.width, l.height)).with_resizable(false);
         let made = (|| -> anyhow::Result<Surface> {
             let window = Rc::new(event_loop.create_window(attrs).context("creating the window")?);
             let context = softbuffer::Context::new(window.clone()).map_err(|e| anyhow::anyhow!("softbuffer context: {e}"))?;

@@ -67,8 +67,7 @@ fn cli_prints_lines_and_json() {
     let p = path.to_str().expect("utf-8");
     let lines = bin().args(["gist", p]).output().expect("run");
     assert!(lines.status.success(), "{}", String::from_utf8_lossy(&lines.stderr));
-    let values: Vec<f32> =
-        String::from_utf8_lossy(&lines.stdout).lines().map(|l| l.parse().expect("number")).collect();
+    let values: Vec<f32> = String::from_utf8_lossy(&lines.stdout).lines().map(|l| l.parse().expect("number")).collect();
     assert_eq!(values.len(), 2048);
     let json = bin().args(["gist", "--json", p]).output().expect("run");
     let parsed: Vec<f32> = serde_json::from_slice(&json.stdout).expect("json array");

@@ -129,14 +129,7 @@ impl RecordedFrame {
     pub fn info(&self) -> FrameInfo {
         let s = &self.state;
         FrameInfo {
-            state: VehicleState {
-                x: s.x,
-                y: s.y,
-                heading: s.heading,
-                speed: s.speed,
-                lateral_offset: s.lateral_offset,
-                progress: s.progress,
-            },
+            state: VehicleState { x: s.x, y: s.y, heading: s.heading, speed: s.speed, lateral_offset: s.lateral_offset, progress: s.progress },
             autopilot: self.steering.autopilot,
             applied: self.steering.applied,
             applied_source: self.steering.applied_source,

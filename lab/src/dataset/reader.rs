@@ -49,18 +49,13 @@ impl fmt::Display for Damage {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let at = self.offset;
         match &self.kind {
-            DamageKind::Truncated { record, needed, available } => write!(
-                f,
-                "truncated at byte {at}: the {record} record there needs {needed} bytes, the file has {available} left"
-            )?,
+            DamageKind::Truncated { record, needed, available } => {
+                write!(f, "truncated at byte {at}: the {record} record there needs {needed} bytes, the file has {available} left")?
+            }
             DamageKind::NoFooter => write!(f, "truncated at byte {at}: the file ends there without an MCAP footer")?,
-            DamageKind::ChunkCrc { saved, calculated } => {
-                write!(f, "corrupt chunk at byte {at}: CRC {calculated:08x}, recorded {saved:08x}")?
-            }
+            DamageKind::ChunkCrc { saved, calculated } => write!(f, "corrupt chunk at byte {at}: CRC {calculated:08x}, recorded {saved:08x}")?,
             DamageKind::BadRecord { record, detail } => write!(f, "corrupt {record} record at byte {at}: {detail}")?,
-            DamageKind::BadPayload { message, topic, detail } => {
-                write!(f, "corrupt message {message} ({topic}) in the chunk at byte {at}: {detail}")?
-            }
+            DamageKind::BadPayload { message, topic, detail } => write!(f, "corrupt message {message} ({topic}) in the chunk at byte {at}: {detail}")?,
         }
         write!(f, " (after {} messages, {} complete frames)", self.messages, self.frames)
     }
@@ -254,9 +249,7 @@ impl FrameStream {
                 self.topics.insert(c.id, (c.topic, c.message_encoding));
             }
             Record::Metadata(m) if m.name == schema::METADATA_NAME => self.meta = RecordingMeta::from_map(&m.metadata),
-            Record::Message { header, data } => {
-                self.pending.push_back(Pending { offset: at, channel: header.channel_id, data: data.into_owned() })
-            }
+            Record::Message { header, data } => self.pending.push_back(Pending { offset: at, channel: header.channel_id, data: data.into_owned() }),
             Record::Chunk { header, data } => self.read_chunk(at, header, &data)?,
             _ => {}
         }
@@ -276,9 +269,7 @@ impl FrameStream {
                 Ok(Record::Channel(c)) => {
                     self.topics.insert(c.id, (c.topic, c.message_encoding));
                 }
-                Ok(Record::Message { header, data }) => {
-                    messages.push(Pending { offset: at, channel: header.channel_id, data: data.into_owned() })
-                }
+                Ok(Record::Message { header, data }) => messages.push(Pending { offset: at, channel: header.channel_id, data: data.into_owned() }),
                 Ok(_) => {}
                 Err(e) => return Err(self.chunk_damage(at, e)),
             }
@@ -302,9 +293,7 @@ impl FrameStream {
     fn take(&mut self, m: Pending) -> Result<Option<RecordedFrame>, Damage> {
         let index = self.messages;
         let topic = self.topics.get(&m.channel).cloned();
-        let bad = |s: &mut Self, topic: &str, detail: String| {
-            s.damage(m.offset, DamageKind::BadPayload { message: index, topic: topic.to_string(), detail })
-        };
+        let bad = |s: &mut Self, topic: &str, detail: String| s.damage(m.offset, DamageKind::BadPayload { message: index, topic: topic.to_string(), detail });
         let Some((topic, encoding)) = topic else {
             return Err(bad(self, "?", format!("unknown channel {}", m.channel)));
         };
@@ -312,9 +301,7 @@ impl FrameStream {
             let e = |e: serde_json::Error| e.to_string();
             let p = &mut s.partial;
             match topic.as_str() {
-                t if t == schema::STATE.topic => {
-                    *p = Partial { state: Some(serde_json::from_slice(&m.data).map_err(e)?), ..Partial::default() }
-                }
+                t if t == schema::STATE.topic => *p = Partial { state: Some(serde_json::from_slice(&m.data).map_err(e)?), ..Partial::default() },
                 t if t == schema::STEERING.topic => p.steering = Some(serde_json::from_slice(&m.data).map_err(e)?),
                 t if t == schema::GIST.topic && encoding == schema::Encoding::Protobuf.message_encoding() => {
                     p.gist = Some(super::proto::decode_gist(&m.data).map_err(|e| e.to_string())?.1)

@@ -9,9 +9,9 @@ use shm_schemas::Stage;
 
 use super::tap::Tap;
 use super::{DatasetError, RecordedFrame, RecordingMeta, RecordingWriter, SIM_HZ};
-use runtime::config::{Mode, RunSpec};
 use crate::experiment::drive::{drive_segments, Sample};
 use crate::experiment::MAX_FRAMES_PER_SEGMENT;
+use runtime::config::{Mode, RunSpec};
 use runtime::pipeline::Pipeline;
 
 /// What to record.
@@ -118,22 +118,13 @@ pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
     Ok(RecordSummary { path: spec.out.clone(), passes, frames, bytes, wall_s: t0.elapsed().as_secs_f64() })
 }
 
-fn drive_passes(
-    spec: &RecordSpec,
-    stride: u32,
-    tx: &crossbeam::channel::Sender<RecordedFrame>,
-) -> Result<Vec<PassSummary>, DatasetError> {
+fn drive_passes(spec: &RecordSpec, stride: u32, tx: &crossbeam::channel::Sender<RecordedFrame>) -> Result<Vec<PassSummary>, DatasetError> {
     let mut passes = Vec::new();
     let mut index = 0u64;
     for (pass, weather) in spec.weathers.iter().enumerate() {
         let t0 = Instant::now();
-        let mut run = RunSpec {
-            mode: Mode::Lockstep,
-            town: spec.town.clone(),
-            strategy: "autopilot".into(),
-            bin_dir: spec.bin_dir.clone(),
-            ..RunSpec::default()
-        };
+        let mut run =
+            RunSpec { mode: Mode::Lockstep, town: spec.town.clone(), strategy: "autopilot".into(), bin_dir: spec.bin_dir.clone(), ..RunSpec::default() };
         run.child_args.insert(Stage::Sim, vec![format!("--weather={weather}")]);
         let mut pipeline = Pipeline::start(run)?;
         let tap = Tap::open(pipeline.run())?;

@@ -52,4 +52,3 @@ pub struct CameraFrameCopy {
     pub sim_time_ns: u64,
     pub info: FrameInfo,
 }
-

@@ -58,14 +58,7 @@ impl TeachRecorder {
                 writer.finish()
             })
             .map_err(|source| DatasetError::Io { path: path.to_path_buf(), source })?;
-        Ok(Self {
-            tap,
-            tx: Some(tx),
-            writer: Some(handle),
-            index: 0,
-            dropped: 0,
-            path: path.to_path_buf(),
-        })
+        Ok(Self { tap, tx: Some(tx), writer: Some(handle), index: 0, dropped: 0, path: path.to_path_buf() })
     }
 
     /// Records the frame of control `c`.

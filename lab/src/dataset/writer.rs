@@ -76,9 +76,7 @@ impl RecordingWriter {
             .chunk_size(Some(chunk_bytes))
             .create(BufWriter::new(file))
             .map_err(wr)?;
-        writer
-            .write_metadata(&mcap::records::Metadata { name: schema::METADATA_NAME.into(), metadata: meta.to_map() })
-            .map_err(wr)?;
+        writer.write_metadata(&mcap::records::Metadata { name: schema::METADATA_NAME.into(), metadata: meta.to_map() }).map_err(wr)?;
         let mut channels = [0u16; CHANNELS.len()];
         for (id, def) in channels.iter_mut().zip(CHANNELS) {
             *id = add_channel(&mut writer, &def).map_err(wr)?;

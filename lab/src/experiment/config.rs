@@ -135,7 +135,11 @@ impl fmt::Display for TrainingSet {
                     }
                     None => p.town.clone(),
                 };
-                if p.repeats == 1 { town } else { format!("{}x{town}", p.repeats) }
+                if p.repeats == 1 {
+                    town
+                } else {
+                    format!("{}x{town}", p.repeats)
+                }
             })
             .collect();
         f.write_str(&parts.join(","))
@@ -170,12 +174,7 @@ fn is_zero(v: &u64) -> bool {
 
 impl Default for TrainConfig {
     fn default() -> Self {
-        Self {
-            set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1, segments: None }]),
-            weather: "clear".into(),
-            start_jitter: 0,
-            segments: None,
-        }
+        Self { set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1, segments: None }]), weather: "clear".into(), start_jitter: 0, segments: None }
     }
 }
 
@@ -363,8 +362,7 @@ mod tests {
                 // A shipped configuration is a choice being made: it drives
                 // validation towns, never test towns (docs/protocol.md).
                 let towns = cfg.test.towns.iter().map(String::as_str);
-                crate::experiment::protocol::refuse_test_towns("a shipped configuration", towns)
-                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                crate::experiment::protocol::refuse_test_towns("a shipped configuration", towns).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
                 n += 1;
             }
         }

@@ -146,10 +146,8 @@ pub fn drive_segments(
         current.outcome = ended.unwrap_or(Outcome::TimeOut);
         let next_index = done.len() + 1;
         let next = order.get(next_index).copied();
-        let finished_one = std::mem::replace(
-            &mut current,
-            SegmentDrive { town: town.into(), segment: next.unwrap_or(0), outcome: Outcome::TimeOut, samples: Vec::new() },
-        );
+        let finished_one =
+            std::mem::replace(&mut current, SegmentDrive { town: town.into(), segment: next.unwrap_or(0), outcome: Outcome::TimeOut, samples: Vec::new() });
         done.push(finished_one);
         match next {
             Some(n) => {

@@ -32,16 +32,12 @@ pub fn write_all(report: &Report, cfg: &ExperimentConfig, dir: &Path) -> Result<
         let p = dir.join(format!("{}-routes.png", t.drive.town));
         route_map(&town, &t.drive.segments).save_png(&p).map_err(|e| fig_err(&p, e))?;
         let p = dir.join(format!("{}-steering.png", t.drive.town));
-        steering_chart(&format!("{}: model vs auto-pilot steering", t.drive.town), &t.drive.segments, false)
-            .save(&p)
-            .map_err(|e| fig_err(&p, e))?;
+        steering_chart(&format!("{}: model vs auto-pilot steering", t.drive.town), &t.drive.segments, false).save(&p).map_err(|e| fig_err(&p, e))?;
     }
     if let Some(train) = &report.train {
         let segs: Vec<SegmentDrive> = train.towns.iter().flat_map(|t| t.segments.iter().cloned()).collect();
         let p = dir.join("train-steering.png");
-        steering_chart("training: applied vs auto-pilot steering (shaded: auto-pilot drives)", &segs, true)
-            .save(&p)
-            .map_err(|e| fig_err(&p, e))?;
+        steering_chart("training: applied vs auto-pilot steering (shaded: auto-pilot drives)", &segs, true).save(&p).map_err(|e| fig_err(&p, e))?;
     }
     if let Some((ti, si)) = cfg.test.animate {
         if let Some(seg) = report.test.towns.get(ti).and_then(|t| t.drive.segments.iter().find(|s| s.segment == si)) {
@@ -143,8 +139,7 @@ pub fn hood_gif(seg: &SegmentDrive, weather: Weather, path: &Path) -> Result<(),
         let rgba: Vec<u8> = c.pixels().chunks(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
         let Some(img) = RgbaImage::from_raw(w, h, rgba) else { continue };
         let img = image::imageops::resize(&img, w / 2, h / 2, image::imageops::FilterType::Triangle);
-        gif.encode_frame(Frame::from_parts(img, 0, 0, Delay::from_numer_denom_ms(100 * step as u32 / 2, 1)))
-            .map_err(|e| fig_err(path, e))?;
+        gif.encode_frame(Frame::from_parts(img, 0, 0, Delay::from_numer_denom_ms(100 * step as u32 / 2, 1))).map_err(|e| fig_err(path, e))?;
     }
     Ok(())
 }

@@ -15,12 +15,12 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use shm_schemas::Stage;
 
-use runtime::config::{Mode, RunSpec};
 use crate::metrics::{town_metrics, TownMetrics};
-use runtime::pipeline::Pipeline;
-use runtime::RuntimeError;
 use config::ExperimentConfig;
 use drive::{drive_segments, Sample, TownDrive};
+use runtime::config::{Mode, RunSpec};
+use runtime::pipeline::Pipeline;
+use runtime::RuntimeError;
 
 /// Frames a segment may take before the experiment gives up on it (the sim's
 /// own time-out normally ends it first).
@@ -187,8 +187,7 @@ pub fn test(cfg: &ExperimentConfig, model: &Path, dir: &Path, launch: &Launch) -
     if !model.exists() {
         return Err(ExperimentError::Model { path: model.display().to_string(), message: "no such file".into() });
     }
-    qhebb::QHebbModel::load(model)
-        .map_err(|e| ExperimentError::Model { path: model.display().to_string(), message: e.to_string() })?;
+    qhebb::QHebbModel::load(model).map_err(|e| ExperimentError::Model { path: model.display().to_string(), message: e.to_string() })?;
     let learner_toml = write_learner_config(cfg, dir)?;
     let mut towns = Vec::new();
     for town in &cfg.test.towns {
@@ -203,8 +202,7 @@ pub fn test(cfg: &ExperimentConfig, model: &Path, dir: &Path, launch: &Launch) -
         let mut progress = progress_printer(launch.progress, format!("test {town}"));
         let drives = drive_segments(&mut pipeline, town, &segments, 1, MAX_FRAMES_PER_SEGMENT, &mut progress)?;
         let run = pipeline.finish();
-        let t = sim::town::Town::from_spec(town)
-            .map_err(|e| config::ConfigError::Town { spec: town.clone(), message: e.to_string() })?;
+        let t = sim::town::Town::from_spec(town).map_err(|e| config::ConfigError::Town { spec: town.clone(), message: e.to_string() })?;
         let t = std::sync::Arc::new(t);
         let world = cfg.autopilot.world();
         let mut traces = Vec::with_capacity(drives.len());
@@ -267,12 +265,7 @@ pub fn run(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<report
 
 /// Builds the report of a finished experiment and writes it, with its
 /// figures, into `dir`.
-pub fn write_report(
-    cfg: &ExperimentConfig,
-    train: Option<TrainResult>,
-    test: TestResult,
-    dir: &Path,
-) -> Result<report::Report, ExperimentError> {
+pub fn write_report(cfg: &ExperimentConfig, train: Option<TrainResult>, test: TestResult, dir: &Path) -> Result<report::Report, ExperimentError> {
     let report = report::Report::new(cfg, train, test);
     // Figures first: `summary.json`, the marker of a finished run, is last.
     figures::write_all(&report, cfg, dir)?;
@@ -303,7 +296,10 @@ mod tests {
         }
         let written = ExperimentConfig::load(&dir.path().join("run.toml")).unwrap();
         assert_eq!(written, cfg);
-        assert!(matches!(prepare_dir(&cfg, dir.path(), true), Err(ExperimentError::OutDir(crate::out_dir::OutDirError::Lock(runtime::folder_lock::LockError::InUse { .. })))));
+        assert!(matches!(
+            prepare_dir(&cfg, dir.path(), true),
+            Err(ExperimentError::OutDir(crate::out_dir::OutDirError::Lock(runtime::folder_lock::LockError::InUse { .. })))
+        ));
         drop(lock);
         let fresh = tempfile::tempdir().unwrap();
         drop(prepare_dir(&cfg, &fresh.path().join("new"), false).unwrap());

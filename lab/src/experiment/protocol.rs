@@ -12,8 +12,7 @@ pub const TRAINING_TOWNS: [&str; 2] = ["town1", "town4"];
 
 /// Generated validation towns: four of each style, seeds published here and
 /// in docs/protocol.md.
-pub const VALIDATION_TOWNS: [&str; 8] =
-    ["urban:101", "urban:102", "urban:103", "urban:104", "rural:201", "rural:202", "rural:203", "rural:204"];
+pub const VALIDATION_TOWNS: [&str; 8] = ["urban:101", "urban:102", "urban:103", "urban:104", "rural:201", "rural:202", "rural:203", "rural:204"];
 
 /// The test towns: the thesis' two and two generated towns of each style.
 pub const TEST_TOWNS: [&str; 6] = ["town2", "town7", "urban:301", "urban:302", "rural:401", "rural:402"];

@@ -230,10 +230,7 @@ impl Report {
             // The town's own description of each segment (lane 1: next to the centre line).
             let town = sim::town::Town::from_spec(&t.drive.town).ok();
             for seg in &t.drive.segments {
-                let road = town
-                    .as_ref()
-                    .and_then(|town| town.segments.get(seg.segment).map(|s| s.summary(&town.roads)))
-                    .unwrap_or_default();
+                let road = town.as_ref().and_then(|town| town.segments.get(seg.segment).map(|s| s.summary(&town.roads))).unwrap_or_default();
                 let _ = writeln!(md, "| {} | {} | {} | {} | {} |", t.drive.town, seg.segment, road, outcome_name(seg.outcome), seg.samples.len());
             }
         }
@@ -268,7 +265,6 @@ impl Report {
         let json = serde_json::to_string_pretty(&self.summary).map_err(|e| ExperimentError::Report(e.to_string()))?;
         super::write_atomic(&dir.join("summary.json"), json.as_bytes())
     }
-
 }
 
 impl Summary {

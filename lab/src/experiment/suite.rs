@@ -247,10 +247,7 @@ pub struct AutopilotRow {
 /// Drives every segment of `town` (the first `limit`, if given) with the
 /// auto-pilot (in-process physics).
 pub fn autopilot_reference(town: &str, limit: Option<usize>, autopilot: sim::world::Autopilot) -> Result<AutopilotRow, ExperimentError> {
-    let t = Arc::new(
-        sim::town::Town::from_spec(town)
-            .map_err(|e| super::config::ConfigError::Town { spec: town.into(), message: e.to_string() })?,
-    );
+    let t = Arc::new(sim::town::Town::from_spec(town).map_err(|e| super::config::ConfigError::Town { spec: town.into(), message: e.to_string() })?);
     let config = autopilot.world();
     let (mut completed, mut steering) = (0, Vec::new());
     let count = limit.map_or(t.segments.len(), |n| n.min(t.segments.len()));
@@ -328,11 +325,8 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
     // One task of an array runs its experiment only; the collect step
     // (`--status`) writes the tables.
     let task_only = opts.task.is_some();
-    let autopilot = if task_only {
-        Vec::new()
-    } else {
-        towns.iter().map(|t| autopilot_reference(t, opts.segments, base.autopilot)).collect::<Result<Vec<_>, _>>()?
-    };
+    let autopilot =
+        if task_only { Vec::new() } else { towns.iter().map(|t| autopilot_reference(t, opts.segments, base.autopilot)).collect::<Result<Vec<_>, _>>()? };
     // A status report keeps the provenance of the suite that ran the experiments.
     let earlier = std::fs::read_to_string(root.join("suite.json"))
         .ok()
@@ -351,9 +345,8 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
         let summary = Summary::load(&dir.join("summary.json")).ok();
         let error = summary.is_none().then(|| std::fs::read_to_string(dir.join("failed.txt")).ok()).flatten();
         // Another process (a task of an array, a second suite) holds its lock.
-        let running = summary.is_none()
-            && dir.is_dir()
-            && matches!(runtime::folder_lock::FolderLock::acquire(&dir), Err(runtime::folder_lock::LockError::InUse { .. }));
+        let running =
+            summary.is_none() && dir.is_dir() && matches!(runtime::folder_lock::FolderLock::acquire(&dir), Err(runtime::folder_lock::LockError::InUse { .. }));
         SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary, error, running }
     };
     results.rows = grid.iter().map(load).collect();
@@ -498,7 +491,13 @@ pub fn markdown(r: &SuiteResults) -> String {
         let _ = writeln!(md, "{}|", "|---".repeat(5 + r.towns.len()));
         for row in r.rows.iter().filter(|row| row.variation == 0 && set_of(row) == Some(set)) {
             let Some(s) = &row.summary else {
-                let state = if row.error.is_some() { "failed" } else if row.running { "running" } else { "not run yet" };
+                let state = if row.error.is_some() {
+                    "failed"
+                } else if row.running {
+                    "running"
+                } else {
+                    "not run yet"
+                };
                 let _ = writeln!(md, "| {} | {state} |", row.method.label);
                 continue;
             };
@@ -534,15 +533,14 @@ pub fn markdown(r: &SuiteResults) -> String {
     }
     if r.rows.iter().any(|row| row.variation > 0) {
         let _ = writeln!(md, "\n## Variations: completed test segments (all towns), mean and range\n");
-        let _ = writeln!(md, "| method | training set | runs | completed mean | min | max | trained frames mean | jumps/100 mean |\n|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(
+            md,
+            "| method | training set | runs | completed mean | min | max | trained frames mean | jumps/100 mean |\n|---|---|---|---|---|---|---|---|"
+        );
         for set in TRAINING_SETS {
             for m in methods() {
-                let runs: Vec<&Summary> = r
-                    .rows
-                    .iter()
-                    .filter(|row| row.method.label == m.label && set_of(row) == Some(set))
-                    .filter_map(|row| row.summary.as_ref())
-                    .collect();
+                let runs: Vec<&Summary> =
+                    r.rows.iter().filter(|row| row.method.label == m.label && set_of(row) == Some(set)).filter_map(|row| row.summary.as_ref()).collect();
                 if runs.len() < 2 {
                     continue;
                 }

@@ -163,12 +163,8 @@ impl Split {
         }
         let mut train = samples;
         let test = train.split_off(cut);
-        let description = format!(
-            "{name}: chronological split, first {:.0} % ({} frames) train, last {} frames test",
-            fraction * 100.0,
-            train.len(),
-            test.len()
-        );
+        let description =
+            format!("{name}: chronological split, first {:.0} % ({} frames) train, last {} frames test", fraction * 100.0, train.len(), test.len());
         Ok(Self { train, test, description })
     }
 }
@@ -208,16 +204,7 @@ impl TuneResult {
 }
 
 fn params(group: &Group, features: usize, spec: &TuneSpec) -> ModelParams {
-    ModelParams {
-        k_out: group.k,
-        k_in: K_IN,
-        features,
-        gamma: group.gamma,
-        q: group.q,
-        tau: spec.tau,
-        prediction: group.rule,
-        steer_range: spec.steer_range,
-    }
+    ModelParams { k_out: group.k, k_in: K_IN, features, gamma: group.gamma, q: group.q, tau: spec.tau, prediction: group.rule, steer_range: spec.steer_range }
 }
 
 fn epoch_order(order: OrderKind, seed: u64, epoch: usize) -> Order {
@@ -271,13 +258,7 @@ fn run_groups(spec: &TuneSpec, split: &Split) -> Result<Vec<(usize, Vec<TuneResu
         return Err(TuneError::Data("no test frames".into()));
     }
     let coder = &InputCoder::new(K_IN, features, &spec.range)?;
-    let groups: Vec<(usize, Group)> = spec
-        .grid
-        .groups()
-        .into_iter()
-        .enumerate()
-        .filter(|(i, _)| spec.shard.is_none_or(|s| i % s.count == s.index))
-        .collect();
+    let groups: Vec<(usize, Group)> = spec.grid.groups().into_iter().enumerate().filter(|(i, _)| spec.shard.is_none_or(|s| i % s.count == s.index)).collect();
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
     // Per group, its results once a thread has run it.
@@ -442,13 +423,7 @@ pub fn tune(job: &TuneJob) -> Result<Tuned, TuneError> {
         Phase::Whole => run_grid(&spec, &split)?,
         Phase::Shard(shard) => {
             let results = run_groups(&TuneSpec { shard: Some(shard), ..spec.clone() }, &split)?;
-            let file = ShardFile {
-                index: shard.index,
-                count: shard.count,
-                groups: spec.grid.groups().len(),
-                grid: identity(&spec, &split),
-                results,
-            };
+            let file = ShardFile { index: shard.index, count: shard.count, groups: spec.grid.groups().len(), grid: identity(&spec, &split), results };
             let path = shard_path(&job.out, shard.index, shard.count);
             let io = |what, source| TuneError::Io { what, path: path.display().to_string(), source };
             std::fs::create_dir_all(path.parent().unwrap_or(&job.out)).map_err(|e| io("creating the folder of", e))?;
@@ -506,9 +481,7 @@ pub fn tune(job: &TuneJob) -> Result<Tuned, TuneError> {
             );
             let name = format!("top{}-{}.png", rank + 1, order.name());
             let path = job.out.join(&name);
-            report::steering_chart(&title, &labels, &predictions)
-                .save(&path)
-                .map_err(|e| TuneError::Report(format!("{}: {e}", path.display())))?;
+            report::steering_chart(&title, &labels, &predictions).save(&path).map_err(|e| TuneError::Report(format!("{}: {e}", path.display())))?;
             plots.push(name);
         }
     }

@@ -63,13 +63,7 @@ fn describe(range: &FeatureRange) -> String {
 }
 
 /// Trains `group` for `epochs` with each candidate range and scores it.
-pub fn compare(
-    group: &Group,
-    epochs: usize,
-    split: &Split,
-    candidates: &[(String, FeatureRange)],
-    spec: &TuneSpec,
-) -> Result<Vec<RangeComparison>, TuneError> {
+pub fn compare(group: &Group, epochs: usize, split: &Split, candidates: &[(String, FeatureRange)], spec: &TuneSpec) -> Result<Vec<RangeComparison>, TuneError> {
     let features = split.train.first().map_or(0, |s| s.features.len());
     let mut out = Vec::new();
     for (label, range) in candidates {
@@ -88,8 +82,7 @@ mod tests {
     #[test]
     fn ranges_follow_the_percentile_rule() {
         // Feature 0 spans 0..100, feature 1 spans 1000..1100.
-        let samples: Vec<Sample> =
-            (0..=100).map(|i| Sample { features: vec![i as f32, 1000.0 + i as f32], steering: 0.0 }).collect();
+        let samples: Vec<Sample> = (0..=100).map(|i| Sample { features: vec![i as f32, 1000.0 + i as f32], steering: 0.0 }).collect();
         let c = RangeChoice::from_samples(&samples).unwrap();
         assert!((c.per_feature[0][0] - 1.0).abs() < 1e-3 && (c.per_feature[0][1] - 99.0).abs() < 1e-3);
         assert!((c.per_feature[1][0] - 1001.0).abs() < 1e-3, "{:?}", c.per_feature[1]);

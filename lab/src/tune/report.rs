@@ -62,7 +62,8 @@ fn row(md: &mut String, rank: usize, r: &TuneResult) {
     );
 }
 
-const HEAD: &str = "| rank | gamma | q | K | epochs | prediction | MAE | MAE left | MAE right | MAE straight | trained |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+const HEAD: &str =
+    "| rank | gamma | q | K | epochs | prediction | MAE | MAE left | MAE right | MAE straight | trained |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
 
 impl TuneReport {
     /// The Markdown report with the `top` best configurations per order.
@@ -74,19 +75,9 @@ impl TuneReport {
         }
         let _ = writeln!(md, "- split: {}", self.split);
         let z = &self.zero_baseline;
-        let _ = writeln!(
-            md,
-            "- test frames: {} ({} left turns, {} right turns, {} straights; |a| <= 0.05 is straight)",
-            z.n, z.n_left, z.n_right, z.n_straight
-        );
-        let _ = writeln!(
-            md,
-            "- predicting 0 everywhere: MAE {} (left {}, right {}, straight {})",
-            f(z.mae),
-            f(z.mae_left),
-            f(z.mae_right),
-            f(z.mae_straight)
-        );
+        let _ =
+            writeln!(md, "- test frames: {} ({} left turns, {} right turns, {} straights; |a| <= 0.05 is straight)", z.n, z.n_left, z.n_right, z.n_straight);
+        let _ = writeln!(md, "- predicting 0 everywhere: MAE {} (left {}, right {}, straight {})", f(z.mae), f(z.mae_left), f(z.mae_right), f(z.mae_straight));
         let _ = writeln!(
             md,
             "- {} configurations ({} of the thesis' grid x {} prediction rules x {} orders), tau {}, steering coded over [{}, {}], seed {}, {} threads, {:.0} s",
@@ -164,9 +155,11 @@ impl TuneReport {
 /// Predicted against auto-pilot steering over the test frames.
 pub fn steering_chart(title: &str, labels: &[f32], predictions: &[Option<f32>]) -> Chart {
     let pts = |v: &mut dyn Iterator<Item = f32>| v.enumerate().map(|(i, y)| [i as f64, f64::from(y)]).collect::<Vec<_>>();
-    let mut chart = Chart::new(title, "test frame", "steering")
-        .with("auto-pilot", pts(&mut labels.iter().copied()), Style::Line)
-        .with("model", pts(&mut predictions.iter().map(|p| p.unwrap_or(0.0))), Style::Line);
+    let mut chart = Chart::new(title, "test frame", "steering").with("auto-pilot", pts(&mut labels.iter().copied()), Style::Line).with(
+        "model",
+        pts(&mut predictions.iter().map(|p| p.unwrap_or(0.0))),
+        Style::Line,
+    );
     chart.width = 1100;
     chart
 }

@@ -22,7 +22,13 @@ fn frame(i: u64) -> RecordedFrame {
 }
 
 fn write(path: &Path) -> Vec<RecordedFrame> {
-    let meta = RecordingMeta { town: "town1".into(), weathers: vec!["clear".into()], stride: 2, schema_version: shm_schemas::SCHEMA_VERSION, start_unix_ns: 1_766_000_000_000_000_000 };
+    let meta = RecordingMeta {
+        town: "town1".into(),
+        weathers: vec!["clear".into()],
+        stride: 2,
+        schema_version: shm_schemas::SCHEMA_VERSION,
+        start_unix_ns: 1_766_000_000_000_000_000,
+    };
     // Small chunks: a few frames each, so that damage costs a few frames.
     let mut w = RecordingWriter::with_chunk_size(path, &meta, 64 * 1024).unwrap();
     let frames: Vec<RecordedFrame> = (0..FRAMES).map(frame).collect();
@@ -147,7 +153,13 @@ fn a_taught_recording_has_the_person_channel_and_still_reads() {
     // teach --record: a sixth message per frame, which replay and tune skip.
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("t.mcap");
-    let meta = RecordingMeta { town: "town1".into(), weathers: vec!["clear".into()], stride: 1, schema_version: shm_schemas::SCHEMA_VERSION, start_unix_ns: 1_766_000_000_000_000_000 };
+    let meta = RecordingMeta {
+        town: "town1".into(),
+        weathers: vec!["clear".into()],
+        stride: 1,
+        schema_version: shm_schemas::SCHEMA_VERSION,
+        start_unix_ns: 1_766_000_000_000_000_000,
+    };
     let mut w = RecordingWriter::create(&p, &meta).unwrap();
     let frames: Vec<RecordedFrame> = (0..3).map(frame).collect();
     for f in &frames {
@@ -162,8 +174,7 @@ fn a_taught_recording_has_the_person_channel_and_still_reads() {
     let schema = person.schema.as_ref().expect("a schema");
     assert!(person.message_encoding == "json" && schema.encoding == "jsonschema" && schema.name == "qhebb.Person");
     let messages = mcap::MessageStream::new(&bytes).unwrap().collect::<Result<Vec<_>, _>>().unwrap();
-    let people: Vec<PersonMsg> =
-        messages.iter().filter(|m| m.channel.topic == "/person/steering").map(|m| serde_json::from_slice(&m.data).unwrap()).collect();
+    let people: Vec<PersonMsg> = messages.iter().filter(|m| m.channel.topic == "/person/steering").map(|m| serde_json::from_slice(&m.data).unwrap()).collect();
     assert_eq!(people.iter().map(|m| m.frame).collect::<Vec<_>>(), [0, 1, 2]);
     assert_eq!(read(&p, true).unwrap().frames, frames);
 }

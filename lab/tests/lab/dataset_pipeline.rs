@@ -4,12 +4,12 @@
 
 use std::path::PathBuf;
 
-use qhebb::learner::LearnerConfig;
 use lab::dataset::record::{record, RecordSpec};
 use lab::dataset::replay::{replay, ReplaySpec};
 use lab::dataset::{read, SIM_HZ};
 use lab::tune::grid::{Grid, GridSize, OrderKind};
 use lab::tune::{ranked, tune, Phase, Shard, TuneError, TuneJob, TuneSpec, Tuned};
+use qhebb::learner::LearnerConfig;
 
 /// Simulated frames of the drive (segment 0, cut short).
 const SIMULATED: u64 = 48;
@@ -59,8 +59,7 @@ fn record_replay_and_tune_a_short_drive() {
 
     // Replay: every frame through vision and learner; vision reproduces the features.
     let work = dir.path().join("replay");
-    let r = replay(&ReplaySpec { data: data.clone(), learner: LearnerConfig::default(), model: None, bin_dir: Some(bins), out: work })
-        .unwrap();
+    let r = replay(&ReplaySpec { data: data.clone(), learner: LearnerConfig::default(), model: None, bin_dir: Some(bins), out: work }).unwrap();
     assert_eq!(r.frames, recorded);
     assert_eq!(r.controlled + r.misses, r.frames);
     assert_eq!(r.errors.n as u64, r.controlled);
@@ -128,7 +127,10 @@ fn record_replay_and_tune_a_short_drive() {
     assert_eq!(maes(&report), maes(&collected));
     let tables = |dir: &std::path::Path| {
         let md = std::fs::read_to_string(dir.join("tune.md")).unwrap();
-        md.lines().filter(|l| !l.is_empty() && !l.contains("wall") && !l.contains("threads") && !l.contains("range was written")).map(String::from).collect::<Vec<_>>()
+        md.lines()
+            .filter(|l| !l.is_empty() && !l.contains("wall") && !l.contains("threads") && !l.contains("range was written"))
+            .map(String::from)
+            .collect::<Vec<_>>()
     };
     assert_eq!(tables(&out), tables(&sharded.out));
 }

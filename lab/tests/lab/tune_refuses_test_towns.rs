@@ -13,7 +13,13 @@ use lab::tune::{tune, Phase, TuneError, TuneJob, TuneSpec, Tuned};
 /// only: tuning reads nothing else).
 fn recording(dir: &Path, town: &str) -> PathBuf {
     let path = dir.join(format!("{}.mcap", town.replace(':', "-")));
-    let meta = RecordingMeta { town: town.into(), weathers: vec!["clear".into()], stride: 2, schema_version: shm_schemas::SCHEMA_VERSION, start_unix_ns: 1_766_000_000_000_000_000 };
+    let meta = RecordingMeta {
+        town: town.into(),
+        weathers: vec!["clear".into()],
+        stride: 2,
+        schema_version: shm_schemas::SCHEMA_VERSION,
+        start_unix_ns: 1_766_000_000_000_000_000,
+    };
     let mut w = RecordingWriter::create(&path, &meta).unwrap();
     for i in 0..40u64 {
         let info = shm_schemas::FrameInfo { autopilot: (i as f32 * 0.37).sin() * 0.3, ..Default::default() };

@@ -58,10 +58,13 @@ fn main() {
         }
         let fast_ms = time_per_frame(9, 256, |i| {
             let (_, x, a) = &frames[i % frames.len()];
-            black_box(fast.train_decided(x, *a, |p| {
-                black_box(p);
-                true
-            }).expect("valid"));
+            black_box(
+                fast.train_decided(x, *a, |p| {
+                    black_box(p);
+                    true
+                })
+                .expect("valid"),
+            );
         });
         let mut dense = DenseQHebb::new(params);
         let dense_ms = time_per_frame(3, 8, |i| {

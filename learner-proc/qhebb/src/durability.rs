@@ -341,13 +341,7 @@ impl Durable {
     /// given to the process is superseded: the checkpoint is later);
     /// otherwise `initial` is the starting point. The log's suffix is then
     /// replayed and a fresh checkpoint written.
-    pub fn open(
-        dir: &Path,
-        run_id: u64,
-        checkpoint_every: u64,
-        config: &LearnerConfig,
-        initial: Learner,
-    ) -> Result<(Self, Learner), DurabilityError> {
+    pub fn open(dir: &Path, run_id: u64, checkpoint_every: u64, config: &LearnerConfig, initial: Learner) -> Result<(Self, Learner), DurabilityError> {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         let ckpt_path = dir.join(CHECKPOINT_FILE);
         let wal_path = dir.join(WAL_FILE);
@@ -391,18 +385,8 @@ impl Durable {
             recovery.replayed += 1;
         }
         let wal = OpenOptions::new().create(true).append(true).open(&wal_path).map_err(io(&wal_path))?;
-        let mut d = Self {
-            dir: dir.to_path_buf(),
-            run_id,
-            wal,
-            buf: Vec::new(),
-            last,
-            history,
-            frozen,
-            since_checkpoint: 0,
-            every: checkpoint_every.max(1),
-            recovery,
-        };
+        let mut d =
+            Self { dir: dir.to_path_buf(), run_id, wal, buf: Vec::new(), last, history, frozen, since_checkpoint: 0, every: checkpoint_every.max(1), recovery };
         // Folds the replayed suffix (and any torn tail) into a checkpoint, and
         // gives the log its header.
         d.checkpoint(&learner)?;

@@ -2,8 +2,8 @@
 //! channels over its range (one range for all features, or one per feature),
 //! by the one channel coder ([`crate::channel`]).
 
-use serde::{Deserialize, Serialize};
 use crate::channel::{ChannelCoder, ChannelError, SparseChannels};
+use serde::{Deserialize, Serialize};
 
 use crate::error::LearnError;
 

@@ -1,8 +1,8 @@
 //! One frame of online learning: code the features, predict, let the
 //! strategy decide the control and the training flag, update the model.
 
-use serde::{Deserialize, Serialize};
 use crate::channel::{Decoded, SparseChannels};
+use serde::{Deserialize, Serialize};
 
 use crate::error::LearnError;
 use crate::input::{FeatureRange, InputCoder, InputError};
@@ -112,12 +112,7 @@ impl std::fmt::Debug for Learner {
 fn check_coder(model: &QHebbModel, coder: &InputCoder, k_in: usize) -> Result<(), ConfigError> {
     let p = model.params();
     if p.k_in != k_in || p.features != coder.features() {
-        return Err(ConfigError::Mismatch {
-            model_k_in: p.k_in,
-            model_features: p.features,
-            k_in,
-            features: coder.features(),
-        });
+        return Err(ConfigError::Mismatch { model_k_in: p.k_in, model_features: p.features, k_in, features: coder.features() });
     }
     Ok(())
 }
@@ -151,15 +146,7 @@ impl Learner {
     pub fn frozen(model: QHebbModel, range: &FeatureRange) -> Result<Self, ConfigError> {
         let p = *model.params();
         let coder = InputCoder::new(p.k_in, p.features, range)?;
-        Ok(Self {
-            model,
-            coder,
-            mode: Mode::Frozen,
-            decoder: Decoder::Strongest,
-            coded: Vec::with_capacity(p.features),
-            predicted_ns: 0,
-            clock: process_ns,
-        })
+        Ok(Self { model, coder, mode: Mode::Frozen, decoder: Decoder::Strongest, coded: Vec::with_capacity(p.features), predicted_ns: 0, clock: process_ns })
     }
 
     /// Switches to test mode (keeps the model).

@@ -21,6 +21,7 @@ pub mod persist;
 mod power;
 pub mod strategy;
 
+pub use channel::{ChannelCoder, Decoded, SparseChannels};
 pub use error::LearnError;
 pub use input::{FeatureRange, InputCoder};
 pub use learner::{FrameOutput, Learner, LearnerConfig};
@@ -28,4 +29,3 @@ pub use model::{MatrixStats, ModelCounters, QHebbModel, TrainOutcome};
 pub use params::{ModelParams, ParamError, PredictionRule};
 pub use persist::PersistError;
 pub use strategy::{build as build_strategy, Decision, DriverMode, Strategy, StrategyConfig, StrategyCounters};
-pub use channel::{ChannelCoder, Decoded, SparseChannels};

@@ -117,12 +117,7 @@ impl QHebbModel {
     }
 
     /// Rebuilds a model from persisted parts (`p.len()` checked by the caller).
-    pub(crate) fn from_parts(
-        params: ModelParams,
-        p: Vec<f64>,
-        scale: f64,
-        counters: ModelCounters,
-    ) -> Result<Self, ParamError> {
+    pub(crate) fn from_parts(params: ModelParams, p: Vec<f64>, scale: f64, counters: ModelCounters) -> Result<Self, ParamError> {
         let mut model = Self::new(params)?;
         model.p = p;
         model.scale = scale;
@@ -184,13 +179,7 @@ impl QHebbModel {
 
     pub fn stats(&self) -> MatrixStats {
         let k_out = self.params.k_out;
-        let mut s = MatrixStats {
-            nonzeros: 0,
-            entries: self.r.len(),
-            min_nonzero: 0.0,
-            max: 0.0,
-            columns_used: 0,
-        };
+        let mut s = MatrixStats { nonzeros: 0, entries: self.r.len(), min_nonzero: 0.0, max: 0.0, columns_used: 0 };
         let mut min = f64::INFINITY;
         for col in self.r.chunks_exact(k_out) {
             let mut used = false;
@@ -323,18 +312,9 @@ impl QHebbModel {
 
     /// Counts the frame, refuses a malformed one (counted as rejected, matrix
     /// untouched), predicts, and applies the update when `decide(prediction)` says so.
-    pub fn train_decided(
-        &mut self,
-        x: &[SparseChannels],
-        label: f32,
-        decide: impl FnOnce(Option<Decoded>) -> bool,
-    ) -> Result<TrainOutcome, LearnError> {
+    pub fn train_decided(&mut self, x: &[SparseChannels], label: f32, decide: impl FnOnce(Option<Decoded>) -> bool) -> Result<TrainOutcome, LearnError> {
         self.counters.frames_seen += 1;
-        let checked = if label.is_finite() {
-            self.check_input(x)
-        } else {
-            Err(LearnError::NonFiniteLabel(label))
-        };
+        let checked = if label.is_finite() { self.check_input(x) } else { Err(LearnError::NonFiniteLabel(label)) };
         if let Err(e) = checked {
             self.counters.frames_rejected += 1;
             return Err(e);

@@ -2,12 +2,12 @@
 //! parameter tuning builds on it. Evaluation multiplies a batch of samples
 //! as one dense product with faer.
 
+use crate::channel::SparseChannels;
 use faer::{linalg::matmul::matmul, Accum, Mat, MatRef, Par};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use crate::channel::SparseChannels;
 
 use crate::error::LearnError;
 use crate::input::InputCoder;
@@ -155,12 +155,7 @@ pub fn score(predictions: &[Option<f32>], labels: &[f32], straight_band: f32) ->
 
 /// Predicts every sample (batched dense products) and scores the errors.
 /// The model is not changed; a malformed sample is an error.
-pub fn evaluate(
-    model: &QHebbModel,
-    coder: &InputCoder,
-    samples: &[Sample],
-    opts: &EvalOptions,
-) -> Result<Evaluation, LearnError> {
+pub fn evaluate(model: &QHebbModel, coder: &InputCoder, samples: &[Sample], opts: &EvalOptions) -> Result<Evaluation, LearnError> {
     let predictions = predict_batch(model, coder, samples, opts.batch.max(1))?;
     let labels: Vec<f32> = samples.iter().map(|s| s.steering).collect();
     if let Some(&bad) = labels.iter().find(|v| !v.is_finite()) {
@@ -171,12 +166,7 @@ pub fn evaluate(
 
 /// Decoded predictions of `samples`, `batch` at a time as `Y = W X` with
 /// `W` the model's prediction matrix (K x inputs) and `X` the dense inputs.
-pub fn predict_batch(
-    model: &QHebbModel,
-    coder: &InputCoder,
-    samples: &[Sample],
-    batch: usize,
-) -> Result<Vec<Option<f32>>, LearnError> {
+pub fn predict_batch(model: &QHebbModel, coder: &InputCoder, samples: &[Sample], batch: usize) -> Result<Vec<Option<f32>>, LearnError> {
     let p = *model.params();
     let (k_out, n_in) = (p.k_out, p.inputs());
     let (w, factor) = model.prediction_matrix();

@@ -101,16 +101,7 @@ pub struct ModelParams {
 
 impl Default for ModelParams {
     fn default() -> Self {
-        Self {
-            k_out: 7,
-            k_in: 7,
-            features: 2048,
-            gamma: 0.05,
-            q: 7.0,
-            tau: 0.1,
-            prediction: PredictionRule::default(),
-            steer_range: [-1.0, 1.0],
-        }
+        Self { k_out: 7, k_in: 7, features: 2048, gamma: 0.05, q: 7.0, tau: 0.1, prediction: PredictionRule::default(), steer_range: [-1.0, 1.0] }
     }
 }
 
@@ -164,8 +155,7 @@ impl ModelParams {
     /// The steering coder: `k_out` channels over `steer_range`.
     pub fn output_coder(&self) -> Result<crate::channel::ChannelCoder, ParamError> {
         let [lo, hi] = self.steer_range;
-        crate::channel::ChannelCoder::new(self.k_out, lo, hi)
-            .map_err(|_| ParamError::Channels { what: "output", k: self.k_out })
+        crate::channel::ChannelCoder::new(self.k_out, lo, hi).map_err(|_| ParamError::Channels { what: "output", k: self.k_out })
     }
 
     /// Input channels: `features * k_in` (14336 for 2048 x 7).

@@ -154,10 +154,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<QHebbModel, PersistError>
     let params = ModelParams { k_out, k_in, features, gamma, q, tau, prediction, steer_range };
     params.validate().map_err(|source| PersistError::Params { path: path(), source })?;
     if entries as usize != k_out * params.inputs() {
-        return Err(PersistError::Content {
-            path: path(),
-            what: format!("{entries} matrix entries, the parameters need {}", k_out * params.inputs()),
-        });
+        return Err(PersistError::Content { path: path(), what: format!("{entries} matrix entries, the parameters need {}", k_out * params.inputs()) });
     }
     if !(scale.is_finite() && scale > 0.0) {
         return Err(PersistError::Content { path: path(), what: format!("matrix scale {scale} is not finite and > 0") });

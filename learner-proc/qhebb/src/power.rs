@@ -68,17 +68,7 @@ const SQRT_2: f64 = std::f64::consts::SQRT_2;
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 /// atanh series `ln(m) = 2 s (1 + s^2/3 + ... + s^16/17)`, `s = (m-1)/(m+1)`,
 /// `|s| <= 0.172` for `m` in `[sqrt(1/2), sqrt(2)]`: truncation < 1e-15.
-const LN_SERIES: [f64; 9] = [
-    1.0,
-    1.0 / 3.0,
-    1.0 / 5.0,
-    1.0 / 7.0,
-    1.0 / 9.0,
-    1.0 / 11.0,
-    1.0 / 13.0,
-    1.0 / 15.0,
-    1.0 / 17.0,
-];
+const LN_SERIES: [f64; 9] = [1.0, 1.0 / 3.0, 1.0 / 5.0, 1.0 / 7.0, 1.0 / 9.0, 1.0 / 11.0, 1.0 / 13.0, 1.0 / 15.0, 1.0 / 17.0];
 /// Taylor series of `e^z` to `z^12 / 12!`, `|z| <= ln(2) / 2`: truncation < 2e-16.
 const EXP_SERIES: [f64; 13] = [
     1.0,

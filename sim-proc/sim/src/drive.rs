@@ -27,12 +27,7 @@ impl SegmentResult {
 
 /// Drives `segment` with the auto-pilot until it ends; `on_frame` sees
 /// every step.
-pub fn drive_segment(
-    town: Arc<Town>,
-    segment: usize,
-    config: &WorldConfig,
-    mut on_frame: impl FnMut(&StepOutcome),
-) -> Result<SegmentResult, SimError> {
+pub fn drive_segment(town: Arc<Town>, segment: usize, config: &WorldConfig, mut on_frame: impl FnMut(&StepOutcome)) -> Result<SegmentResult, SimError> {
     let mut world = World::with_shared_town(town, segment, config)?;
     let mut max_route_distance = 0.0f32;
     loop {
@@ -98,16 +93,5 @@ pub const CSV_HEADER: &str = "time,segment,x,y,yaw,speed,steering,events";
 pub fn write_csv_row(out: &mut impl Write, segment: usize, o: &StepOutcome) -> std::io::Result<()> {
     let s = &o.state;
     let events: Vec<&str> = o.events.iter().map(Event::name).collect();
-    writeln!(
-        out,
-        "{:.2},{},{:.3},{:.3},{:.4},{:.3},{:.4},{}",
-        s.time,
-        segment,
-        s.pose.x,
-        s.pose.y,
-        s.pose.yaw,
-        s.speed,
-        s.steer,
-        events.join(";")
-    )
+    writeln!(out, "{:.2},{},{:.3},{:.3},{:.4},{:.3},{:.4},{}", s.time, segment, s.pose.x, s.pose.y, s.pose.yaw, s.speed, s.steer, events.join(";"))
 }

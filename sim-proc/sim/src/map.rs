@@ -3,8 +3,8 @@
 
 use std::path::Path;
 
-use crate::raster::{Canvas, RasterError, Rgb};
 use crate::geometry::route::offset_along_normals;
+use crate::raster::{Canvas, RasterError, Rgb};
 use crate::town::{PropKind, Town};
 
 const GRASS: Rgb = [118, 160, 88];

@@ -63,8 +63,7 @@ impl Canvas {
     }
 
     fn index(&self, x: i64, y: i64) -> Option<usize> {
-        (x >= 0 && y >= 0 && (x as u32) < self.width && (y as u32) < self.height)
-            .then(|| (y as usize * self.width as usize + x as usize) * 3)
+        (x >= 0 && y >= 0 && (x as u32) < self.width && (y as u32) < self.height).then(|| (y as usize * self.width as usize + x as usize) * 3)
     }
 
     /// Sets one pixel; outside the canvas is ignored (drawing clips).

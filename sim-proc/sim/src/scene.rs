@@ -82,7 +82,10 @@ pub mod colors {
 pub enum LineStyle {
     Solid,
     /// Dash and gap lengths in metres.
-    Dashed { dash: f64, gap: f64 },
+    Dashed {
+        dash: f64,
+        gap: f64,
+    },
 }
 
 /// A painted line at a lateral offset (metres, left positive) from a centreline.
@@ -431,18 +434,9 @@ pub fn road_section(road: &crate::town::Road) -> RoadSection {
     let edge = if road.shoulder > 0.05 { half } else { half - LINE_WIDTH };
     let line = |offset, color, style| Marking { offset, width: LINE_WIDTH, color, style };
     let center = if road.dashed_center { DASHED } else { LineStyle::Solid };
-    let mut markings = vec![
-        line(0.0, colors::YELLOW, center),
-        line(edge, colors::WHITE, LineStyle::Solid),
-        line(-edge, colors::WHITE, LineStyle::Solid),
-    ];
+    let mut markings = vec![line(0.0, colors::YELLOW, center), line(edge, colors::WHITE, LineStyle::Solid), line(-edge, colors::WHITE, LineStyle::Solid)];
     markings.extend(road.lane_divider_offsets().into_iter().map(|o| line(f64::from(o), colors::WHITE, DASHED)));
-    RoadSection {
-        left: paved,
-        right: -paved,
-        markings,
-        sidewalk: road.sidewalk.map(|s| (f64::from(s.width), f64::from(s.curb_height))),
-    }
+    RoadSection { left: paved, right: -paved, markings, sidewalk: road.sidewalk.map(|s| (f64::from(s.width), f64::from(s.curb_height))) }
 }
 
 /// All static geometry of a town: ground, roads, junctions, props.
@@ -452,7 +446,13 @@ pub fn build_town(town: &crate::town::Town) -> SceneMesh {
     // Ground far beyond the town so the horizon is ground, not sky.
     let (lo, hi) = (town.bounds.min, town.bounds.max);
     let margin = 2000.0;
-    b.ground([f64::from(lo[0]) - margin, f64::from(lo[1]) - margin], [f64::from(hi[0]) + margin, f64::from(hi[1]) + margin], GROUND_Z, colors::GRASS, Material::Grass);
+    b.ground(
+        [f64::from(lo[0]) - margin, f64::from(lo[1]) - margin],
+        [f64::from(hi[0]) + margin, f64::from(hi[1]) + margin],
+        GROUND_Z,
+        colors::GRASS,
+        Material::Grass,
+    );
     for road in &town.roads {
         let line: Vec<[f64; 2]> = road.centerline.iter().map(|&p| f64x2(p)).collect();
         b.road(&line, &road_section(road));

@@ -81,4 +81,3 @@ pub fn run_drive(args: &DriveArgs) -> Result<(), CliError> {
     println!("completed {completed} of {} segments", segments.len());
     Ok(())
 }
-

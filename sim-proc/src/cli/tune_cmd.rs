@@ -45,22 +45,30 @@ pub fn run_tune(args: &TuneArgs) -> Result<(), CliError> {
             });
         }
     });
-    let rows: Vec<Row> = results
-        .into_inner()
-        .unwrap_or_default()
-        .into_iter()
-        .flatten()
-        .collect::<Result<_, _>>()?;
+    let rows: Vec<Row> = results.into_inner().unwrap_or_default().into_iter().flatten().collect::<Result<_, _>>()?;
     let objective = Objective::default();
     let scores: Vec<Vec<TownScore>> = rows.iter().map(|r| r.1.clone()).collect();
     let chosen = objective.choose(&scores);
     let names: Vec<&str> = args.towns.iter().map(String::as_str).collect();
-    println!("| controller | {} | admitted | turn step (sum) |", names.iter().map(|t| format!("{t}: completed, > 0.9, turn step, jumps/100, max dist")).collect::<Vec<_>>().join(" | "));
+    println!(
+        "| controller | {} | admitted | turn step (sum) |",
+        names.iter().map(|t| format!("{t}: completed, > 0.9, turn step, jumps/100, max dist")).collect::<Vec<_>>().join(" | ")
+    );
     println!("|---|{}---|---|", "---|".repeat(names.len()));
     for (i, (c, s)) in rows.iter().enumerate() {
         let cells: Vec<String> = s
             .iter()
-            .map(|t| format!("{}/{}, {:.2} %, {:.4}, {:.1}, {:.2} m", t.completed, t.segments, 100.0 * t.above_0_9, t.turn_step, t.jumps_per_100, t.max_route_distance))
+            .map(|t| {
+                format!(
+                    "{}/{}, {:.2} %, {:.4}, {:.1}, {:.2} m",
+                    t.completed,
+                    t.segments,
+                    100.0 * t.above_0_9,
+                    t.turn_step,
+                    t.jumps_per_100,
+                    t.max_route_distance
+                )
+            })
             .collect();
         let mark = if Some(i) == chosen { " **chosen**" } else { "" };
         println!("| {}{mark} | {} | {} | {:.4} |", c.label(), cells.join(" | "), if objective.admits(s) { "yes" } else { "no" }, objective.cost(s));
@@ -74,8 +82,23 @@ pub fn run_tune(args: &TuneArgs) -> Result<(), CliError> {
                 writeln!(
                     f,
                     "{:?},{},{},{},{},{},{},{},{},{:.5},{:.5},{:.2},{:.3},{:.3},{:.3},{:.3},{:.3}",
-                    c.planner, c.world().lookahead(), c.lateral.kp, c.lateral.kd, c.lateral.ki, t.town, t.segments, t.completed, t.frames,
-                    t.above_0_9, t.turn_step, t.jumps_per_100, t.max_route_distance, t.turns.p50, t.turns.p90, t.turns.p99, t.turns.max
+                    c.planner,
+                    c.world().lookahead(),
+                    c.lateral.kp,
+                    c.lateral.kd,
+                    c.lateral.ki,
+                    t.town,
+                    t.segments,
+                    t.completed,
+                    t.frames,
+                    t.above_0_9,
+                    t.turn_step,
+                    t.jumps_per_100,
+                    t.max_route_distance,
+                    t.turns.p50,
+                    t.turns.p90,
+                    t.turns.p99,
+                    t.turns.max
                 )
                 .map_err(write_err)?;
             }

@@ -55,11 +55,7 @@ impl ChildProc {
                 Ok(())
             });
         }
-        let child = cmd.spawn().map_err(|source| RuntimeError::Spawn {
-            stage: spec.stage,
-            path: spec.program.clone(),
-            source,
-        })?;
+        let child = cmd.spawn().map_err(|source| RuntimeError::Spawn { stage: spec.stage, path: spec.program.clone(), source })?;
         tracing::info!(stage = %spec.stage, pid = child.id(), "started");
         Ok(Self { stage: spec.stage, child, started: Instant::now() })
     }

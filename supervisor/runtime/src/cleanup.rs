@@ -144,11 +144,7 @@ pub fn sweep_stale_runs() -> usize {
         let mut run = RunIdentity::with_id(id);
         run.root = root.clone();
         let (alive, dead) = node_counts(&run);
-        let old = std::fs::metadata(&root)
-            .and_then(|m| m.modified())
-            .ok()
-            .and_then(|t| t.elapsed().ok())
-            .is_some_and(|age| age > Duration::from_secs(60));
+        let old = std::fs::metadata(&root).and_then(|m| m.modified()).ok().and_then(|t| t.elapsed().ok()).is_some_and(|age| age > Duration::from_secs(60));
         if alive == 0 && (dead > 0 || old || owner_gone(&root)) {
             tracing::info!(run = format!("{id:x}"), dead, "removing a stale run");
             remove_run(&run);

@@ -91,8 +91,7 @@ impl RunSpec {
         if let Some(d) = &self.bin_dir {
             return Ok(d.clone());
         }
-        let exe = std::env::current_exe()
-            .map_err(|source| crate::RuntimeError::Io { path: "/proc/self/exe".into(), source })?;
+        let exe = std::env::current_exe().map_err(|source| crate::RuntimeError::Io { path: "/proc/self/exe".into(), source })?;
         let dir = exe.parent().map(PathBuf::from).unwrap_or_default();
         // Test and bench executables live one level down, in deps/.
         if dir.ends_with("deps") {

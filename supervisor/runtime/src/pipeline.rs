@@ -11,8 +11,8 @@ use iceoryx2::prelude::*;
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::transport::{PublisherId, Refused};
 use shm_schemas::{
-    event, source, stamp, CameraFrame, Command, CommandKind, Control, Endpoint, FrameInfo, Features, Message,
-    Receiver, Rejections, RunIdentity, SchemaError, Sender, Services, Stage, StageState, Status, Wheel,
+    event, source, stamp, CameraFrame, Command, CommandKind, Control, Endpoint, Features, FrameInfo, Message, Receiver, Rejections, RunIdentity, SchemaError,
+    Sender, Services, Stage, StageState, Status, Wheel,
 };
 
 use crate::children::{describe, ChildProc, ChildSpec, EXIT_SCHEMA_MISMATCH};
@@ -362,10 +362,7 @@ impl Pipeline {
             core.housekeeping(Instant::now(), false)?;
             if let Some(s) = core.slots.iter().find(|s| !s.ready) {
                 if t0.elapsed() > core.spec.ready_timeout {
-                    return Err(RuntimeError::NotReady {
-                        stage: s.spec.stage,
-                        waited_ms: t0.elapsed().as_millis() as u64,
-                    });
+                    return Err(RuntimeError::NotReady { stage: s.spec.stage, waited_ms: t0.elapsed().as_millis() as u64 });
                 }
             }
             wait(&ws, HOUSEKEEPING)?;
@@ -388,12 +385,7 @@ impl Pipeline {
         let core = &mut self.core;
         let ws = ports.endpoint.waitset()?;
         let attach = |l| ws.attach_notification(l).map_err(|e| RuntimeError::WaitSet(format!("{e:?}")));
-        let _g = [
-            attach(ports.status.listener())?,
-            attach(ports.frames.listener())?,
-            attach(ports.features.listener())?,
-            attach(ports.controls.listener())?,
-        ];
+        let _g = [attach(ports.status.listener())?, attach(ports.frames.listener())?, attach(ports.features.listener())?, attach(ports.controls.listener())?];
         let mode = core.spec.mode;
         let period = core.spec.period;
         let first = core.report.frames_requested;
@@ -826,10 +818,7 @@ impl Core {
                     slot.proc = None;
                     slot.ready = false;
                     if status.code() == Some(EXIT_SCHEMA_MISMATCH) {
-                        return Err(RuntimeError::ChildFailed {
-                            stage,
-                            reason: format!("{what}: it refused a peer's schema version (see its log)"),
-                        });
+                        return Err(RuntimeError::ChildFailed { stage, reason: format!("{what}: it refused a peer's schema version (see its log)") });
                     }
                     if !running {
                         return Err(RuntimeError::ChildFailed { stage, reason: format!("{what} before it was ready") });
@@ -842,10 +831,7 @@ impl Core {
                     })?;
                     slot.respawn_at = Some(now + delay);
                     need_cleanup = true;
-                } else if running
-                    && slot.ready
-                    && slot.progress.waiting_since.is_some_and(|t| now.duration_since(t) > hang)
-                {
+                } else if running && slot.ready && slot.progress.waiting_since.is_some_and(|t| now.duration_since(t) > hang) {
                     tracing::warn!(%stage, "hung for more than {} ms: killing it", hang.as_millis());
                     slot.hang_kills += 1;
                     p.signal(libc::SIGKILL);
@@ -928,10 +914,7 @@ impl Core {
 
     fn miss(&mut self, p: &Pending, carry: &mut Carry, observer: &mut dyn FnMut(&FrameRecord) -> Flow) -> Flow {
         let id = p.frame_id;
-        let late_stage = Stage::ALL
-            .into_iter()
-            .find(|s| self.slots[*s as usize].progress.last_output.is_none_or(|o| o < id))
-            .unwrap_or(Stage::Learner);
+        let late_stage = Stage::ALL.into_iter().find(|s| self.slots[*s as usize].progress.last_output.is_none_or(|o| o < id)).unwrap_or(Stage::Learner);
         self.report.misses += 1;
         *self.report.misses_by_stage.entry(late_stage.name().into()).or_default() += 1;
         if self.report.miss_events.len() < MAX_MISS_EVENTS {

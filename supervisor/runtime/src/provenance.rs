@@ -41,13 +41,7 @@ impl Provenance {
             .unwrap_or_else(|| "unknown".into());
         let kernel = std::fs::read_to_string("/proc/sys/kernel/osrelease").map_or_else(|_| "unknown".into(), |s| s.trim().to_string());
         let (commit, rustc) = BUILD.get().copied().unwrap_or(("unknown", "unknown"));
-        Self {
-            commit: commit.to_string(),
-            rustc: rustc.to_string(),
-            cpu,
-            cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
-            kernel,
-        }
+        Self { commit: commit.to_string(), rustc: rustc.to_string(), cpu, cores: std::thread::available_parallelism().map_or(1, |n| n.get()), kernel }
     }
 }
 

@@ -99,13 +99,7 @@ impl fmt::Display for RunReport {
         writeln!(
             f,
             "frames {}/{} accounted: {} controlled, {} missed (fallback), {} late; {:.1} frames/s over {:.1} s",
-            self.frames_accounted,
-            self.frames_requested,
-            self.controlled,
-            self.misses,
-            self.late_controls,
-            self.frames_per_s,
-            self.wall_s
+            self.frames_accounted, self.frames_requested, self.controlled, self.misses, self.late_controls, self.frames_per_s, self.wall_s
         )?;
         writeln!(f, "misses by stage {:?}; restarts {:?}; hang kills {:?}", self.misses_by_stage, self.restarts, self.hang_kills)?;
         if self.impostor_controls > 0 {
@@ -120,11 +114,7 @@ impl fmt::Display for RunReport {
         writeln!(f, "provenance: {}", self.provenance)?;
         writeln!(f, "{:<18}{:>8}{:>10}{:>10}{:>10}{:>10}{:>10}", "latency (us)", "count", "mean", "p50", "p90", "p99", "max")?;
         for (name, s) in &self.latency_us {
-            writeln!(
-                f,
-                "{:<18}{:>8}{:>10.1}{:>10.1}{:>10.1}{:>10.1}{:>10.1}",
-                name, s.count, s.mean_us, s.p50_us, s.p90_us, s.p99_us, s.max_us
-            )?;
+            writeln!(f, "{:<18}{:>8}{:>10.1}{:>10.1}{:>10.1}{:>10.1}{:>10.1}", name, s.count, s.mean_us, s.p50_us, s.p90_us, s.p99_us, s.max_us)?;
         }
         write!(
             f,

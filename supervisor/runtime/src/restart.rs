@@ -23,12 +23,7 @@ pub struct RestartPolicy {
 
 impl Default for RestartPolicy {
     fn default() -> Self {
-        Self {
-            max_restarts: 5,
-            window: Duration::from_secs(60),
-            backoff_initial: Duration::from_millis(50),
-            backoff_max: Duration::from_secs(2),
-        }
+        Self { max_restarts: 5, window: Duration::from_secs(60), backoff_initial: Duration::from_millis(50), backoff_max: Duration::from_secs(2) }
     }
 }
 
@@ -72,12 +67,7 @@ mod tests {
     use super::*;
 
     fn policy() -> RestartPolicy {
-        RestartPolicy {
-            max_restarts: 3,
-            window: Duration::from_secs(10),
-            backoff_initial: Duration::from_millis(100),
-            backoff_max: Duration::from_millis(250),
-        }
+        RestartPolicy { max_restarts: 3, window: Duration::from_secs(10), backoff_initial: Duration::from_millis(100), backoff_max: Duration::from_millis(250) }
     }
 
     #[test]

@@ -111,9 +111,19 @@ impl SoakReport {
             r.hang_kills,
             r.redelivered,
         );
-        s += &format!("recovery (fault to next good frame): {} recovered, p50 {:.0} ms, max {:.0} ms\n", self.recovery.count, self.recovery.p50_ms, self.recovery.max_ms);
+        s += &format!(
+            "recovery (fault to next good frame): {} recovered, p50 {:.0} ms, max {:.0} ms\n",
+            self.recovery.count, self.recovery.p50_ms, self.recovery.max_ms
+        );
         for g in &self.growth {
-            s += &format!("  {:<22} first quarter {:>9.0}  last quarter {:>9.0}  limit {:>9.0}  {}\n", g.series, g.first_quarter_median, g.last_quarter_median, g.limit, if g.ok { "ok" } else { "GROWS" });
+            s += &format!(
+                "  {:<22} first quarter {:>9.0}  last quarter {:>9.0}  limit {:>9.0}  {}\n",
+                g.series,
+                g.first_quarter_median,
+                g.last_quarter_median,
+                g.limit,
+                if g.ok { "ok" } else { "GROWS" }
+            );
         }
         s += &format!("shm files left after the run: {}\n", r.cleanup.shm_files_left);
         if self.passed() {

@@ -116,7 +116,14 @@ impl Screen {
             c.blit(l.camera.x, l.camera.y, FRAME_WIDTH, FRAME_HEIGHT, &self.camera);
         }
         self.map.draw(c, l.map, &self.town, self.last.map(|f| (f.pos, f.heading)));
-        self.text.draw(c, l.map.x as f32 + 6.0, l.map.y as f32 + 4.0, 14.0, &format!("{} - segment {}/{}", self.town.name, self.last.map_or(0, |f| f.segment), self.town.segments.len()), INK);
+        self.text.draw(
+            c,
+            l.map.x as f32 + 6.0,
+            l.map.y as f32 + 4.0,
+            14.0,
+            &format!("{} - segment {}/{}", self.town.name, self.last.map_or(0, |f| f.segment), self.town.segments.len()),
+            INK,
+        );
         self.strip.draw(c, l.strip, &mut self.text);
         hud(c, &mut self.text, l, controls, counters, self.last.as_ref(), self.outcome);
         if controls.help {
@@ -144,15 +151,7 @@ fn driver_banner(controls: &Controls, paused: bool, last: Option<&FrameView>) ->
     }
 }
 
-fn hud(
-    c: &mut Canvas,
-    text: &mut Text,
-    l: Layout,
-    controls: &Controls,
-    n: &Counters,
-    last: Option<&FrameView>,
-    outcome: Option<(u32, &'static str)>,
-) {
+fn hud(c: &mut Canvas, text: &mut Text, l: Layout, controls: &Controls, n: &Counters, last: Option<&FrameView>, outcome: Option<(u32, &'static str)>) {
     let (x, y) = (l.hud.x as f32, l.hud.y as f32);
     let (banner, col) = driver_banner(controls, controls.paused, last);
     c.fill_rect(l.hud.x, l.hud.y, l.hud.x + 6, l.hud.y + 28, col);
@@ -163,10 +162,7 @@ fn hud(
         None => "waiting for the first frame".to_string(),
     };
     text.draw(c, x, y + 34.0, 16.0, &line1, INK);
-    let line2 = format!(
-        "trained {:>5} frames   pipeline {:4.1} Hz   window {:4.1} fps   deadline misses {}",
-        n.trained, n.pipeline_hz, n.window_fps, n.misses
-    );
+    let line2 = format!("trained {:>5} frames   pipeline {:4.1} Hz   window {:4.1} fps   deadline misses {}", n.trained, n.pipeline_hz, n.window_fps, n.misses);
     text.draw(c, x, y + 56.0, 16.0, &line2, if n.misses > 0 { [255, 120, 100] } else { INK });
     let line3 = match outcome {
         Some((s, what)) => format!("segment {s}: {what}"),

@@ -11,11 +11,11 @@
 //! counted in), and the fast path with an idle gap before each frame, as in
 //! real time.
 
+use qhebb::channel::{ChannelCoder, SparseChannels};
 use rustfft::num_complex::Complex32;
 use rustfft::FftPlanner;
 use std::hint::black_box;
 use std::time::Instant;
-use qhebb::channel::{ChannelCoder, SparseChannels};
 use vision::gist::straightforward::Straightforward;
 use vision::gist::{reference, smooth, FastOptions, Gist, GistParams, PhaseTimes};
 use vision::testimage;
@@ -59,13 +59,7 @@ fn time<F: FnMut()>(warm: usize, iters: usize, mut f: F) -> f64 {
 fn median_phases(ph: &mut [PhaseTimes]) -> String {
     ph.sort_by_key(|a| a.grey + a.prefilter + a.forward + a.filters);
     let p = ph[ph.len() / 2];
-    format!(
-        "grey {:.3}  prefilter {:.3}  forward {:.3}  filters {:.3} ms",
-        ms(p.grey),
-        ms(p.prefilter),
-        ms(p.forward),
-        ms(p.filters)
-    )
+    format!("grey {:.3}  prefilter {:.3}  forward {:.3}  filters {:.3} ms", ms(p.grey), ms(p.prefilter), ms(p.forward), ms(p.filters))
 }
 
 fn median(t: &mut [f64]) -> f64 {
@@ -196,17 +190,11 @@ fn main() {
     }
     plain.compute_rgb(&frame, &mut out).ok();
     let t_base = median(&mut t_plain);
-    println!(
-        "straightforward (f32, 1 fwd + 32 full inverse 2-D FFTs):  {:8.3} ms   rel L2 {:.2e}",
-        t_base * 1e3,
-        rel_l2(&out, &want)
-    );
+    println!("straightforward (f32, 1 fwd + 32 full inverse 2-D FFTs):  {:8.3} ms   rel L2 {:.2e}", t_base * 1e3, rel_l2(&out, &want));
     for (k, gist) in fast.iter().enumerate() {
         let threads = gist.threads();
         let t = median(&mut t_fast[k]);
-        let target = TARGET_MS.get(threads - 1).map_or(String::new(), |&m| {
-            format!("   target <= {m} ms: {}", verdict(t * 1e3, m))
-        });
+        let target = TARGET_MS.get(threads - 1).map_or(String::new(), |&m| format!("   target <= {m} ms: {}", verdict(t * 1e3, m)));
         println!(
             "fast, {threads} thread(s):                                     {:8.3} ms   x{:.1} vs straightforward   rel L2 {:.2e}{target}",
             t * 1e3,

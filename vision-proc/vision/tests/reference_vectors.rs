@@ -13,9 +13,9 @@ fn reference_dir() -> PathBuf {
         // Cargo sets CARGO_MANIFEST_DIR when it runs the test too: prefer it,
         // since a binary reused from a shared target dir of another checkout
         // carries that checkout's compile-time path.
-        None => std::env::var_os("CARGO_MANIFEST_DIR")
-            .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
-            .join("tests/data/gist-reference"),
+        None => {
+            std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from).join("tests/data/gist-reference")
+        }
     }
 }
 
@@ -32,8 +32,7 @@ fn cases() -> Vec<(String, PathBuf, Vec<f64>)> {
         let name = path.file_stem().and_then(|s| s.to_str()).expect("utf-8 name").to_string();
         let txt = dir.join(format!("{name}.gist.txt"));
         let text = std::fs::read_to_string(&txt).unwrap_or_else(|e| panic!("{}: {e}", txt.display()));
-        let values =
-            text.lines().filter(|l| !l.trim().is_empty()).map(|l| l.trim().parse::<f64>().expect("number")).collect();
+        let values = text.lines().filter(|l| !l.trim().is_empty()).map(|l| l.trim().parse::<f64>().expect("number")).collect();
         out.push((name, path, values));
     }
     out.sort_by(|a, b| a.0.cmp(&b.0));
@@ -103,8 +102,7 @@ fn fast_implementation_matches_reference_on_synthetic_frames() {
     let mut gist = Gist::new(&params, rows, cols).expect("plan").with_threads(2);
     let mut out = vec![0f32; params.n_features()];
     for (name, frame) in frames {
-        let want: Vec<f64> =
-            reference::gist(&params, &frame, rows, cols).expect("gist").iter().map(|&v| v as f64).collect();
+        let want: Vec<f64> = reference::gist(&params, &frame, rows, cols).expect("gist").iter().map(|&v| v as f64).collect();
         gist.compute_rgb(&frame, &mut out).expect("gist");
         let err = rel_l2(&out, &want);
         eprintln!("fast {name}: rel L2 vs reference {err:.3e}");

@@ -168,10 +168,7 @@ impl FromStr for StrategyConfig {
         let bad = |reason: String| StrategyError::BadSpec { spec: spec.to_string(), reason };
         let nums: Vec<f32> = match args {
             None => Vec::new(),
-            Some(a) => a
-                .split(',')
-                .map(|t| t.trim().parse::<f32>().map_err(|e| bad(format!("{t:?}: {e}"))))
-                .collect::<Result<_, _>>()?,
+            Some(a) => a.split(',').map(|t| t.trim().parse::<f32>().map_err(|e| bad(format!("{t:?}: {e}")))).collect::<Result<_, _>>()?,
         };
         let arity = |min: usize, max: usize| {
             if nums.len() < min || nums.len() > max {
@@ -271,10 +268,7 @@ mod tests {
         let cases = [
             ("autopilot", StrategyConfig::Autopilot),
             ("siphon:0.05,0.40", StrategyConfig::siphon(0.05, 0.4)),
-            (
-                "siphon-corrections:0.05,0.15",
-                StrategyConfig::Siphon { t_low: 0.05, t_high: 0.15, learning: SiphonLearning::Corrections },
-            ),
+            ("siphon-corrections:0.05,0.15", StrategyConfig::Siphon { t_low: 0.05, t_high: 0.15, learning: SiphonLearning::Corrections }),
             ("noisy-uniform:0.25", StrategyConfig::Noisy { noise: NoiseKind::Uniform { r: 0.25 }, hold: 1 }),
             ("noisy-gauss:0.251,5", StrategyConfig::Noisy { noise: NoiseKind::Gaussian { sigma: 0.251 }, hold: 5 }),
             ("guided-equal", StrategyConfig::GuidedEqual),
@@ -315,14 +309,8 @@ mod tests {
         }
         let noisy = StrategyConfig::from_toml("kind = \"noisy\"\nnoise = { dist = \"uniform\", r = 0.1 }\n").unwrap();
         assert_eq!(noisy, StrategyConfig::Noisy { noise: NoiseKind::Uniform { r: 0.1 }, hold: 1 });
-        assert!(matches!(
-            StrategyConfig::from_toml("kind = \"siphon\"\nt_low = 0.5\nt_high = 0.1\n"),
-            Err(StrategyError::Thresholds { .. })
-        ));
-        assert!(matches!(
-            StrategyConfig::from_toml("kind = \"noisy\"\nnoise = { dist = \"gaussian\", sigma = -1.0 }\n"),
-            Err(StrategyError::NoiseWidth(_))
-        ));
+        assert!(matches!(StrategyConfig::from_toml("kind = \"siphon\"\nt_low = 0.5\nt_high = 0.1\n"), Err(StrategyError::Thresholds { .. })));
+        assert!(matches!(StrategyConfig::from_toml("kind = \"noisy\"\nnoise = { dist = \"gaussian\", sigma = -1.0 }\n"), Err(StrategyError::NoiseWidth(_))));
         assert!(build(&StrategyConfig::Autopilot, -1.0, 0).is_err());
     }
 }

@@ -16,8 +16,8 @@ pub use manual::{Driver, ManualStrategy, Person};
 pub use noisy::NoisyStrategy;
 pub use siphon::SiphonStrategy;
 
-use serde::Serialize;
 use crate::channel::Decoded;
+use serde::Serialize;
 
 /// Who steers the car this frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -1,10 +1,10 @@
 //! Noisy learning: the auto-pilot drives with added noise, so the car
 //! visits states the clean auto-pilot never shows the model.
 
+use crate::channel::Decoded;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use crate::channel::Decoded;
 
 use super::{predicted_value, Decision, DriverMode, NoiseKind, Strategy, StrategyCounters};
 
@@ -24,15 +24,7 @@ pub struct NoisyStrategy {
 impl NoisyStrategy {
     /// Widths `>= 0` and `hold >= 1` are checked by [`super::build`].
     pub fn new(tau: f32, noise: NoiseKind, hold: u32, seed: u64) -> Self {
-        Self {
-            tau,
-            noise,
-            hold: hold.max(1),
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            current: 0.0,
-            age: 0,
-            counters: StrategyCounters::default(),
-        }
+        Self { tau, noise, hold: hold.max(1), rng: ChaCha8Rng::seed_from_u64(seed), current: 0.0, age: 0, counters: StrategyCounters::default() }
     }
 
     fn draw(&mut self) -> f32 {

@@ -42,15 +42,10 @@ impl Strategy for SiphonStrategy {
             self.autopilot_in_control = true;
             self.counters.takeovers += 1;
         }
-        let (applied, mode) = if self.autopilot_in_control {
-            (autopilot, DriverMode::Autopilot)
-        } else {
-            (p, DriverMode::Model)
-        };
+        let (applied, mode) = if self.autopilot_in_control { (autopilot, DriverMode::Autopilot) } else { (p, DriverMode::Model) };
         let d = Decision {
             applied: applied.clamp(-1.0, 1.0),
-            train: exceeds(p, autopilot, self.t_low)
-                && (self.learning == SiphonLearning::Always || self.autopilot_in_control),
+            train: exceeds(p, autopilot, self.t_low) && (self.learning == SiphonLearning::Always || self.autopilot_in_control),
             mode,
         };
         self.counters.record(&d);

@@ -5,8 +5,7 @@ use proptest::prelude::*;
 use qhebb::channel::ChannelCoder;
 
 fn coder() -> impl Strategy<Value = (ChannelCoder, f32, f32)> {
-    (3usize..=16, -100.0f32..100.0, 0.01f32..50.0)
-        .prop_map(|(k, lo, width)| (ChannelCoder::new(k, lo, lo + width).expect("valid coder"), lo, lo + width))
+    (3usize..=16, -100.0f32..100.0, 0.01f32..50.0).prop_map(|(k, lo, width)| (ChannelCoder::new(k, lo, lo + width).expect("valid coder"), lo, lo + width))
 }
 
 proptest! {

@@ -1,6 +1,5 @@
 //! Shared helpers of the integration tests: random coded inputs.
 
-
 use qhebb::{ChannelCoder, SparseChannels};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -43,9 +43,8 @@ fn fast_update_and_predictions_match_dense_over_the_grid() {
             let plain = ModelParams { prediction: PredictionRule::Plain, ..base };
             let mut fast_coh = QHebbModel::new(coherence).unwrap();
             // Renormalises every few updates, so that path is compared too.
-            let mut fast_renorm = QHebbModel::new(ModelParams { prediction: PredictionRule::Coherence { kappa: 2.0 }, ..base })
-                .unwrap()
-                .with_renorm_threshold(0.5);
+            let mut fast_renorm =
+                QHebbModel::new(ModelParams { prediction: PredictionRule::Coherence { kappa: 2.0 }, ..base }).unwrap().with_renorm_threshold(0.5);
             let mut fast_plain = QHebbModel::new(plain).unwrap();
             let mut dense = DenseQHebb::new(base);
             let mut rng = common::rng(config);

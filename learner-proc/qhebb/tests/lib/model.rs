@@ -54,7 +54,11 @@ fn a_synthetic_mapping_is_learned() {
         for (s, p) in test.iter().zip(&eval.predictions) {
             coder.encode_into(&s.features, &mut coded).unwrap();
             let single = model.predict(&coded).map(|d| d.value);
-            assert!(match (single, p) { (Some(a), Some(b)) => (a - b).abs() < 1e-5, (None, None) => true, _ => false });
+            assert!(match (single, p) {
+                (Some(a), Some(b)) => (a - b).abs() < 1e-5,
+                (None, None) => true,
+                _ => false,
+            });
         }
     }
     assert!(before.stats.mae.unwrap() > 0.3);
@@ -80,11 +84,7 @@ fn a_synthetic_mapping_is_learned() {
 #[test]
 fn bad_input_is_rejected_counted_and_leaves_the_matrix() {
     let samples = synthetic(50, 3);
-    let config = LearnerConfig {
-        model: params(PredictionRule::default()),
-        strategy: StrategyConfig::Autopilot,
-        ..Default::default()
-    };
+    let config = LearnerConfig { model: params(PredictionRule::default()), strategy: StrategyConfig::Autopilot, ..Default::default() };
     let mut learner = Learner::from_config(&config).unwrap();
     for s in &samples[..20] {
         learner.step(&s.features, s.steering).unwrap();

@@ -74,10 +74,10 @@ fn siphon_hysteresis() {
     let mut s = SiphonStrategy::new(0.05, 0.40, SiphonLearning::Always);
     // (a, p) -> expected driver, applied, train
     let script: [(f32, f32, DriverMode, bool); 8] = [
-        (0.0, 0.1, DriverMode::Model, true),      // 0.1 < t_high: model keeps driving, trains (> t_low)
+        (0.0, 0.1, DriverMode::Model, true), // 0.1 < t_high: model keeps driving, trains (> t_low)
         (0.0, 0.3, DriverMode::Model, true),
-        (0.0, 0.5, DriverMode::Autopilot, true),  // > t_high: take-over
-        (0.0, 0.3, DriverMode::Autopilot, true),  // between thresholds: auto-pilot keeps control
+        (0.0, 0.5, DriverMode::Autopilot, true), // > t_high: take-over
+        (0.0, 0.3, DriverMode::Autopilot, true), // between thresholds: auto-pilot keeps control
         (0.0, 0.06, DriverMode::Autopilot, true),
         (0.0, 0.04, DriverMode::Model, false),    // < t_low: back to the model
         (0.0, 0.3, DriverMode::Model, true),      // between: the model keeps driving
@@ -133,10 +133,10 @@ fn manual_follows_whoever_the_person_chose() {
     let cases = [
         (person(0.6, true, Driver::Person), 0.0, 0.1, (0.6, true, DriverMode::Person)),
         (person(0.15, false, Driver::Person), 0.0, 0.1, (0.15, false, DriverMode::Person)), // |p - label| <= tau
-        (person(0.0, false, Driver::Model), 0.5, 0.3, (0.3, false, DriverMode::Model)),      // hands off: never trained
-        (person(-0.4, true, Driver::Model), 0.5, 0.3, (-0.4, true, DriverMode::Person)),     // person-siphon
+        (person(0.0, false, Driver::Model), 0.5, 0.3, (0.3, false, DriverMode::Model)),     // hands off: never trained
+        (person(-0.4, true, Driver::Model), 0.5, 0.3, (-0.4, true, DriverMode::Person)),    // person-siphon
         (person(0.9, false, Driver::Autopilot), -0.2, 0.3, (-0.2, true, DriverMode::Autopilot)),
-        (None, -0.2, -0.15, (-0.2, false, DriverMode::Autopilot)),                            // no viewer
+        (None, -0.2, -0.15, (-0.2, false, DriverMode::Autopilot)), // no viewer
     ];
     for (i, (who, a, pred, want)) in cases.into_iter().enumerate() {
         let label = s.take_person(who, a);

@@ -61,11 +61,7 @@ pub(crate) fn normalize(v: [f32; 2]) -> [f32; 2] {
 /// generators guarantee.
 pub fn offset_along_normals(points: &[[f32; 2]], offset: f32) -> Vec<[f32; 2]> {
     let tangents = vertex_tangents(points);
-    points
-        .iter()
-        .zip(&tangents)
-        .map(|(p, t)| [p[0] - t[1] * offset, p[1] + t[0] * offset])
-        .collect()
+    points.iter().zip(&tangents).map(|(p, t)| [p[0] - t[1] * offset, p[1] + t[0] * offset]).collect()
 }
 
 /// Wraps an angle to (-pi, pi].
@@ -126,11 +122,7 @@ impl Polyline {
             let b = self.points[i + 1];
             let ab = [b[0] - a[0], b[1] - a[1]];
             let len2 = ab[0] * ab[0] + ab[1] * ab[1];
-            let t = if len2 > 0.0 {
-                (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let t = if len2 > 0.0 { (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0) } else { 0.0 };
             let q = lerp(a, b, t);
             let d = dist(p, q);
             if d < best.distance {

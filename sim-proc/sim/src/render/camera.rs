@@ -39,13 +39,7 @@ pub struct CameraParams {
 
 impl Default for CameraParams {
     fn default() -> Self {
-        Self {
-            forward: 1.6,
-            height: 1.5,
-            pitch: 8f64.to_radians(),
-            hfov: 90f64.to_radians(),
-            near: 0.1,
-        }
+        Self { forward: 1.6, height: 1.5, pitch: 8f64.to_radians(), hfov: 90f64.to_radians(), near: 0.1 }
     }
 }
 
@@ -63,11 +57,7 @@ impl Camera {
     /// The hood camera of a vehicle at `pose`, for a `width` x `height` image.
     pub fn hood(pose: &VehiclePose, params: &CameraParams, width: u32, height: u32) -> Self {
         let (s, c) = pose.yaw.sin_cos();
-        let eye = Point3::new(
-            pose.x + c * params.forward,
-            pose.y + s * params.forward,
-            pose.z + params.height,
-        );
+        let eye = Point3::new(pose.x + c * params.forward, pose.y + s * params.forward, pose.z + params.height);
         let (sp, cp) = params.pitch.sin_cos();
         let dir = Vector3::new(c * cp, s * cp, -sp);
         let view = Self::look_dir(&eye, &dir);

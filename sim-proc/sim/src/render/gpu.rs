@@ -30,10 +30,7 @@ pub fn open_device() -> Result<(wgpu::Device, wgpu::Queue, wgpu::AdapterInfo), R
         desc.backends = backends;
         desc.flags = wgpu::InstanceFlags::empty().with_env();
         let instance = wgpu::Instance::new(desc);
-        let opts = wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            ..Default::default()
-        };
+        let opts = wgpu::RequestAdapterOptions { power_preference: wgpu::PowerPreference::HighPerformance, ..Default::default() };
         let adapter = match pollster::block_on(instance.request_adapter(&opts)) {
             Ok(a) => a,
             Err(e) => {

@@ -11,10 +11,10 @@ use wgpu::util::DeviceExt;
 
 use super::camera::{Camera, CameraParams, VehiclePose};
 use super::gpu;
-use super::tiles::{visible, ShadingGroup, TiledIndices, Tile};
+use super::sky_cells;
+use super::tiles::{visible, ShadingGroup, Tile, TiledIndices};
 use super::weather::Weather;
 use super::RenderError;
-use super::sky_cells;
 use crate::scene::{GroundRect, SceneMesh, Vertex};
 
 /// UNORM, the shader encodes sRGB itself: llvmpipe's sRGB store is not the
@@ -185,11 +185,7 @@ impl Renderer {
             entries: &[wgpu::BindGroupLayoutEntry {
                 binding: 0,
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
+                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
                 count: None,
             }],
         });
@@ -198,31 +194,19 @@ impl Renderer {
             layout: &bgl,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }],
         });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("hood-camera"),
-            bind_group_layouts: &[Some(&bgl)],
-            immediate_size: 0,
-        });
+        let layout =
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("hood-camera"), bind_group_layouts: &[Some(&bgl)], immediate_size: 0 });
         let vertex_layout = wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<Vertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3, 3 => Uint32],
         };
-        let target = [Some(wgpu::ColorTargetState {
-            format: COLOR_FORMAT,
-            blend: None,
-            write_mask: wgpu::ColorWrites::ALL,
-        })];
+        let target = [Some(wgpu::ColorTargetState { format: COLOR_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })];
         let pipeline = |label, vs, fs, buffers: &[Option<wgpu::VertexBufferLayout>], depth_write, compare, constants: &[(&str, f64)]| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some(vs),
-                    compilation_options: Default::default(),
-                    buffers,
-                },
+                vertex: wgpu::VertexState { module: &shader, entry_point: Some(vs), compilation_options: Default::default(), buffers },
                 primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
@@ -244,9 +228,7 @@ impl Renderer {
         };
         // Reversed-Z: nearer is greater; the sky (depth 0) fills only what the
         // scene left at the cleared value 0.
-        let scene = |label, constants| {
-            pipeline(label, "vs_scene", "fs_scene", &[Some(vertex_layout.clone())], true, wgpu::CompareFunction::Greater, constants)
-        };
+        let scene = |label, constants| pipeline(label, "vs_scene", "fs_scene", &[Some(vertex_layout.clone())], true, wgpu::CompareFunction::Greater, constants);
         let constants = ShadingGroup::ALL.map(|g| [false, true].map(|wet| shading_constants(g, wet)));
         let scene_pipelines = ScenePipelines {
             general: scene("scene", &[]),
@@ -381,11 +363,7 @@ impl Renderer {
         let max_dist = draw_distance(w.fog_density);
         self.cull(&vp.cast::<f32>(), u.eye, max_dist);
         self.wet = w.wetness > 0.0;
-        let skipped = if self.shortcuts {
-            sky_cells::covered_rows(&inv, &cam.eye, &self.grounds, f64::from(max_dist), SKY_GRID[1])
-        } else {
-            0
-        };
+        let skipped = if self.shortcuts { sky_cells::covered_rows(&inv, &cam.eye, &self.grounds, f64::from(max_dist), SKY_GRID[1]) } else { 0 };
         self.sky = skipped * SKY_GRID[0] * 6..SKY_GRID[0] * SKY_GRID[1] * 6;
         self.draw(true);
         self.read_back(out)
@@ -493,19 +471,10 @@ impl Renderer {
             }
         }
         enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.color,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
+            wgpu::TexelCopyTextureInfo { texture: &self.color, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
             wgpu::TexelCopyBufferInfo {
                 buffer: &self.staging,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(self.height),
-                },
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.padded_row), rows_per_image: Some(self.height) },
             },
             wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
         );
@@ -519,9 +488,7 @@ impl Renderer {
         slice.map_async(wgpu::MapMode::Read, move |r| {
             state.store(if r.is_ok() { MAP_OK } else { MAP_FAILED }, Ordering::Release);
         });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::DeviceLost(e.to_string()))?;
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::DeviceLost(e.to_string()))?;
         match self.map_state.load(Ordering::Acquire) {
             MAP_OK => {}
             MAP_FAILED => return Err(RenderError::Map("map_async failed".into())),

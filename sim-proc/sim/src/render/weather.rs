@@ -26,15 +26,7 @@ pub struct UnknownWeather {
 }
 
 impl Weather {
-    pub const ALL: [Weather; 7] = [
-        Weather::Clear,
-        Weather::Cloudy,
-        Weather::Wet,
-        Weather::WetCloudy,
-        Weather::Rain,
-        Weather::Sunset,
-        Weather::Fog,
-    ];
+    pub const ALL: [Weather; 7] = [Weather::Clear, Weather::Cloudy, Weather::Wet, Weather::WetCloudy, Weather::Rain, Weather::Sunset, Weather::Fog];
     pub const NAMES: [&'static str; 7] = ["clear", "cloudy", "wet", "wet-cloudy", "rain", "sunset", "fog"];
 
     pub fn name(self) -> &'static str {
@@ -121,10 +113,7 @@ impl FromStr for Weather {
     type Err = UnknownWeather;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let key = s.trim().to_ascii_lowercase().replace('_', "-");
-        Self::ALL
-            .into_iter()
-            .find(|w| w.name() == key)
-            .ok_or_else(|| UnknownWeather { name: s.to_string() })
+        Self::ALL.into_iter().find(|w| w.name() == key).ok_or_else(|| UnknownWeather { name: s.to_string() })
     }
 }
 

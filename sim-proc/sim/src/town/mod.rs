@@ -248,14 +248,7 @@ impl Segment {
     pub fn summary(&self, roads: &[Road]) -> String {
         let lanes = roads.get(self.road).map_or(1, |r| r.lanes_per_direction);
         let through = self.junction.map(|j| format!(" through junction {j}")).unwrap_or_default();
-        format!(
-            "{} {:.0}°{through}, {:.0} m, lane {} of {}",
-            self.kind.name(),
-            self.heading_change.to_degrees().abs(),
-            self.length(),
-            self.lane + 1,
-            lanes
-        )
+        format!("{} {:.0}°{through}, {:.0} m, lane {} of {}", self.kind.name(), self.heading_change.to_degrees().abs(), self.length(), self.lane + 1, lanes)
     }
 }
 
@@ -283,13 +276,7 @@ impl Town {
 
     /// Segment `index`, or an error naming the valid range.
     pub fn segment(&self, index: usize) -> Result<&Segment, TownError> {
-        self.segments
-            .get(index)
-            .ok_or_else(|| TownError::SegmentOutOfRange {
-                town: self.name.clone(),
-                index,
-                count: self.segments.len(),
-            })
+        self.segments.get(index).ok_or_else(|| TownError::SegmentOutOfRange { town: self.name.clone(), index, count: self.segments.len() })
     }
 
     /// Computes `bounds` from roads and props, with a margin.
@@ -310,19 +297,14 @@ impl Town {
         for prop in props {
             add(prop.position, prop_radius(&prop.kind));
         }
-        Bounds {
-            min: [min[0] - margin, min[1] - margin],
-            max: [max[0] + margin, max[1] + margin],
-        }
+        Bounds { min: [min[0] - margin, min[1] - margin], max: [max[0] + margin, max[1] + margin] }
     }
 }
 
 /// Radius of a circle containing a prop's footprint.
 pub fn prop_radius(kind: &PropKind) -> f32 {
     match *kind {
-        PropKind::Building { w, d, .. } | PropKind::Barn { w, d, .. } | PropKind::Field { w, d } => {
-            0.5 * (w * w + d * d).sqrt()
-        }
+        PropKind::Building { w, d, .. } | PropKind::Barn { w, d, .. } | PropKind::Field { w, d } => 0.5 * (w * w + d * d).sqrt(),
         PropKind::Tree { crown_radius, .. } => crown_radius,
         PropKind::Pole { .. } => 0.2,
         PropKind::Fence { length, .. } => 0.5 * length,

@@ -7,10 +7,10 @@ use std::f32::consts::PI;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::geometry::route::{dist, offset_along_normals, Polyline, Turtle};
 use super::props::{clear_of_roads, rect_clear_of_roads};
 use super::segments::{pick_segments, SegmentTargets};
 use super::{Prop, PropKind, Road, Style, Town};
+use crate::geometry::route::{dist, offset_along_normals, Polyline, Turtle};
 
 /// Parameters of one rural layout.
 #[derive(Debug, Clone)]
@@ -116,7 +116,13 @@ fn winding_road(rng: &mut ChaCha8Rng, start: [f32; 2], length: f32, radius: (f32
         let angle = rng.random_range(0.25f32.min(max_angle)..=max_angle);
         // Turn back towards the band centre and towards east when drifting.
         let drift = t.pos[1] - start[1];
-        let toward = if drift.abs() > 0.5 * BAND_HALF { -drift.signum() } else if rng.random::<bool>() { 1.0 } else { -1.0 };
+        let toward = if drift.abs() > 0.5 * BAND_HALF {
+            -drift.signum()
+        } else if rng.random::<bool>() {
+            1.0
+        } else {
+            -1.0
+        };
         let mut sign = toward;
         if (t.heading + sign * angle).abs() > max_heading {
             sign = -sign;

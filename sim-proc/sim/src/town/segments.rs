@@ -4,8 +4,8 @@
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
-use crate::geometry::route::{offset_along_normals, resample, wrap_angle, Polyline};
 use super::{Pose2, Road, Segment, SegmentKind};
+use crate::geometry::route::{offset_along_normals, resample, wrap_angle, Polyline};
 
 /// How segments are cut out of the roads.
 #[derive(Debug, Clone)]
@@ -154,9 +154,7 @@ pub(crate) fn pick_segments(roads: &[Road], t: &SegmentTargets, rng: &mut ChaCha
         let mut progressed = false;
         for g in groups.iter_mut() {
             while let Some(c) = g.pop() {
-                let overlaps = chosen
-                    .iter()
-                    .any(|o| o.road == c.road && o.forward == c.forward && c.s0 < o.s1 && o.s0 < c.s1);
+                let overlaps = chosen.iter().any(|o| o.road == c.road && o.forward == c.forward && c.s0 < o.s1 && o.s0 < c.s1);
                 if !overlaps {
                     chosen.push(c);
                     progressed = true;

@@ -5,12 +5,8 @@ use std::str::FromStr;
 use super::{rural, urban, Town};
 
 /// The canonical towns: (name, style, use in the thesis).
-pub const CANONICAL_TOWNS: [(&str, &str); 4] = [
-    ("town1", "urban, training"),
-    ("town2", "urban, testing (smaller than town1)"),
-    ("town4", "rural, training"),
-    ("town7", "rural, testing"),
-];
+pub const CANONICAL_TOWNS: [(&str, &str); 4] =
+    [("town1", "urban, training"), ("town2", "urban, testing (smaller than town1)"), ("town4", "rural, training"), ("town7", "rural, testing")];
 
 const VALID: &str = "town1, town2, town4, town7, urban:SEED, rural:SEED (SEED an unsigned integer)";
 
@@ -42,10 +38,7 @@ impl FromStr for TownSpec {
 
     fn from_str(s: &str) -> Result<Self, TownError> {
         let lower = s.trim().to_ascii_lowercase();
-        let seed = |rest: &str| {
-            rest.parse::<u64>()
-                .map_err(|e| TownError::BadSeed { spec: s.to_string(), reason: e.to_string() })
-        };
+        let seed = |rest: &str| rest.parse::<u64>().map_err(|e| TownError::BadSeed { spec: s.to_string(), reason: e.to_string() });
         match lower.as_str() {
             "town1" => Ok(Self::Town1),
             "town2" => Ok(Self::Town2),

@@ -8,11 +8,11 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::geometry::route::{dist, offset_along_normals, Polyline, Turtle};
 use super::junction::{curbs, AXES};
 use super::props::{clear_of_carriageways, clear_of_roads, rect_clear_of_roads};
 use super::urban_segments::{pick, RoadEnds};
 use super::{Junction, Prop, PropKind, Road, Sidewalk, Style, Town};
+use crate::geometry::route::{dist, offset_along_normals, Polyline, Turtle};
 
 /// Parameters of one urban layout.
 #[derive(Debug, Clone)]
@@ -172,9 +172,7 @@ pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, String> 
         let (mut start, mut first) = (edges[e0].a, e0);
         let mut guard = 0;
         while !is_junction(start) && guard < edges.len() {
-            let Some(prev) = (0..edges.len())
-                .find(|&k| k != first && edges[k].alive && (edges[k].a == start || edges[k].b == start))
-            else {
+            let Some(prev) = (0..edges.len()).find(|&k| k != first && edges[k].alive && (edges[k].a == start || edges[k].b == start)) else {
                 break;
             };
             start = other(&edges[prev], start);
@@ -194,9 +192,7 @@ pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, String> 
             if is_junction(cur) || cur == start {
                 break;
             }
-            let Some(next) = (0..edges.len()).find(|&k| {
-                k != cur_edge && edges[k].alive && !used[k] && (edges[k].a == cur || edges[k].b == cur)
-            }) else {
+            let Some(next) = (0..edges.len()).find(|&k| k != cur_edge && edges[k].alive && !used[k] && (edges[k].a == cur || edges[k].b == cur)) else {
                 break;
             };
             cur_edge = next;
@@ -336,8 +332,7 @@ fn place_props(rng: &mut ChaCha8Rng, xs: &[f32], ys: &[f32], roads: &[Road], p: 
                     let PropKind::Building { w: bw, d: bd, .. } = kind else { continue };
                     let overlaps = props.iter().any(|q: &Prop| match q.kind {
                         PropKind::Building { w: qw, d: qd, .. } => {
-                            (q.position[0] - pos[0]).abs() < 0.5 * (qw + bw) + 0.5
-                                && (q.position[1] - pos[1]).abs() < 0.5 * (qd + bd) + 0.5
+                            (q.position[0] - pos[0]).abs() < 0.5 * (qw + bw) + 0.5 && (q.position[1] - pos[1]).abs() < 0.5 * (qd + bd) + 0.5
                         }
                         _ => false,
                     });

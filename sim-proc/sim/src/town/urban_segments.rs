@@ -105,11 +105,10 @@ fn junction_movements(roads: &[Road], ends: &[RoadEnds], junctions: &[Junction],
 fn overlaps(a: &Segment, b: &Segment) -> bool {
     let (pa, pb) = (Polyline::new(a.route.clone()), Polyline::new(b.route.clone()));
     let (ha, hb) = (headings(&pa), headings(&pb));
-    a.route.iter().zip(&ha).any(|(p, &h)| {
-        b.route.iter().zip(&hb).any(|(q, &g)| {
-            (p[0] - q[0]).hypot(p[1] - q[1]) < 1.5 && wrap_angle(h - g).abs() < std::f32::consts::FRAC_PI_4
-        })
-    })
+    a.route
+        .iter()
+        .zip(&ha)
+        .any(|(p, &h)| b.route.iter().zip(&hb).any(|(q, &g)| (p[0] - q[0]).hypot(p[1] - q[1]) < 1.5 && wrap_angle(h - g).abs() < std::f32::consts::FRAC_PI_4))
 }
 
 /// Picks `count` segments: 3 or 4 right turns, 3 or 4 left turns (junction

@@ -256,21 +256,13 @@ impl WorldConfig {
             return Err(format!("dt must be positive, got {}", self.dt));
         }
         if self.substep_dt() > 1.0 / 60.0 + 1e-6 {
-            return Err(format!(
-                "physics sub-step {:.4} s exceeds 1/60 s: raise substeps (dt {} s, substeps {})",
-                self.substep_dt(),
-                self.dt,
-                self.substeps
-            ));
+            return Err(format!("physics sub-step {:.4} s exceeds 1/60 s: raise substeps (dt {} s, substeps {})", self.substep_dt(), self.dt, self.substeps));
         }
         if self.target_speed_kmh.is_nan() || self.target_speed_kmh <= 0.0 {
             return Err(format!("target_speed_kmh must be positive, got {}", self.target_speed_kmh));
         }
         if !(self.steer_rise_rate > 0.0 && self.steer_fall_rate > 0.0) {
-            return Err(format!(
-                "steering input rates must be positive, got rise {} and fall {}",
-                self.steer_rise_rate, self.steer_fall_rate
-            ));
+            return Err(format!("steering input rates must be positive, got rise {} and fall {}", self.steer_rise_rate, self.steer_fall_rate));
         }
         if self.lookahead_m.is_nan() || self.lookahead_m < 0.0 {
             return Err(format!("lookahead_m must be 0 (one second) or positive, got {}", self.lookahead_m));

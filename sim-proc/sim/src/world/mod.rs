@@ -18,7 +18,7 @@ mod config;
 mod physics;
 
 pub use autopilot::{heading_error, rate_limit, LateralController, LongitudinalController, Pid, WaypointQueue};
-pub use config::{Autopilot, UnknownAutopilot, PidForm, PidGains, Planner, VehicleParams, WorldConfig};
+pub use config::{Autopilot, PidForm, PidGains, Planner, UnknownAutopilot, VehicleParams, WorldConfig};
 pub use physics::Obstacle;
 
 use std::sync::Arc;
@@ -237,11 +237,7 @@ impl World {
         }
         let steer = steer.clamp(-1.0, 1.0);
         let v = &self.config.vehicle;
-        let (drive, brake) = if self.throttle >= 0.0 {
-            (self.throttle * v.max_engine_force, 0.0)
-        } else {
-            (0.0, -self.throttle * v.max_brake)
-        };
+        let (drive, brake) = if self.throttle >= 0.0 { (self.throttle * v.max_engine_force, 0.0) } else { (0.0, -self.throttle * v.max_brake) };
         let dt = self.config.substep_dt();
         let mut hit = None;
         for _ in 0..self.config.substeps.max(1) {

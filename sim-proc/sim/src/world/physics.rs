@@ -161,10 +161,7 @@ pub fn spawn_car(world: &mut PhysicsWorld, pose: Pose2, v: &VehicleParams) -> Ca
         .rotation(Vector::new(0.0, 0.0, pose.yaw))
         .angular_damping(0.5)
         .can_sleep(false);
-    let collider = ColliderBuilder::cuboid(0.5 * v.length, 0.5 * v.width, body_half_h)
-        .mass(v.mass)
-        .friction(0.3)
-        .active_events(ActiveEvents::empty());
+    let collider = ColliderBuilder::cuboid(0.5 * v.length, 0.5 * v.width, body_half_h).mass(v.mass).friction(0.3).active_events(ActiveEvents::empty());
     let (body, collider) = world.insert(body, collider);
     let tuning = WheelTuning {
         suspension_stiffness: v.suspension_stiffness,
@@ -180,14 +177,7 @@ pub fn spawn_car(world: &mut PhysicsWorld, pose: Pose2, v: &VehicleParams) -> Ca
     controller.index_forward_axis = 0;
     let (hx, hy) = (0.5 * v.wheelbase, 0.5 * v.track);
     for (x, y) in [(hx, hy), (hx, -hy), (-hx, hy), (-hx, -hy)] {
-        controller.add_wheel(
-            Vector::new(x, y, -body_half_h),
-            -Vector::Z,
-            -Vector::Y,
-            v.suspension_rest_length,
-            v.wheel_radius,
-            &tuning,
-        );
+        controller.add_wheel(Vector::new(x, y, -body_half_h), -Vector::Z, -Vector::Y, v.suspension_rest_length, v.wheel_radius, &tuning);
     }
     Car { body, collider, controller, ride_height }
 }
@@ -234,10 +224,7 @@ impl Car {
             }
         }
         contacts.wheel_on_curb = self.controller.wheels().iter().any(|w| {
-            w.raycast_info()
-                .ground_object
-                .and_then(|h| world.colliders.get(h))
-                .is_some_and(|c| Obstacle::from_user_data(c.user_data) == Obstacle::Curb)
+            w.raycast_info().ground_object.and_then(|h| world.colliders.get(h)).is_some_and(|c| Obstacle::from_user_data(c.user_data) == Obstacle::Curb)
         });
         contacts
     }

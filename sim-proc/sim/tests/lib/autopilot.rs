@@ -35,10 +35,7 @@ fn autopilot_completes_canonical_towns() {
 #[test]
 fn autopilot_completes_24_generated_towns_per_style() {
     let cfg = WorldConfig::default();
-    let failures: Vec<String> = (0..24u64)
-        .flat_map(|s| [format!("urban:{s}"), format!("rural:{s}")])
-        .flat_map(|spec| drive_all(&spec, &cfg))
-        .collect();
+    let failures: Vec<String> = (0..24u64).flat_map(|s| [format!("urban:{s}"), format!("rural:{s}")]).flat_map(|spec| drive_all(&spec, &cfg)).collect();
     assert!(failures.is_empty(), "{failures:#?}");
 }
 

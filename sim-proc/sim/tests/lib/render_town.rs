@@ -5,9 +5,9 @@
 //! Set `SIM_PROC_DUMP_FRAMES=DIR` to write the frames as PNGs.
 
 use nalgebra::Point3;
+use sim::geometry::route::offset_along_normals;
 use sim::render::{Renderer, VehiclePose, Weather, FRAME_HEIGHT, FRAME_WIDTH};
 use sim::scene::{road_section, LineStyle, MARKING_Z};
-use sim::geometry::route::offset_along_normals;
 use sim::town::Town;
 
 fn point_along(line: &[[f32; 2]], s: f32) -> [f32; 2] {
@@ -62,10 +62,7 @@ fn check_town(spec: &str) {
             .filter(|c| c.iter().all(|&v| v > 165) && c.iter().max().unwrap() - c.iter().min().unwrap() < 45)
             .count();
         // Centre line: yellow; sampled every metre over one dash period.
-        let yellow_hits = (0..9)
-            .filter_map(|i| probe(lane_off, 8.0 + i as f32))
-            .filter(|c| c[0] > 140 && c[0] as i32 - c[2] as i32 > 60)
-            .count();
+        let yellow_hits = (0..9).filter_map(|i| probe(lane_off, 8.0 + i as f32)).filter(|c| c[0] > 140 && c[0] as i32 - c[2] as i32 > 60).count();
         let need_yellow = if center_dashed { 2 } else { 6 };
         if edge_hits < 2 || yellow_hits < need_yellow {
             failures.push(format!("segment {k} ({}): edge hits {edge_hits}/4, yellow hits {yellow_hits}/9", seg.kind.name()));

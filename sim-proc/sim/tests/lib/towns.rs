@@ -126,7 +126,11 @@ fn segment_summaries_name_kind_turn_length_and_lane() {
 fn circumradius(a: [f32; 2], b: [f32; 2], c: [f32; 2]) -> f32 {
     let (ab, bc, ca) = (polyline_length(&[a, b]), polyline_length(&[b, c]), polyline_length(&[c, a]));
     let cross = ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
-    if cross < 1e-6 { f32::INFINITY } else { ab * bc * ca / (2.0 * cross) }
+    if cross < 1e-6 {
+        f32::INFINITY
+    } else {
+        ab * bc * ca / (2.0 * cross)
+    }
 }
 
 /// The urban towns are Town01's kind (docs/sim.md, "Urban towns against
@@ -137,7 +141,12 @@ fn circumradius(a: [f32; 2], b: [f32; 2], c: [f32; 2]) -> f32 {
 /// junction turns of both directions among the segments of every urban town.
 #[test]
 fn urban_towns_have_town01_junction_turns() {
-    let specs: Vec<String> = ["town1", "town2"].iter().map(|s| s.to_string()).chain((0..24).map(|s| format!("urban:{s}"))).chain((101..=104).chain(301..=302).map(|s| format!("urban:{s}"))).collect();
+    let specs: Vec<String> = ["town1", "town2"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain((0..24).map(|s| format!("urban:{s}")))
+        .chain((101..=104).chain(301..=302).map(|s| format!("urban:{s}")))
+        .collect();
     for spec in &specs {
         let town = Town::from_spec(spec).unwrap();
         assert!(town.junctions.len() >= 2, "{spec}: {} junctions", town.junctions.len());
@@ -167,7 +176,8 @@ fn urban_towns_have_town01_junction_turns() {
 /// towns and 24 generated ones.
 #[test]
 fn urban_towns_differ_in_order_and_lengths() {
-    let specs: Vec<String> = ["town1", "town2"].iter().map(|s| s.to_string()).chain((0..24).chain(101..=104).chain(301..=302).map(|s| format!("urban:{s}"))).collect();
+    let specs: Vec<String> =
+        ["town1", "town2"].iter().map(|s| s.to_string()).chain((0..24).chain(101..=104).chain(301..=302).map(|s| format!("urban:{s}"))).collect();
     let signature = |t: &Town| t.segments.iter().map(|s| format!("{}{:.0}", s.kind.name(), s.length())).collect::<Vec<_>>().join(",");
     let sigs: Vec<String> = specs.iter().map(|s| signature(&Town::from_spec(s).unwrap())).collect();
     for a in 0..sigs.len() {
@@ -175,6 +185,7 @@ fn urban_towns_differ_in_order_and_lengths() {
             assert_ne!(sigs[a], sigs[b], "{} and {} drive the same segments", specs[a], specs[b]);
         }
     }
-    let orders: std::collections::BTreeSet<String> = specs.iter().map(|s| Town::from_spec(s).unwrap().segments.iter().map(|g| g.kind.name()).collect::<Vec<_>>().join(",")).collect();
+    let orders: std::collections::BTreeSet<String> =
+        specs.iter().map(|s| Town::from_spec(s).unwrap().segments.iter().map(|g| g.kind.name()).collect::<Vec<_>>().join(",")).collect();
     assert!(orders.len() > specs.len() / 2, "only {} distinct orders of segment kinds in {} towns", orders.len(), specs.len());
 }

@@ -114,8 +114,7 @@ impl Gist {
             let row_first = FilterPlan::new(&ax_c, &ax_r, true, |kc, kr| t[kr * nc + kc], &opts, &mut planner);
             filters.push(if row_first.cost < col_first.cost { row_first } else { col_first });
         }
-        let mut row_tiles: Vec<usize> =
-            filters.iter().filter(|f| f.transposed).flat_map(|f| f.spectrum_lines()).map(|r| r / TILE).collect();
+        let mut row_tiles: Vec<usize> = filters.iter().filter(|f| f.transposed).flat_map(|f| f.spectrum_lines()).map(|r| r / TILE).collect();
         row_tiles.sort_unstable();
         row_tiles.dedup();
         let need_rows = !row_tiles.is_empty();
@@ -152,9 +151,7 @@ impl Gist {
             logged: vec![0.0; rows * cols],
             pre: vec![0.0; rows * cols],
             row_src: (0..nr).map(|r| spec::reflect(r as isize - geo.top as isize, rows)).collect(),
-            col_pad: RowPadding::new(
-                &(0..nc).map(|c| spec::reflect(c as isize - geo.left as isize, cols)).collect::<Vec<_>>(),
-            ),
+            col_pad: RowPadding::new(&(0..nc).map(|c| spec::reflect(c as isize - geo.left as isize, cols)).collect::<Vec<_>>()),
             distinct: vec![Complex32::default(); rows * (nc / 2 + 1)],
         };
         gist.set_threads(1);
@@ -336,11 +333,7 @@ impl Gist {
             // A worker still holds the last frame (it died mid-frame): start afresh.
             let len = self.frame.cols.len();
             let rows_len = self.frame.rows.len();
-            self.frame = Arc::new(Frame {
-                cols: vec![Complex32::default(); len],
-                rows: vec![Complex32::default(); rows_len],
-                next: AtomicUsize::new(0),
-            });
+            self.frame = Arc::new(Frame { cols: vec![Complex32::default(); len], rows: vec![Complex32::default(); rows_len], next: AtomicUsize::new(0) });
         }
         // Every step reads only `pre` or what an earlier step wrote, so a
         // worker lost mid-step costs a redo of the whole transform.
@@ -348,8 +341,7 @@ impl Gist {
     }
 
     fn try_forward(&mut self) -> bool {
-        let Self { geo, frame, pre, distinct, row_src, col_pad, r2c, col_fwd, parts: scratch, pool, row_tiles, .. } =
-            self;
+        let Self { geo, frame, pre, distinct, row_src, col_pad, r2c, col_fwd, parts: scratch, pool, row_tiles, .. } = self;
         let Some(frame) = Arc::get_mut(frame) else {
             return true;
         };

@@ -228,14 +228,7 @@ pub(super) fn gain_table(gabor: &Gabor, nr: usize, nc: usize) -> Vec<f64> {
 impl FilterPlan {
     /// Plan for axes `a1` (first pass, contiguous in the spectrum layout)
     /// and `a2`; `gain(k1, k2)` looks up the filter at those bin indices.
-    pub fn new(
-        a1: &Axis,
-        a2: &Axis,
-        transposed: bool,
-        gain: impl Fn(usize, usize) -> f64,
-        opts: &FastOptions,
-        planner: &mut FftPlanner<f32>,
-    ) -> Self {
+    pub fn new(a1: &Axis, a2: &Axis, transposed: bool, gain: impl Fn(usize, usize) -> f64, opts: &FastOptions, planner: &mut FftPlanner<f32>) -> Self {
         let (n1, n2) = (a1.n, a2.n);
         let norm = 1.0 / (n1 * n2) as f64;
         let mut support = Vec::new();
@@ -317,9 +310,7 @@ impl FilterPlan {
         let dead = complement(&live, m2);
         let n_rows = (w1.hi - w1.lo + 1) as f64;
         let n_out = (w2.hi - w2.lo + 1) as f64;
-        let cost = 2.0 * gains.len() as f64
-            + live.len() as f64 * fft_cost(m1)
-            + n_rows * (fft_cost(m2) + 2.0 * m2 as f64 + 3.0 * n_out);
+        let cost = 2.0 * gains.len() as f64 + live.len() as f64 * fft_cost(m1) + n_rows * (fft_cost(m2) + 2.0 * m2 as f64 + 3.0 * n_out);
         Self {
             transposed,
             n1,

@@ -57,9 +57,8 @@ impl Prefilter {
             }
         }
         let w = spec::PREFILTER_PAD as isize;
-        let map = |len: usize, margin_len: usize| -> Vec<usize> {
-            (0..n).map(|i| spec::reflect(spec::reflect(i as isize, margin_len) as isize - w, len)).collect()
-        };
+        let map =
+            |len: usize, margin_len: usize| -> Vec<usize> { (0..n).map(|i| spec::reflect(spec::reflect(i as isize, margin_len) as isize - w, len)).collect() };
         let mut real = RealFftPlanner::<f32>::new();
         let mut cplx = FftPlanner::<f32>::new();
         let r2c = real.plan_fft_forward(n);
@@ -87,12 +86,7 @@ impl Prefilter {
 
     /// Row length and FFT scratch length that each part's [`RowScratch`] needs.
     pub fn scratch_needs(&self) -> (usize, usize) {
-        let fft = [
-            self.r2c.get_scratch_len(),
-            self.c2r.get_scratch_len(),
-            self.col_fwd.get_inplace_scratch_len(),
-            self.col_inv.get_inplace_scratch_len(),
-        ];
+        let fft = [self.r2c.get_scratch_len(), self.c2r.get_scratch_len(), self.col_fwd.get_inplace_scratch_len(), self.col_inv.get_inplace_scratch_len()];
         (self.n, fft.into_iter().max().unwrap_or(0))
     }
 
@@ -191,14 +185,7 @@ impl Prefilter {
 /// Inverse real FFT of padded row `r` of the filtered spectrum (columns
 /// `0..k1` of `cols`) into `s.real[..n]`. No other part may write element
 /// `r` of those columns meanwhile.
-fn inverse_row(
-    cols: &Shared<Complex32>,
-    r: usize,
-    n: usize,
-    k1: usize,
-    c2r: &dyn ComplexToReal<f32>,
-    s: &mut RowScratch,
-) {
+fn inverse_row(cols: &Shared<Complex32>, r: usize, n: usize, k1: usize, c2r: &dyn ComplexToReal<f32>, s: &mut RowScratch) {
     let spec = &mut s.spec[..n / 2 + 1];
     spec.iter_mut().for_each(|v| *v = Complex32::default());
     for (c, v) in spec.iter_mut().enumerate().take(k1) {

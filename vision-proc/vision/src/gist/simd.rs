@@ -81,9 +81,7 @@ pub(super) fn four_columns_to_rows(cols: [&[Complex32]; 4], rows: usize, dst: &m
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 unsafe fn blocks_avx(cols: [&[Complex32]; 4], rows: usize, dst: &mut [Complex32], stride: usize) {
-    use std::arch::x86_64::{
-        _mm256_loadu_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd,
-    };
+    use std::arch::x86_64::{_mm256_loadu_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd};
     let out = dst.as_mut_ptr().cast::<f64>();
     for j in (0..rows).step_by(4) {
         // SAFETY: rows `j..j + 4` of each column are in bounds by the caller's contract.

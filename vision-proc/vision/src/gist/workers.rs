@@ -157,8 +157,7 @@ impl Worker {
     pub fn spawn(bank: Arc<Bank>, cpu: Option<usize>) -> std::io::Result<Self> {
         let (tx, job_rx) = bounded::<Job>(1);
         let (done_tx, rx) = bounded::<Reply>(1);
-        let buffers =
-            (vec![0.0; bank.filters.len() * bank.blocks * bank.blocks], Vec::with_capacity(bank.filters.len()));
+        let buffers = (vec![0.0; bank.filters.len() * bank.blocks * bank.blocks], Vec::with_capacity(bank.filters.len()));
         let handle = std::thread::Builder::new().name("gist-worker".into()).spawn(move || {
             if let Some(cpu) = cpu {
                 if let Err(e) = pin_current_thread(cpu) {

@@ -10,6 +10,10 @@ use lab::profile;
 use lab::soak::{self, SoakOptions};
 use runtime::RunSpec;
 
+/// A soak that ran but failed its checks: apart from 1 (an error) and 2
+/// (clap's usage errors), README's table of exit codes.
+const SOAK_FAILED: u8 = 4;
+
 /// What both commands run.
 #[derive(clap::Args)]
 pub struct PipelineArgs {
@@ -104,7 +108,7 @@ pub fn soak(a: &SoakArgs) -> anyhow::Result<ExitCode> {
     let report = soak::soak(a.pipeline.spec(), &opts).context("soak")?;
     print!("{}", report.summary());
     println!("report: {}", out.join("soak.json").display());
-    Ok(if report.passed() { ExitCode::SUCCESS } else { ExitCode::from(2) })
+    Ok(if report.passed() { ExitCode::SUCCESS } else { ExitCode::from(SOAK_FAILED) })
 }
 
 #[derive(clap::Args)]

@@ -1,5 +1,6 @@
 //! The real `iox2` tools (iceoryx2-cli, `cargo install iceoryx2-cli`, as
-//! `.ci/run` does) see a running pipeline through the configuration the
+//! `.ci/setup` does, into cargo's bin folder, which is searched even when it
+//! is not on PATH) see a running pipeline through the configuration the
 //! supervisor writes into the run's root, with the one command it prints.
 
 use std::process::Command;
@@ -15,8 +16,18 @@ fn iox2_lists_a_running_pipeline() {
     let (dir, tool) = command.split_once(" && ").expect("cd ROOT && iox2 ...");
     let dir = dir.strip_prefix("cd ").expect("cd ROOT");
     assert_eq!(tool, "iox2 service list");
+    // `iox2` runs its subcommands (`iox2-service`, ...) from PATH as well.
+    let cargo_bin = std::env::var_os("CARGO_HOME")
+        .map_or_else(|| std::path::PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".cargo"), Into::into)
+        .join("bin");
+    let path = std::env::join_paths(std::iter::once(cargo_bin).chain(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()))).expect("PATH");
     let run = |args: &[&str]| {
-        let out = Command::new("iox2").args(args).current_dir(dir).output().expect("iox2 on PATH (cargo install iceoryx2-cli)");
+        let out = Command::new("iox2")
+            .args(args)
+            .current_dir(dir)
+            .env("PATH", &path)
+            .output()
+            .expect("iox2 in cargo's bin folder or on PATH (bash .ci/setup installs it)");
         let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
         assert!(out.status.success(), "iox2 {args:?} failed: {text}");
         text

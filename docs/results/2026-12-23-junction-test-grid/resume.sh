@@ -14,7 +14,7 @@ for f in "$here"/summaries/*.json; do
   mkdir -p "runs/suite/$n"
   [ -f "runs/suite/$n/summary.json" ] || cp "$f" "runs/suite/$n/summary.json"
 done
-./target/release/supervisor suite --quiet > runs/suite.log 2>&1 &
+"${QHEBB_BIN:-./target/release}"/supervisor suite --quiet > runs/suite.log 2>&1 &
 suite=$!
 while kill -0 $suite 2>/dev/null; do
   sleep 30

@@ -1,7 +1,7 @@
 //! The literal dense formulas of docs/learning-impl.md, kept as the reference that the
 //! fast model is tested and benchmarked against. O(K x inputs) per call.
 //! Index loops on purpose: they read like the formulas they transcribe.
-#![allow(clippy::needless_range_loop)]
+#![expect(clippy::needless_range_loop, reason = "index loops read like the formulas they transcribe")]
 
 use crate::channel::{ChannelCoder, SparseChannels};
 

@@ -259,7 +259,7 @@ impl MeshBuilder {
     }
 
     /// An axis box rotated by `yaw` about z, standing on `z0`.
-    #[allow(clippy::too_many_arguments)]
+    #[expect(clippy::too_many_arguments, reason = "a primitive's placement, size and look, named as the scene builder reads them")]
     pub fn block(&mut self, center: [f64; 2], half: [f64; 2], yaw: f64, z0: f64, height: f64, color: [f32; 3], material: Material) {
         let (s, c) = yaw.sin_cos();
         let corner = |u: f64, v: f64| [center[0] + c * u - s * v, center[1] + s * u + c * v];
@@ -287,7 +287,7 @@ impl MeshBuilder {
 
     /// A vertical prism (cylinder approximation) with `sides` faces, or a cone
     /// when `top_radius` is 0.
-    #[allow(clippy::too_many_arguments)]
+    #[expect(clippy::too_many_arguments, reason = "a primitive's placement, size and look, named as the scene builder reads them")]
     pub fn prism(&mut self, center: [f64; 2], radius: f64, top_radius: f64, z0: f64, z1: f64, sides: u32, color: [f32; 3], material: Material) {
         let pt = |k: u32, r: f64, z: f64| {
             let a = k as f64 / sides as f64 * std::f64::consts::TAU;

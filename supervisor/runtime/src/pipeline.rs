@@ -34,7 +34,7 @@ const MAX_MISS_EVENTS: usize = 10_000;
 /// The outcome of one frame.
 // One per frame, moved once into the run's record: boxing the control
 // would allocate every frame to save a copy of 224 bytes.
-#[allow(clippy::large_enum_variant)]
+#[expect(clippy::large_enum_variant, reason = "moved once per frame; a box would allocate every frame")]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Outcome {
     /// The learner's control arrived before the deadline.

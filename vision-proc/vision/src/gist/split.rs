@@ -65,7 +65,7 @@ impl<'a, T> Shared<'a, T> {
 
     /// # Safety
     /// No other part touches `range` while the slice is alive.
-    #[allow(clippy::mut_from_ref)]
+    #[expect(clippy::mut_from_ref, reason = "disjoint ranges of one buffer, each handed to one thread; the caller promises it")]
     pub unsafe fn slice(&self, range: Range<usize>) -> &mut [T] {
         assert!(range.start <= range.end && range.end <= self.len, "shared slice out of bounds");
         // SAFETY: in bounds (checked); exclusive by the caller's contract.

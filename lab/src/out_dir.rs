@@ -3,7 +3,9 @@
 //! command's layout). A folder that holds an earlier run of the same
 //! command is refused unless the caller replaces it, and a folder that
 //! holds other runs' folders is refused always: it is somebody's `runs/`,
-//! given where one run's folder was meant.
+//! given where one run's folder was meant. A folder that holds anything
+//! else (a filesystem root, a home folder, a person's own files, another
+//! command's run) is no run folder at all: refused always, `--force` or not.
 
 use std::path::{Path, PathBuf};
 
@@ -65,6 +67,17 @@ pub enum OutDirError {
          not their parent; give --out {path}/NAME, or leave --out out for the default under runs/"
     )]
     Parent { path: PathBuf, example: PathBuf },
+    #[error("{path} holds an earlier {kind} (its {marker}), not this command's; give another --out")]
+    OtherKind { path: PathBuf, kind: &'static str, marker: &'static str },
+    #[error(
+        "{path} holds files this project did not write (e.g. {example}): --out is a folder of this run's own; \
+         give a new or empty folder"
+    )]
+    Foreign { path: PathBuf, example: PathBuf },
+    #[error("{path} is {what}, no run folder; give a folder of this run's own")]
+    Reserved { path: PathBuf, what: &'static str },
+    #[error("{path} is a symbolic link, which a run folder may not hold: a run's files are written only inside it")]
+    Symlink { path: PathBuf },
     #[error("creating {path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
     #[error(transparent)]
@@ -121,7 +134,9 @@ pub fn remove_empty(folders: &[PathBuf]) {
 /// `replace` is false. Replacing is the caller's to do: it knows which of
 /// its files a new run rewrites.
 pub fn claim(dir: &Path, kind: RunKind, replace: bool) -> Result<Claim, OutDirError> {
+    check_reserved(dir)?;
     check_not_parent(dir)?;
+    check_ours(dir, kind)?;
     check_earlier(dir, kind, replace)?;
     let created = missing(dir);
     create(dir)?;
@@ -134,11 +149,65 @@ pub fn claim(dir: &Path, kind: RunKind, replace: bool) -> Result<Claim, OutDirEr
 /// earlier one, and after the check for a parent, so that a parent gets no
 /// lock file.
 pub fn claim_locked(dir: &Path, kind: RunKind, replace: bool) -> Result<runtime::folder_lock::FolderLock, OutDirError> {
+    check_reserved(dir)?;
     check_not_parent(dir)?;
-    create(dir)?;
-    let lock = runtime::folder_lock::FolderLock::acquire(dir)?;
+    // A live run's folder is named by its pid before anything else is said of it.
+    let lock = if std::fs::symlink_metadata(dir.join(LOCK)).is_ok_and(|m| m.is_file()) { Some(runtime::folder_lock::FolderLock::acquire(dir)?) } else { None };
+    check_ours(dir, kind)?;
     check_earlier(dir, kind, replace)?;
+    let lock = match lock {
+        Some(l) => l,
+        None => {
+            create(dir)?;
+            runtime::folder_lock::FolderLock::acquire(dir)?
+        }
+    };
     Ok(lock)
+}
+
+/// Refuses a filesystem root and the home folder, which are never a run's.
+fn check_reserved(dir: &Path) -> Result<(), OutDirError> {
+    let Ok(real) = dir.canonicalize() else { return Ok(()) };
+    if real.parent().is_none() {
+        return Err(OutDirError::Reserved { path: dir.to_path_buf(), what: "a filesystem root" });
+    }
+    let home = std::env::var_os("HOME").map(PathBuf::from).and_then(|h| h.canonicalize().ok());
+    if home.is_some_and(|h| h == real) {
+        return Err(OutDirError::Reserved { path: dir.to_path_buf(), what: "the home folder" });
+    }
+    Ok(())
+}
+
+/// The lock file of a run that holds its folder ([`claim_locked`]).
+const LOCK: &str = ".lock";
+
+/// Refuses a folder that is not this project's: a filesystem root or a home
+/// folder; one whose entries are symbolic links (a run's files would be
+/// written through them, outside it); one holding another command's run;
+/// one holding anything else that is not a run's (a person's own files).
+/// A missing or empty folder, or one with a run of `kind`, passes.
+pub fn check_ours(dir: &Path, kind: RunKind) -> Result<(), OutDirError> {
+    check_reserved(dir)?;
+    if std::fs::symlink_metadata(dir).is_ok_and(|m| m.file_type().is_symlink()) {
+        return Err(OutDirError::Symlink { path: dir.to_path_buf() });
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    let entries: Vec<PathBuf> = entries.flatten().map(|e| e.path()).collect();
+    if let Some(link) = entries.iter().find(|p| std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink())) {
+        return Err(OutDirError::Symlink { path: link.clone() });
+    }
+    if kind.markers().iter().any(|m| dir.join(m).exists()) {
+        return Ok(());
+    }
+    for other in RunKind::ALL {
+        if let Some(marker) = other.markers().iter().find(|m| dir.join(m).exists()) {
+            return Err(OutDirError::OtherKind { path: dir.to_path_buf(), kind: other.name(), marker });
+        }
+    }
+    match entries.into_iter().find(|p| p.file_name().is_some_and(|n| n != LOCK)) {
+        Some(example) => Err(OutDirError::Foreign { path: dir.to_path_buf(), example }),
+        None => Ok(()),
+    }
 }
 
 fn check_earlier(dir: &Path, kind: RunKind, replace: bool) -> Result<(), OutDirError> {
@@ -173,8 +242,37 @@ mod tests {
         let e = claim(&dir, RunKind::Profile, false).unwrap_err();
         assert!(e.to_string().contains("holds an earlier profile (its profile.json)"), "{e}");
         let _c = claim(&dir, RunKind::Profile, true).unwrap();
-        // Another kind's run in the same folder is not this kind's earlier run.
-        let _c = claim(&dir, RunKind::Soak, false).unwrap();
+        // Another kind's run in the same folder is refused, --force or not.
+        let e = claim(&dir, RunKind::Soak, true).unwrap_err();
+        assert!(matches!(e, OutDirError::OtherKind { kind: "profile", .. }), "{e}");
+    }
+
+    #[test]
+    fn a_folder_that_is_not_a_runs_is_refused_even_when_replacing() {
+        for root in ["/", "/."] {
+            let e = claim(Path::new(root), RunKind::Experiment, true).unwrap_err();
+            assert!(matches!(e, OutDirError::Reserved { .. }), "{root}: {e}");
+        }
+        // A person's own files, named like a run's but without its marker.
+        let d = tempfile::tempdir().unwrap();
+        for f in ["report.md", "summary.json", "model.qhebb"] {
+            std::fs::write(d.path().join(f), "mine").unwrap();
+        }
+        let e = claim_locked(d.path(), RunKind::Experiment, true).unwrap_err();
+        assert!(matches!(e, OutDirError::Foreign { .. }), "{e}");
+        assert!(!d.path().join(LOCK).exists(), "a refused claim writes nothing");
+        // A symbolic link inside, or the folder itself a link.
+        let d = tempfile::tempdir().unwrap();
+        std::os::unix::fs::symlink("../v1", d.path().join("learner.toml")).unwrap();
+        assert!(matches!(claim_locked(d.path(), RunKind::Experiment, true), Err(OutDirError::Symlink { .. })));
+        let e = tempfile::tempdir().unwrap();
+        std::os::unix::fs::symlink(e.path(), d.path().join("link")).unwrap();
+        std::fs::remove_file(d.path().join("learner.toml")).unwrap();
+        assert!(matches!(claim(&d.path().join("link"), RunKind::Profile, false), Err(OutDirError::Symlink { .. })));
+        // An empty folder, or one holding only a lock file, is a run's.
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(d.path().join(LOCK), "").unwrap();
+        drop(claim_locked(d.path(), RunKind::Soak, false).unwrap());
     }
 
     #[test]
@@ -184,10 +282,11 @@ mod tests {
         let e = claim(d.path(), RunKind::Experiment, true).unwrap_err();
         assert!(matches!(e, OutDirError::Parent { .. }), "{e}");
         assert!(e.to_string().contains("not their parent"), "{e}");
-        // A folder whose sub-folders are no runs' is fine.
+        // A folder whose sub-folders are no runs' is no parent (but a person's).
         let d = tempfile::tempdir().unwrap();
         std::fs::create_dir_all(d.path().join("figures")).unwrap();
-        let _c = claim(d.path(), RunKind::Experiment, false).unwrap();
+        check_not_parent(d.path()).unwrap();
+        assert!(matches!(claim(d.path(), RunKind::Experiment, false), Err(OutDirError::Foreign { .. })));
     }
 
     #[test]

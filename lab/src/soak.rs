@@ -53,6 +53,8 @@ pub enum SoakError {
     Runtime(#[from] RuntimeError),
     #[error(transparent)]
     OutDir(#[from] crate::out_dir::OutDirError),
+    #[error(transparent)]
+    Town(#[from] sim::town::TownError),
 }
 
 /// SplitMix64: a few seeded draws do not need the `rand` stack in the supervisor.
@@ -106,6 +108,9 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakErr
     // The learner's write-ahead log and checkpoints, for every incarnation.
     // An earlier soak's (finished, or cut short by a killed supervisor)
     // belongs to another run: replaced only when asked.
+    // What can be refused without a pipeline is refused before the folder
+    // is claimed: a refused soak leaves nothing.
+    spec.town.parse::<sim::town::TownSpec>()?;
     let _lock = crate::out_dir::claim_locked(&opts.out, crate::out_dir::RunKind::Soak, opts.replace)?;
     let state = opts.out.join("learner-state");
     for f in ["soak.json", "soak.txt", "soak_resources.png"] {
@@ -113,7 +118,14 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakErr
     }
     let _ = std::fs::remove_dir_all(&state);
     spec.child_args.entry(Stage::Learner).or_default().push(format!("--state-dir={}", state.display()));
-    let mut pipeline = Pipeline::start(spec)?;
+    let mut pipeline = match Pipeline::start(spec) {
+        Ok(p) => p,
+        Err(e) => {
+            // Nothing ran: the state the learner began is not a soak's.
+            let _ = std::fs::remove_dir_all(&state);
+            return Err(e.into());
+        }
+    };
     let run = pipeline.run().clone();
     tracing::info!("iox2: {}", pipeline.run().iox2_command());
     let board = pipeline.pid_board();

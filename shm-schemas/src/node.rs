@@ -47,6 +47,29 @@ impl NodeError {
     }
 }
 
+/// Makes SIGHUP (a closed terminal) what SIGTERM is: the process stops the
+/// way it stops on SIGTERM, with its cleanup, instead of dying at once.
+/// Every endpoint calls it; the supervisor calls it first thing.
+pub fn hangup_as_termination() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    extern "C" fn on_hangup(_: libc::c_int) {
+        // SAFETY: raise() is async-signal-safe; SIGTERM's handler (iceoryx2's
+        // termination flag, or the default action) does the rest.
+        unsafe { libc::raise(libc::SIGTERM) };
+    }
+    ONCE.call_once(|| {
+        // SAFETY: a zeroed sigaction is a valid empty one; the handler above
+        // only calls an async-signal-safe function.
+        unsafe {
+            let mut action: libc::sigaction = core::mem::zeroed();
+            action.sa_sigaction = on_hangup as extern "C" fn(libc::c_int) as usize;
+            action.sa_flags = libc::SA_RESTART;
+            libc::sigemptyset(&mut action.sa_mask);
+            libc::sigaction(libc::SIGHUP, &action, core::ptr::null_mut());
+        }
+    });
+}
+
 /// Result of waiting for work.
 #[derive(Debug, PartialEq, Eq)]
 pub enum Wake {

@@ -38,6 +38,7 @@ impl Endpoint {
     /// schema check), which is exactly what a binary built with another
     /// `QHEBB_SCHEMA_VERSION` does.
     pub fn new(run: &RunIdentity, name: &str, version: u32) -> Result<Self, TransportError> {
+        crate::node::hangup_as_termination();
         let config = run.iceoryx_config()?;
         let node_name = NodeName::new(name).map_err(|e| TransportError::iox(format!("node name {name}"), e))?;
         let node = NodeBuilder::new()

@@ -31,7 +31,7 @@ pub struct ExperimentArgs {
     #[arg(long)]
     train_weather: Option<String>,
     /// Test towns, comma separated: town1, town2, town4, town7, urban:SEED, rural:SEED.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = town_name)]
     test_towns: Vec<String>,
     /// Weather of the test drives: clear, cloudy, wet, wet-cloudy, rain, sunset or fog.
     #[arg(long)]
@@ -87,7 +87,7 @@ impl ExperimentArgs {
             cfg.train.weather = w.clone();
         }
         if !self.test_towns.is_empty() {
-            cfg.test.towns = self.test_towns.iter().map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+            cfg.test.towns = self.test_towns.clone();
         }
         if let Some(w) = &self.test_weather {
             cfg.test.weather = w.clone();
@@ -110,6 +110,16 @@ impl ExperimentArgs {
     fn launch(&self) -> Launch {
         Launch { bin_dir: self.bin_dir.clone(), progress: !crate::quiet(), replace: self.force }
     }
+}
+
+/// One name of a comma-separated town list: an empty one (`--test-towns ""`,
+/// `town2,,town7`) names no town and would give an empty table.
+fn town_name(s: &str) -> Result<String, String> {
+    let s = s.trim();
+    if s.is_empty() {
+        return Err("an empty town name; valid: town1, town2, town4, town7, urban:SEED, rural:SEED".into());
+    }
+    Ok(s.to_string())
 }
 
 /// A comma-separated list of method names.

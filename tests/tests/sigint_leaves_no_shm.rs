@@ -1,4 +1,5 @@
-//! SIGINT to the supervisor mid-run: children stopped in time, nothing of the run left in /dev/shm.
+//! SIGINT to the supervisor mid-run: children stopped in time, nothing of the
+//! run left in /dev/shm. SIGHUP (a closed terminal) is the same as SIGTERM.
 
 use std::time::Duration;
 
@@ -6,12 +7,21 @@ use e2e_tests::{assert_no_shm_left, shm_files, signal, Drive};
 
 #[test]
 fn sigint_leaves_no_shm() {
+    interrupted_by(libc::SIGINT);
+}
+
+#[test]
+fn sighup_stops_like_sigterm() {
+    interrupted_by(libc::SIGHUP);
+}
+
+fn interrupted_by(sig: i32) {
     let drive = Drive::start(&["--mode", "realtime", "--frames", "100000"]);
     let run_id = drive.run_id();
     let pids = drive.pids();
     std::thread::sleep(Duration::from_millis(1500));
     assert!(!shm_files(&run_id).is_empty(), "the run must be using shared memory");
-    signal(drive.pid(), libc::SIGINT);
+    signal(drive.pid(), sig);
     let run = drive.finish();
     assert_eq!(run.status.code(), Some(130), "{}", run.stderr);
     let r = run.report();

@@ -26,6 +26,10 @@ use crate::viewer::ObserverProc;
 
 /// How often exits, hangs, respawns and node liveness are checked.
 const HOUSEKEEPING: Duration = Duration::from_millis(10);
+/// A gap between two housekeeping passes longer than this is time the
+/// supervisor itself did not run (SIGSTOP, Ctrl-Z, a starved machine): the
+/// stages' hang clocks do not count it, since their answers waited unread.
+const ABSENT: Duration = Duration::from_millis(100);
 /// How often the node list of the run is scanned for dead nodes.
 const NODE_SCAN: Duration = Duration::from_millis(500);
 /// Miss events kept in the report.
@@ -162,6 +166,8 @@ struct Core {
     report: RunReport,
     last_frame: Option<(u64, FrameInfo)>,
     last_node_scan: Instant,
+    /// When housekeeping last ran, for [`ABSENT`].
+    last_housekeeping: Option<Instant>,
     started: Option<Instant>,
     pid_board: PidBoard,
     redelivery: Redelivery,
@@ -293,6 +299,7 @@ impl Pipeline {
             report,
             last_frame: None,
             last_node_scan: Instant::now(),
+            last_housekeeping: None,
             started: None,
             pid_board: PidBoard::default(),
             redelivery: Redelivery::default(),
@@ -810,6 +817,15 @@ impl Core {
         let policy = self.spec.restart;
         let hang = self.spec.hang_timeout;
         let mut need_cleanup = false;
+        if let Some(gap) = self.last_housekeeping.map(|t| now.saturating_duration_since(t)).filter(|g| *g > ABSENT) {
+            tracing::info!(ms = gap.as_millis(), "the supervisor did not run: the stages' hang clocks skip the gap");
+            for slot in &mut self.slots {
+                if let Some(t) = &mut slot.progress.waiting_since {
+                    *t = (*t + gap).min(now);
+                }
+            }
+        }
+        self.last_housekeeping = Some(now);
         for slot in &mut self.slots {
             let stage = slot.spec.stage;
             if let Some(p) = &mut slot.proc {

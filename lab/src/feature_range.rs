@@ -32,6 +32,8 @@ pub enum FeatureRangeError {
     Parse { path: String, message: String },
     #[error("feature range file {path}: {source}")]
     Io { path: String, source: std::io::Error },
+    #[error("feature range file: {0}")]
+    Read(#[from] shm_schemas::input::ReadConfigError),
 }
 
 impl FeatureRangeFile {
@@ -53,7 +55,7 @@ impl FeatureRangeFile {
 
     pub fn load(path: &Path) -> Result<Self, FeatureRangeError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| FeatureRangeError::Io { path: p.clone(), source })?;
+        let text = shm_schemas::input::read_config(path)?;
         Self::parse(&text, &p)
     }
 
@@ -79,8 +81,19 @@ impl FeatureRangeFile {
 /// Used only if the embedded file were unreadable (a unit test parses it).
 const FALLBACK: FeatureRange = FeatureRange::Shared([0.0, 0.14]);
 
+/// Refuses a `QHEBB_FEATURE_RANGE` that names no valid range file: the
+/// supervisor calls it before any command, so [`default_range`] never falls
+/// back in a run.
+pub fn check_override() -> Result<(), FeatureRangeError> {
+    match std::env::var_os(OVERRIDE_ENV) {
+        Some(p) => FeatureRangeFile::load(Path::new(&p)).map(|_| ()),
+        None => Ok(()),
+    }
+}
+
 /// The default range: the file named by `QHEBB_FEATURE_RANGE` if set and
-/// valid, else the embedded file. A bad override is logged and ignored.
+/// valid, else the embedded file. A bad override is logged here and
+/// refused by [`check_override`] first.
 pub fn default_range() -> FeatureRange {
     if let Some(p) = std::env::var_os(OVERRIDE_ENV) {
         match FeatureRangeFile::load(Path::new(&p)) {

@@ -62,7 +62,7 @@ fn person(h: &shm_schemas::Hands) -> Option<Person> {
 fn load_config(args: &ServeArgs) -> Result<LearnerConfig, NodeError> {
     let mut config = match &args.config {
         Some(p) => {
-            let t = std::fs::read_to_string(p).map_err(err)?;
+            let t = shm_schemas::input::read_config(p).map_err(err)?;
             LearnerConfig::from_toml(&t).map_err(err)?
         }
         None => LearnerConfig::default(),

@@ -5,6 +5,7 @@
 
 pub mod clock;
 pub mod error;
+pub mod input;
 pub mod logging;
 pub mod messages;
 pub mod node;

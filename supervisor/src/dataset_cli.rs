@@ -120,7 +120,7 @@ pub fn replay(a: &ReplayArgs) -> anyhow::Result<()> {
     let _claim = out_dir::claim(&dir, RunKind::Replay, a.force)?;
     let mut learner = match &a.learner_config {
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let text = shm_schemas::input::read_config(p)?;
             LearnerConfig::from_toml(&text)?
         }
         None => LearnerConfig { feature_range: lab::feature_range::default_range(), ..LearnerConfig::default() },

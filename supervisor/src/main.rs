@@ -136,6 +136,11 @@ fn main() -> ExitCode {
     shm_schemas::logging::init(if cli.quiet { "warn" } else { "info" });
     runtime::provenance::set_build(env!("QHEBB_COMMIT"), env!("QHEBB_RUSTC"));
     let done = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
+    // A bad override is an error before anything starts, not a warning
+    // followed by a run on the built-in range.
+    if let Err(e) = lab::feature_range::check_override() {
+        return fail(&anyhow::Error::from(e));
+    }
     let result = match cli.command {
         Cmd::Drive(a) => drive(a),
         Cmd::Run(a) => done(experiment_cli::run(&a)),

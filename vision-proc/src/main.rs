@@ -50,7 +50,7 @@ fn main() -> std::process::ExitCode {
 fn run(cli: Cli) -> Result<()> {
     let params = match &cli.params {
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            let text = shm_schemas::input::read_config(path)?;
             toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
         }
         None => GistParams::default(),

@@ -13,12 +13,14 @@ use serde::{Deserialize, Serialize};
 pub enum ConfigError {
     #[error("could not parse experiment configuration {path}: {message}")]
     Parse { path: String, message: String },
-    #[error("could not read {path}: {source}")]
-    Read { path: String, source: std::io::Error },
+    #[error(transparent)]
+    Read(#[from] shm_schemas::input::ReadConfigError),
     #[error("training set {spec:?}: {reason}; valid forms: TOWN, NxTOWN or TOWN@SEGMENTS (e.g. town1, 4xtown1, rural:7, town4@7+1-2), comma separated")]
     TrainingSet { spec: String, reason: String },
     #[error("learner: {0}")]
     Learner(#[from] qhebb::learner::ConfigError),
+    #[error("learner.model.features = {given}, but the vision stage sends {sent} GIST features a frame: every frame would be refused")]
+    Features { given: usize, sent: usize },
     #[error("town {spec:?}: {message}")]
     Town { spec: String, message: String },
     #[error("weather {name:?}: {message}")]
@@ -55,17 +57,28 @@ fn parse_segments(list: &str) -> Result<Vec<usize>, String> {
                 if a > b {
                     return Err(format!("segment range {a}-{b} runs backwards"));
                 }
+                if b - a >= MAX_SEGMENTS - out.len() {
+                    return Err(format!("more than {MAX_SEGMENTS} segments in one list"));
+                }
                 out.extend(a..=b);
             }
             None => out.push(index(item)?),
+        }
+        if out.len() > MAX_SEGMENTS {
+            return Err(format!("more than {MAX_SEGMENTS} segments in one list"));
         }
     }
     Ok(out)
 }
 
-/// Most passes over one town in a training set (the thesis uses 4): a
-/// typo such as `4294967295xtown1` is refused instead of exhausting memory.
+/// Most passes over the towns of a training set, repeats and comma list
+/// together (the thesis uses 4): a typo such as `4294967295xtown1` is
+/// refused instead of exhausting memory.
 pub const MAX_REPEATS: u32 = 100;
+
+/// Most segments one `TOWN@LIST` names (a town has a few dozen): checked
+/// before the list is built, so `town1@0-99999999999` allocates nothing.
+pub const MAX_SEGMENTS: usize = 1000;
 
 /// A training set such as `4xtown1`, `town1,town4` or `town4@7,town1`
 /// (`TOWN@0-2+5` drives only those segments, in that order).
@@ -79,6 +92,7 @@ impl FromStr for TrainingSet {
     fn from_str(spec: &str) -> Result<Self, Self::Err> {
         let bad = |reason: &str| ConfigError::TrainingSet { spec: spec.to_string(), reason: reason.to_string() };
         let mut passes = Vec::new();
+        let mut total = 0u32;
         for part in spec.split(',').map(str::trim) {
             if part.is_empty() {
                 return Err(bad("empty town"));
@@ -94,6 +108,10 @@ impl FromStr for TrainingSet {
             }
             if repeats > MAX_REPEATS {
                 return Err(bad(&format!("a town repeated {repeats} times; at most {MAX_REPEATS}")));
+            }
+            total += repeats;
+            if total > MAX_REPEATS {
+                return Err(bad(&format!("more than {MAX_REPEATS} passes over towns in one training set")));
             }
             let (town, segments) = match town.split_once('@') {
                 Some((town, list)) => (town, Some(parse_segments(list).map_err(|e| bad(&e))?)),
@@ -275,7 +293,7 @@ impl ExperimentConfig {
 
     /// Reads and validates a TOML file.
     pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read { path: path.display().to_string(), source })?;
+        let text = shm_schemas::input::read_config(path)?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
@@ -287,6 +305,11 @@ impl ExperimentConfig {
     /// Checks every part; errors name what is wrong and list what is valid.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.learner.validate()?;
+        // Against the pipeline the learner will meet: the descriptor's length.
+        let sent = vision::gist::GistParams::default().n_features();
+        if self.learner.model.features != sent {
+            return Err(ConfigError::Features { given: self.learner.model.features, sent });
+        }
         for town in &self.test.towns {
             sim::town::Town::from_spec(town).map_err(|e| ConfigError::Town { spec: town.clone(), message: e.to_string() })?;
         }
@@ -343,11 +366,33 @@ mod tests {
         assert_eq!(t.0[1].segment_list(3), vec![0, 1, 2]);
         assert_eq!(t.to_string(), "town4@7+1+2,2xtown1");
         assert_eq!(t.to_string().parse::<TrainingSet>().unwrap(), t);
-        for bad in ["town4@10", "town4@", "town4@2-1", "town4@x", "town4@1+", "4294967295xtown1", "101xtown1"] {
+        for bad in [
+            "town4@10",
+            "town4@",
+            "town4@2-1",
+            "town4@x",
+            "town4@1+",
+            "4294967295xtown1",
+            "101xtown1",
+            "town1@0-99999999999",
+            "town1@0-18446744073709551615",
+            "60xtown1,41xtown4",
+        ] {
             let e = bad.parse::<TrainingSet>().unwrap_err().to_string();
             assert!(e.contains(bad), "{bad}: {e}");
         }
         assert!("town4@10".parse::<TrainingSet>().unwrap_err().to_string().contains("0..=9"));
+    }
+
+    #[test]
+    fn a_long_list_of_towns_is_bounded_and_a_config_meets_its_pipeline() {
+        assert!(vec!["town1"; MAX_REPEATS as usize + 1].join(",").parse::<TrainingSet>().unwrap_err().to_string().contains("passes"));
+        let mut c = ExperimentConfig::default();
+        c.learner.model.features = 16;
+        assert!(matches!(c.validate(), Err(ConfigError::Features { given: 16, sent: 2048 })));
+        let mut c = ExperimentConfig::default();
+        c.learner.feature_range = qhebb::FeatureRange::Shared([0.0, 1e-45]);
+        assert!(c.validate().is_err(), "a range no feature falls into");
     }
 
     #[test]

@@ -30,7 +30,7 @@ pub struct Decoded {
 pub enum ChannelError {
     #[error("channel count K = {0} is below the minimum of 3")]
     TooFewChannels(usize),
-    #[error("invalid coding range [{lo}, {hi}]: need finite lo < hi")]
+    #[error("invalid coding range [{lo}, {hi}]: need finite lo < hi, at least {MIN_WIDTH} apart")]
     BadRange { lo: f32, hi: f32 },
     #[error("channel vector has length {got}, the coder has K = {expected}")]
     WrongLength { got: usize, expected: usize },
@@ -48,13 +48,19 @@ pub struct ChannelCoder {
 
 const TWO_PI_3: f32 = 2.0 * PI / 3.0;
 
+/// The narrowest coding range: GIST features and steering are of order
+/// 0.01 to 1, so a narrower one is a typo.
+pub const MIN_WIDTH: f32 = 1e-6;
+
 impl ChannelCoder {
     /// A coder with `k >= 3` channels over the finite range `lo < hi`.
     pub fn new(k: usize, lo: f32, hi: f32) -> Result<Self, ChannelError> {
         if k < 3 {
             return Err(ChannelError::TooFewChannels(k));
         }
-        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        // A range narrower than MIN_WIDTH codes every real value outside it
+        // (and [0, 1e-45] makes the scale infinite).
+        if !(lo.is_finite() && hi.is_finite() && hi - lo >= MIN_WIDTH) {
             return Err(ChannelError::BadRange { lo, hi });
         }
         Ok(Self { k, lo, hi, scale: (k as f32 - 2.0) / (hi - lo) })

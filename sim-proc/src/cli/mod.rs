@@ -26,7 +26,7 @@ pub enum CliError {
     #[error(transparent)]
     Raster(#[from] sim::raster::RasterError),
     #[error("cannot read config {path}: {source}")]
-    ReadConfig { path: PathBuf, source: std::io::Error },
+    ReadConfig { path: PathBuf, source: shm_schemas::input::ReadConfigError },
     #[error("bad config {path}: {source}")]
     ParseConfig { path: PathBuf, source: toml::de::Error },
     #[error("cannot write {path}: {source}")]
@@ -36,6 +36,6 @@ pub enum CliError {
 /// Loads a TOML `WorldConfig` (missing fields default), or the defaults.
 pub fn load_world_config(path: Option<&Path>) -> Result<WorldConfig, CliError> {
     let Some(path) = path else { return Ok(WorldConfig::default()) };
-    let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadConfig { path: path.to_path_buf(), source })?;
+    let text = shm_schemas::input::read_config(path).map_err(|source| CliError::ReadConfig { path: path.to_path_buf(), source })?;
     toml::from_str(&text).map_err(|source| CliError::ParseConfig { path: path.to_path_buf(), source })
 }

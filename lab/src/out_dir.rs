@@ -181,6 +181,12 @@ fn check_reserved(dir: &Path) -> Result<(), OutDirError> {
 /// The lock file of a run that holds its folder ([`claim_locked`]).
 const LOCK: &str = ".lock";
 
+/// What this project leaves in a run folder besides a run's marker: the
+/// lock, a Slurm grid's scripts and logs (`slurm/`, docs/cluster.md) and a
+/// sharded tuning's shard results (`shards/`), which its collect step
+/// finds when it claims the folder.
+const OWN: [&str; 3] = [LOCK, "slurm", "shards"];
+
 /// Refuses a folder that is not this project's: a filesystem root or a home
 /// folder; one whose entries are symbolic links (a run's files would be
 /// written through them, outside it); one holding another command's run;
@@ -204,7 +210,7 @@ pub fn check_ours(dir: &Path, kind: RunKind) -> Result<(), OutDirError> {
             return Err(OutDirError::OtherKind { path: dir.to_path_buf(), kind: other.name(), marker });
         }
     }
-    match entries.into_iter().find(|p| p.file_name().is_some_and(|n| n != LOCK)) {
+    match entries.into_iter().find(|p| p.file_name().is_some_and(|n| !OWN.iter().any(|o| n == *o))) {
         Some(example) => Err(OutDirError::Foreign { path: dir.to_path_buf(), example }),
         None => Ok(()),
     }

@@ -90,6 +90,7 @@ fn count(img: &image::RgbImage, c: [u8; 3]) -> usize {
 /// One row of frames.csv.
 #[derive(Debug)]
 struct Row {
+    frame: u64,
     driver: String,
     touched: bool,
     applied: f32,
@@ -102,11 +103,18 @@ fn journal(path: &Path) -> Vec<Row> {
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().expect("a header").split(',').collect();
     let col = |name: &str| head.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
-    let (d, t, a, tr, m) = (col("driver"), col("touched"), col("applied"), col("trained"), col("missed"));
+    let (n, d, t, a, tr, m) = (col("frame"), col("driver"), col("touched"), col("applied"), col("trained"), col("missed"));
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            Row { driver: f[d].into(), touched: f[t] == "1", applied: f[a].parse().unwrap(), trained: f[tr] == "1", missed: f[m] == "1" }
+            Row {
+                frame: f[n].parse().unwrap(),
+                driver: f[d].into(),
+                touched: f[t] == "1",
+                applied: f[a].parse().unwrap(),
+                trained: f[tr] == "1",
+                missed: f[m] == "1",
+            }
         })
         .collect()
 }
@@ -172,9 +180,14 @@ fn teach_under_xvfb() {
     let after = count(&crop(&x.screenshot(&window, &dir.path().join("after.png")), MAP), TRAIL);
     assert!(after > before, "the trail did not grow on the map: {before} -> {after} pixels");
 
-    // The model drives; the viewer is stopped, then its window moved.
+    // The model drives; paused and resumed (F2, F2); the viewer is
+    // stopped, then its window moved.
     x.xdotool(&["key", "space"]);
-    std::thread::sleep(Duration::from_millis(1500));
+    std::thread::sleep(Duration::from_millis(1000));
+    x.xdotool(&["key", "F2"]);
+    std::thread::sleep(Duration::from_millis(500));
+    x.xdotool(&["key", "F2"]);
+    std::thread::sleep(Duration::from_millis(1000));
     let viewer: i32 =
         log_text().lines().find_map(|l| l.split("viewer-proc pid ").nth(1).and_then(|p| p.trim().parse().ok())).expect("teach names the viewer's pid");
     signal(viewer, libc::SIGSTOP);
@@ -195,6 +208,10 @@ fn teach_under_xvfb() {
     assert!(status.success(), "teach failed:\n{}", log_text());
 
     let rows = journal(&out.join("frames.csv"));
+    // One numbering across every pause: strictly increasing, and no jump
+    // beyond a frame whose row is missing (a frame without sim's info).
+    let jumps: Vec<(u64, u64)> = rows.windows(2).map(|w| (w[0].frame, w[1].frame)).filter(|(a, b)| *b <= *a || *b > a + 5).collect();
+    assert!(rows.first().is_some_and(|r| r.frame <= 5) && jumps.is_empty(), "frame numbers jump: {jumps:?}");
     let person: Vec<&Row> = rows.iter().filter(|r| r.driver == "person").collect();
     let model: Vec<&Row> = rows.iter().filter(|r| r.driver == "model").collect();
     let held: Vec<&Row> = person.iter().copied().filter(|r| r.touched).collect();

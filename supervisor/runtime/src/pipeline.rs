@@ -474,6 +474,11 @@ impl Pipeline {
             Ok(())
         };
         let result = run();
+        // A drive stopped early (a pause, a save, the end of a segment) asked
+        // for the frames it sent: the next drive numbers on from there.
+        if result.is_ok() {
+            core.report.frames_requested = next;
+        }
         core.carry = Some(carry);
         let wall = t0.elapsed().as_secs_f64();
         core.report.wall_s += wall;

@@ -187,13 +187,13 @@ const LOCK: &str = ".lock";
 /// finds when it claims the folder.
 const OWN: [&str; 3] = [LOCK, "slurm", "shards"];
 
-/// Refuses a folder that is not this project's: a filesystem root or a home
-/// folder; one whose entries are symbolic links (a run's files would be
+/// Refuses a folder that is not this project's (a filesystem root or a
+/// home folder: [`check_reserved`], which the claims run first); one whose
+/// entries are symbolic links (a run's files would be
 /// written through them, outside it); one holding another command's run;
 /// one holding anything else that is not a run's (a person's own files).
 /// A missing or empty folder, or one with a run of `kind`, passes.
-pub fn check_ours(dir: &Path, kind: RunKind) -> Result<(), OutDirError> {
-    check_reserved(dir)?;
+fn check_ours(dir: &Path, kind: RunKind) -> Result<(), OutDirError> {
     if std::fs::symlink_metadata(dir).is_ok_and(|m| m.file_type().is_symlink()) {
         return Err(OutDirError::Symlink { path: dir.to_path_buf() });
     }

@@ -117,7 +117,7 @@ impl ExperimentArgs {
 fn town_name(s: &str) -> Result<String, String> {
     let s = s.trim();
     if s.is_empty() {
-        return Err("an empty town name; valid: town1, town2, town4, town7, urban:SEED, rural:SEED".into());
+        return Err(format!("an empty town name; valid: {}", sim::town::VALID_TOWNS));
     }
     Ok(s.to_string())
 }

@@ -21,14 +21,19 @@ fn frame(i: u64) -> RecordedFrame {
     }
 }
 
-fn write(path: &Path) -> Vec<RecordedFrame> {
-    let meta = RecordingMeta {
+/// The metadata of a town1 recording in clear weather, one frame in `stride`.
+fn meta(stride: u32) -> RecordingMeta {
+    RecordingMeta {
         town: "town1".into(),
         weathers: vec!["clear".into()],
-        stride: 2,
+        stride,
         schema_version: shm_schemas::SCHEMA_VERSION,
         start_unix_ns: 1_766_000_000_000_000_000,
-    };
+    }
+}
+
+fn write(path: &Path) -> Vec<RecordedFrame> {
+    let meta = meta(2);
     // Small chunks: a few frames each, so that damage costs a few frames.
     let mut w = RecordingWriter::with_chunk_size(path, &meta, 64 * 1024).unwrap();
     let frames: Vec<RecordedFrame> = (0..FRAMES).map(frame).collect();
@@ -153,13 +158,7 @@ fn a_taught_recording_has_the_person_channel_and_still_reads() {
     // teach --record: a sixth message per frame, which replay and tune skip.
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("t.mcap");
-    let meta = RecordingMeta {
-        town: "town1".into(),
-        weathers: vec!["clear".into()],
-        stride: 1,
-        schema_version: shm_schemas::SCHEMA_VERSION,
-        start_unix_ns: 1_766_000_000_000_000_000,
-    };
+    let meta = meta(1);
     let mut w = RecordingWriter::create(&p, &meta).unwrap();
     let frames: Vec<RecordedFrame> = (0..3).map(frame).collect();
     for f in &frames {

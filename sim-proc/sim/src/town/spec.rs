@@ -8,7 +8,8 @@ use super::{rural, urban, Town};
 pub const CANONICAL_TOWNS: [(&str, &str); 4] =
     [("town1", "urban, training"), ("town2", "urban, testing (smaller than town1)"), ("town4", "rural, training"), ("town7", "rural, testing")];
 
-const VALID: &str = "town1, town2, town4, town7, urban:SEED, rural:SEED (SEED an unsigned integer)";
+/// Every form of a town spec, for error messages here and in command lines.
+pub const VALID: &str = "town1, town2, town4, town7, urban:SEED, rural:SEED (SEED an unsigned integer)";
 
 #[derive(Debug, thiserror::Error)]
 pub enum TownError {

@@ -4,8 +4,9 @@
 //! auto-pilot through the pipeline and writes every n-th frame; `replay`
 //! feeds a recording back through vision and learner; `tune` trains on it.
 
+pub mod lengths;
 pub mod proto;
-pub mod reader;
+mod reader;
 pub mod record;
 pub mod replay;
 pub mod schema;

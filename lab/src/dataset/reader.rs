@@ -16,8 +16,14 @@ use base64::Engine as _;
 use mcap::records::{op, Record};
 use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
 
+use super::lengths;
 use super::schema::{self, GistMsg, ImageMsg, StateMsg, SteeringMsg};
 use super::{DatasetError, RecordedFrame, RecordingMeta};
+
+/// The most a chunk may hold uncompressed (a recording's chunks hold a
+/// few frames, about 1 MiB): the decompressor allocates what the header
+/// declares, so a corrupt size must not reach it.
+const MAX_CHUNK_BYTES: u64 = 256 << 20;
 
 /// Where and how a recording is damaged.
 #[derive(Debug, Clone, PartialEq)]
@@ -230,6 +236,9 @@ impl FrameStream {
         }
         let body = self.bytes(at, record, body_len)?;
         self.pos = at + 9 + body_len;
+        if let Err(e) = lengths::check(opcode, &body) {
+            return Err(self.damage(at, DamageKind::BadRecord { record, detail: e.to_string() }));
+        }
         let parsed = mcap::parse_record(opcode, &body);
         let rec = match parsed {
             Ok(r) => r,
@@ -259,6 +268,16 @@ impl FrameStream {
     /// The chunk's records, decompressed and CRC-checked by the `mcap`
     /// crate; its messages are queued only once the whole chunk checked out.
     fn read_chunk(&mut self, at: u64, header: mcap::records::ChunkHeader, data: &[u8]) -> Result<(), Damage> {
+        let bad = |detail: String| DamageKind::BadRecord { record: "chunk", detail };
+        if header.uncompressed_size > MAX_CHUNK_BYTES {
+            let detail = format!("{} bytes uncompressed, more than the {MAX_CHUNK_BYTES} a chunk may hold", header.uncompressed_size);
+            return Err(self.damage(at, bad(detail)));
+        }
+        if header.compression.is_empty() {
+            if let Err(e) = lengths::check_records(data) {
+                return Err(self.damage(at, bad(format!("in its records: {e}"))));
+            }
+        }
         let reader = match mcap::read::ChunkReader::new(header, data) {
             Ok(r) => r,
             Err(e) => return Err(self.chunk_damage(at, e)),

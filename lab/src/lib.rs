@@ -9,6 +9,7 @@
 pub mod dataset;
 pub mod experiment;
 pub mod feature_range;
+pub mod folder_lock;
 pub mod metrics;
 pub mod out_dir;
 mod output;
@@ -16,6 +17,8 @@ pub mod plot;
 pub mod procfs;
 pub mod profile;
 pub mod progress;
+pub mod provenance;
 pub mod slurm;
 pub mod soak;
+pub mod soak_report;
 pub mod tune;

@@ -81,7 +81,7 @@ pub enum OutDirError {
     #[error("creating {path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
     #[error(transparent)]
-    Lock(#[from] runtime::folder_lock::LockError),
+    Lock(#[from] crate::folder_lock::LockError),
 }
 
 /// Refuses `dir` when one of its sub-folders is a run folder of any kind.
@@ -148,18 +148,18 @@ pub fn claim(dir: &Path, kind: RunKind, replace: bool) -> Result<Claim, OutDirEr
 /// run, so that a live run is named by its pid rather than taken for an
 /// earlier one, and after the check for a parent, so that a parent gets no
 /// lock file.
-pub fn claim_locked(dir: &Path, kind: RunKind, replace: bool) -> Result<runtime::folder_lock::FolderLock, OutDirError> {
+pub fn claim_locked(dir: &Path, kind: RunKind, replace: bool) -> Result<crate::folder_lock::FolderLock, OutDirError> {
     check_reserved(dir)?;
     check_not_parent(dir)?;
     // A live run's folder is named by its pid before anything else is said of it.
-    let lock = if std::fs::symlink_metadata(dir.join(LOCK)).is_ok_and(|m| m.is_file()) { Some(runtime::folder_lock::FolderLock::acquire(dir)?) } else { None };
+    let lock = if std::fs::symlink_metadata(dir.join(LOCK)).is_ok_and(|m| m.is_file()) { Some(crate::folder_lock::FolderLock::acquire(dir)?) } else { None };
     check_ours(dir, kind)?;
     check_earlier(dir, kind, replace)?;
     let lock = match lock {
         Some(l) => l,
         None => {
             create(dir)?;
-            runtime::folder_lock::FolderLock::acquire(dir)?
+            crate::folder_lock::FolderLock::acquire(dir)?
         }
     };
     Ok(lock)
@@ -319,7 +319,7 @@ mod tests {
         let live = claim_locked(&dir, RunKind::Soak, false).unwrap();
         std::fs::create_dir_all(dir.join("learner-state")).unwrap();
         let e = claim_locked(&dir, RunKind::Soak, true).unwrap_err();
-        assert!(matches!(e, OutDirError::Lock(runtime::folder_lock::LockError::InUse { .. })), "{e}");
+        assert!(matches!(e, OutDirError::Lock(crate::folder_lock::LockError::InUse { .. })), "{e}");
         drop(live);
         assert!(matches!(claim_locked(&dir, RunKind::Soak, false), Err(OutDirError::Earlier { .. })));
         assert!(matches!(claim_locked(d.path(), RunKind::Soak, true), Err(OutDirError::Parent { .. })));

@@ -106,7 +106,7 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
         run,
     };
     let json_path = out.join("profile.json");
-    let text = serde_json::to_string_pretty(&report).map_err(|e| output::err(&json_path, e))?;
+    let text = crate::provenance::stamped(&report).and_then(|v| serde_json::to_string_pretty(&v)).map_err(|e| output::err(&json_path, e))?;
     output::write(&json_path, text)?;
     plots(&book, &stamped, out)?;
     let trace_path = out.join("trace.json");
@@ -162,7 +162,7 @@ fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), Runti
 /// and the spans inside it come from the same stamps, and rounding is
 /// monotonic, so every slice stays nested in its parent exactly (a float
 /// start plus a float duration can end a nanosecond past its parent).
-fn trace(stamped: &[Header], missed: &[(u64, Stage)], late: &[Header], pids: &BTreeMap<String, u32>) -> serde_json::Value {
+pub fn trace(stamped: &[Header], missed: &[(u64, Stage)], late: &[Header], pids: &BTreeMap<String, u32>) -> serde_json::Value {
     let t0 = stamped.first().map_or(0, |h| h.stamps[stamp::STEP_SENT]);
     let us = |ns: u64| ns.saturating_sub(t0) / 1000;
     // Stages without a pid (never started) get their own made-up one, so
@@ -284,50 +284,5 @@ mod tests {
         let miss = events(&trace, "miss (vision)");
         assert_eq!(miss.len(), 1);
         assert_eq!(miss[0]["args"]["frame"], 2);
-    }
-
-    /// Stamps that are not whole microseconds, spans that end on the same
-    /// stamp as their parent, and a late frame overlapping the next one:
-    /// every slice still nests.
-    /// A control of frame `id` whose stamps follow the cycle's order, `step` ns apart.
-    fn in_order(id: u64, start: u64, step: u64) -> Header {
-        use stamp::*;
-        let order = [
-            STEP_SENT,
-            SIM_RECEIVED,
-            PHYSICS_DONE,
-            AUTOPILOT_DONE,
-            FRAME_PUBLISHED,
-            VISION_RECEIVED,
-            GIST_DONE,
-            FEATURES_PUBLISHED,
-            LEARNER_RECEIVED,
-            PREDICT_DONE,
-            TRAIN_DONE,
-            LOGGED,
-            CONTROL_PUBLISHED,
-            CONTROL_RECEIVED,
-        ];
-        let mut h = Header::new(1, shm_schemas::MessageKind::Control, 1, id);
-        for (k, &i) in order.iter().enumerate() {
-            h.stamps[i] = start + k as u64 * step;
-        }
-        h
-    }
-
-    #[test]
-    fn every_slice_nests_in_its_parent() {
-        let frames: Vec<Header> = (1..=49).map(|id| in_order(id, 1_000_777 + id * 50_000_333, 1_234_567)).collect();
-        // Frame 50 came in late, its spans overlapping frame 49's.
-        let late = in_order(50, 1_000_777 + 49 * 50_000_333 + 7_000_001, 3_456_789);
-        let pids = BTreeMap::from([("vision".to_string(), 7), ("supervisor".to_string(), 1)]);
-        let trace = trace(&frames, &[(50, Stage::Vision)], &[late], &pids);
-        assert!(e2e_tests::misnested(&trace).is_empty(), "{:?}", e2e_tests::misnested(&trace));
-        // The check itself finds a slice that sticks out of its parent.
-        let mut bad = trace.clone();
-        let events = bad["traceEvents"].as_array_mut().unwrap();
-        let gist = events.iter_mut().find(|e| e["name"] == "gist").unwrap();
-        gist["dur"] = json!(gist["dur"].as_u64().unwrap() + 1_000_000);
-        assert!(!e2e_tests::misnested(&bad).is_empty());
     }
 }

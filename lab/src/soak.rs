@@ -16,8 +16,8 @@ use shm_schemas::{stamp, RunIdentity, Stage};
 
 use crate::plot::{Chart, Style};
 use crate::procfs;
+pub use crate::soak_report::{Fault, FaultKind, Growth, RecoverySummary, Sample, SoakReport};
 use runtime::pipeline::{Flow, FrameRecord, Outcome, PidBoard, Pipeline};
-pub use runtime::soak_report::{Fault, FaultKind, Growth, RecoverySummary, Sample, SoakReport};
 use runtime::{Mode, RunSpec, RuntimeError};
 
 /// What to soak and how hard.
@@ -304,7 +304,7 @@ fn watch(board: &PidBoard, run: &RunIdentity, shared: &Shared, samples: &Mutex<V
 
 fn write(r: &SoakReport, out: &Path) -> Result<(), RuntimeError> {
     let json = out.join("soak.json");
-    let text = serde_json::to_string_pretty(r).map_err(|e| crate::output::err(&json, e))?;
+    let text = crate::provenance::stamped(r).and_then(|v| serde_json::to_string_pretty(&v)).map_err(|e| crate::output::err(&json, e))?;
     crate::output::write(&json, text)?;
     crate::output::write(&out.join("soak.txt"), r.summary())?;
     let mut chart = Chart::new("resident memory and shm files", "time (s)", "RSS (MiB) / shm files");

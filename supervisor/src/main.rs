@@ -66,10 +66,17 @@ enum Cmd {
     Teach(teach_cli::TeachArgs),
 }
 
+/// The runtime's modes as a parser whose help lists them (the runtime
+/// itself knows no command line).
+fn mode_parser() -> impl clap::builder::TypedValueParser<Value = Mode> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(Mode::NAMES).map(|s| s.parse::<Mode>().expect("one of Mode::NAMES"))
+}
+
 #[derive(clap::Args)]
 struct DriveArgs {
     /// lockstep: every frame waits for its control; realtime: a 20 Hz clock, late controls replaced by the auto-pilot's.
-    #[arg(long, value_enum, default_value = "lockstep")]
+    #[arg(long, default_value = "lockstep", value_parser = mode_parser())]
     mode: Mode,
     /// Town: town1, town2, town4, town7, urban:SEED or rural:SEED.
     #[arg(long, default_value = "town1")]
@@ -134,7 +141,7 @@ fn main() -> ExitCode {
     shm_schemas::node::hangup_as_termination();
     QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     shm_schemas::logging::init(if cli.quiet { "warn" } else { "info" });
-    runtime::provenance::set_build(env!("QHEBB_COMMIT"), env!("QHEBB_RUSTC"));
+    lab::provenance::set_build(env!("QHEBB_COMMIT"), env!("QHEBB_RUSTC"));
     let done = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
     // A bad override is an error before anything starts, not a warning
     // followed by a run on the built-in range.
@@ -213,8 +220,9 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     };
     let report = pipeline.finish();
     println!("{report}");
+    println!("provenance: {}", lab::provenance::Provenance::current());
     if let Some(path) = a.json {
-        let text = serde_json::to_string_pretty(&report)?;
+        let text = serde_json::to_string_pretty(&lab::provenance::stamped(&report)?)?;
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
     }
     saved?;

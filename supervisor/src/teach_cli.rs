@@ -185,7 +185,7 @@ pub fn teach(a: &TeachArgs) -> anyhow::Result<ExitCode> {
     // The recording's tap leaves the run before the run's resources are removed.
     let recorded = recorder.map(|r| r.finish());
     let report = pipeline.finish();
-    std::fs::write(a.out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
+    std::fs::write(a.out.join("report.json"), serde_json::to_string_pretty(&lab::provenance::stamped(&report)?)?)?;
     println!(
         "taught {} frames ({} trained), {} deadline misses; model {} (learner-proc inspect {0})",
         report.frames_accounted,

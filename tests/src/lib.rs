@@ -12,7 +12,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-pub use runtime::soak_report::{FaultKind, SoakReport};
+pub use lab::soak_report::{FaultKind, SoakReport};
 pub use runtime::RunReport;
 
 /// An experiment configuration for `supervisor run --config`: one training

@@ -6,7 +6,7 @@
 
 pub mod lengths;
 pub mod proto;
-mod reader;
+pub mod reader;
 pub mod record;
 pub mod replay;
 pub mod schema;

@@ -229,7 +229,7 @@ pub const RESULT_FILES: [&str; 3] = ["summary.json", "report.md", "report.json"]
 
 /// Creates the run folder, takes its lock (held until the returned guard
 /// drops), removes an earlier run's results and writes the configuration.
-pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path, replace: bool) -> Result<runtime::folder_lock::FolderLock, ExperimentError> {
+pub fn prepare_dir(cfg: &ExperimentConfig, dir: &Path, replace: bool) -> Result<crate::folder_lock::FolderLock, ExperimentError> {
     let guard = crate::out_dir::claim_locked(dir, crate::out_dir::RunKind::Experiment, replace)?;
     // The marker of a finished run goes first.
     for f in RESULT_FILES.iter().chain(["failed.txt"].iter()) {
@@ -298,7 +298,7 @@ mod tests {
         assert_eq!(written, cfg);
         assert!(matches!(
             prepare_dir(&cfg, dir.path(), true),
-            Err(ExperimentError::OutDir(crate::out_dir::OutDirError::Lock(runtime::folder_lock::LockError::InUse { .. })))
+            Err(ExperimentError::OutDir(crate::out_dir::OutDirError::Lock(crate::folder_lock::LockError::InUse { .. })))
         ));
         drop(lock);
         let fresh = tempfile::tempdir().unwrap();

@@ -54,7 +54,7 @@ pub struct Summary {
     pub render_adapters: Vec<String>,
     /// The build and the machine (absent in summaries written before it was recorded).
     #[serde(default)]
-    pub provenance: Option<runtime::provenance::Provenance>,
+    pub provenance: Option<crate::provenance::Provenance>,
 }
 
 /// Everything the experiment produced.
@@ -143,7 +143,7 @@ impl Report {
             towns,
             wall_s: train.as_ref().map_or(0.0, |t| t.wall_s) + test.wall_s,
             render_adapters,
-            provenance: Some(runtime::provenance::Provenance::current()),
+            provenance: Some(crate::provenance::Provenance::current()),
         };
         Self { summary, config: cfg.clone(), train, test, limits: Limits::current() }
     }

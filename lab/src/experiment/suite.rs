@@ -267,38 +267,6 @@ pub fn autopilot_reference(town: &str, limit: Option<usize>, autopilot: sim::wor
     })
 }
 
-/// Where and from what a suite's results came.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Provenance {
-    pub commit: String,
-    pub date: String,
-    pub machine: String,
-}
-
-impl Provenance {
-    pub fn current() -> Self {
-        let cmd = |prog: &str, args: &[&str]| {
-            std::process::Command::new(prog)
-                .args(args)
-                .output()
-                .ok()
-                .filter(|o| o.status.success())
-                .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-                .unwrap_or_else(|| "unknown".into())
-        };
-        let cpu = std::fs::read_to_string("/proc/cpuinfo")
-            .ok()
-            .and_then(|c| c.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()))
-            .unwrap_or_else(|| "unknown CPU".into());
-        let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
-        Self {
-            commit: cmd("git", &["rev-parse", "--short", "HEAD"]),
-            date: cmd("date", &["-u", "+%Y-%m-%d %H:%M UTC"]),
-            machine: format!("{cpu}, {cores} cores"),
-        }
-    }
-}
-
 /// Everything a suite writes to `suite.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SuiteResults {
@@ -306,7 +274,7 @@ pub struct SuiteResults {
     pub towns: Vec<String>,
     /// The model every row shares (output coding, learning rate, decoder).
     pub model: String,
-    pub provenance: Provenance,
+    pub provenance: crate::provenance::Provenance,
     pub autopilot: Vec<AutopilotRow>,
     pub rows: Vec<SuiteRow>,
 }
@@ -331,10 +299,10 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
     let earlier = std::fs::read_to_string(root.join("suite.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| serde_json::from_value::<Provenance>(v["provenance"].clone()).ok());
+        .and_then(|v| serde_json::from_value::<crate::provenance::Provenance>(v["provenance"].clone()).ok());
     let provenance = match earlier {
         Some(p) if opts.status_only => p,
-        _ => Provenance::current(),
+        _ => crate::provenance::Provenance::current(),
     };
     let model = model_line(base);
     let mut results = SuiteResults { split: opts.split, towns, model, provenance, autopilot, rows: Vec::new() };
@@ -346,7 +314,7 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
         let error = summary.is_none().then(|| std::fs::read_to_string(dir.join("failed.txt")).ok()).flatten();
         // Another process (a task of an array, a second suite) holds its lock.
         let running =
-            summary.is_none() && dir.is_dir() && matches!(runtime::folder_lock::FolderLock::acquire(&dir), Err(runtime::folder_lock::LockError::InUse { .. }));
+            summary.is_none() && dir.is_dir() && matches!(crate::folder_lock::FolderLock::acquire(&dir), Err(crate::folder_lock::LockError::InUse { .. }));
         SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary, error, running }
     };
     results.rows = grid.iter().map(load).collect();
@@ -466,7 +434,7 @@ pub fn markdown(r: &SuiteResults) -> String {
          a jump is a frame-to-frame change of the steering above {} (docs/protocol.md).\n",
         r.provenance.commit,
         r.provenance.date,
-        r.provenance.machine,
+        r.provenance.machine(),
         r.towns.join(", "),
         crate::metrics::JUMP
     );

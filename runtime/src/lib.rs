@@ -11,13 +11,10 @@ pub mod children;
 pub mod cleanup;
 pub mod config;
 pub mod error;
-pub mod folder_lock;
 pub mod latency;
 pub mod pipeline;
-pub mod provenance;
 pub mod report;
 pub mod restart;
-pub mod soak_report;
 pub mod viewer;
 
 pub use config::{Mode, RunSpec};

@@ -28,8 +28,6 @@ pub enum RuntimeError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("invalid run specification: {0}")]
     Spec(String),
-    #[error(transparent)]
-    Lock(#[from] crate::folder_lock::LockError),
     #[error("cannot start {path}: {source} (build the workspace binaries: cargo build --workspace --bins)")]
     ObserverSpawn { path: PathBuf, source: std::io::Error },
     #[error("viewer-proc exited before its window opened ({status}); its error is above")]

@@ -11,7 +11,7 @@ use shm_schemas::Stage;
 use crate::restart::RestartPolicy;
 
 /// How the cycle is clocked.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
     /// The simulator steps frame n+1 only once the control of frame n is in
@@ -20,6 +20,28 @@ pub enum Mode {
     /// The simulator steps on a 20 Hz wall clock; a control missing at the
     /// next tick is a miss and the fallback control is applied.
     Realtime,
+}
+
+impl Mode {
+    /// Every mode, by the name a command line and a configuration use.
+    pub const NAMES: [&'static str; 2] = ["lockstep", "realtime"];
+}
+
+/// A mode name that is none of [`Mode::NAMES`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown mode `{0}` (lockstep or realtime)")]
+pub struct UnknownMode(pub String);
+
+impl std::str::FromStr for Mode {
+    type Err = UnknownMode;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "lockstep" => Ok(Mode::Lockstep),
+            "realtime" => Ok(Mode::Realtime),
+            _ => Err(UnknownMode(s.to_string())),
+        }
+    }
 }
 
 /// A run of the pipeline.

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use shm_schemas::Stage;
 
-use crate::report::RunReport;
+use runtime::RunReport;
 
 /// How a child was faulted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

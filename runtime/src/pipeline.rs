@@ -281,7 +281,6 @@ impl Pipeline {
             trained_frames: 0,
             segments_started: 0,
             render_adapter: String::new(),
-            provenance: crate::provenance::Provenance::current(),
             wall_s: 0.0,
             frames_per_s: 0.0,
             latency_us: BTreeMap::new(),

@@ -81,8 +81,6 @@ pub struct RunReport {
     /// The adapter sim-proc rendered with, as it reported it (frames, and
     /// so learning results, depend on it).
     pub render_adapter: String,
-    /// The build and the machine the run came from.
-    pub provenance: crate::provenance::Provenance,
     pub wall_s: f64,
     pub frames_per_s: f64,
     pub latency_us: BTreeMap<String, SpanSummary>,
@@ -111,7 +109,6 @@ impl fmt::Display for RunReport {
             self.rejected, self.refused, self.trained_frames, self.segments_started
         )?;
         writeln!(f, "render adapter: {}", self.render_adapter)?;
-        writeln!(f, "provenance: {}", self.provenance)?;
         writeln!(f, "{:<18}{:>8}{:>10}{:>10}{:>10}{:>10}{:>10}", "latency (us)", "count", "mean", "p50", "p90", "p99", "max")?;
         for (name, s) in &self.latency_us {
             writeln!(f, "{:<18}{:>8}{:>10.1}{:>10.1}{:>10.1}{:>10.1}{:>10.1}", name, s.count, s.mean_us, s.p50_us, s.p90_us, s.p99_us, s.max_us)?;

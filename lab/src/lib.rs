@@ -21,4 +21,5 @@ pub mod provenance;
 pub mod slurm;
 pub mod soak;
 pub mod soak_report;
+pub mod teach;
 pub mod tune;

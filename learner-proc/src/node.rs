@@ -17,8 +17,7 @@ use qhebb::strategy::{Driver, Person, StrategyConfig};
 /// `learner-proc serve`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServeArgs {
-    /// Exploration strategy (overrides the configuration's), e.g. autopilot, siphon:0.01,0.15.
-    #[arg(long)]
+    #[arg(long, help = concat!("Exploration strategy (overrides the configuration's): ", qhebb::strategy_forms!(), "."))]
     pub strategy: Option<String>,
     /// Learner configuration (TOML).
     #[arg(long)]

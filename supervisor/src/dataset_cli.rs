@@ -92,8 +92,7 @@ pub struct ReplayArgs {
     /// Learner configuration (TOML); flags below override it.
     #[arg(long)]
     learner_config: Option<PathBuf>,
-    /// Strategy of the learner while the recording plays (default: autopilot).
-    #[arg(long)]
+    #[arg(long, help = concat!("Strategy of the learner while the recording plays (default: autopilot): ", qhebb::strategy_forms!(), "."))]
     strategy: Option<String>,
     /// Training threshold tau.
     #[arg(long)]

@@ -9,40 +9,15 @@ use lab::experiment::protocol::Split;
 use lab::experiment::{self, report::Report, suite, Launch};
 use qhebb::strategy::StrategyConfig;
 
-/// Options shared by the experiment commands.
+/// Options every experiment command takes.
 #[derive(clap::Args, Debug, Clone)]
-pub struct ExperimentArgs {
-    /// Experiment configuration (TOML); flags below override it.
+pub struct CommonArgs {
+    /// Experiment configuration (TOML); flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Training set: TOWN, NxTOWN or TOWN@SEGMENTS, comma separated (town1, 4xtown1, rural:7, town4@7+1-2; `sim-proc map` lists the segments).
-    #[arg(long)]
-    train_set: Option<String>,
-    /// Strategy: autopilot | noisy-uniform:R[,HOLD] | noisy-gauss:SIGMA[,HOLD] | guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH.
-    #[arg(long)]
-    strategy: Option<String>,
-    /// Training threshold tau (siphon: t_low unless given).
-    #[arg(long)]
-    tau: Option<f32>,
-    /// Steering range the output channels cover, LO,HI (e.g. -0.3,0.3).
-    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
-    steer_range: Option<[f32; 2]>,
-    /// Weather of the training drives: clear, cloudy, wet, wet-cloudy, rain, sunset or fog.
-    #[arg(long)]
-    train_weather: Option<String>,
-    /// Test towns, comma separated: town1, town2, town4, town7, urban:SEED, rural:SEED.
-    #[arg(long, value_delimiter = ',', value_parser = town_name)]
-    test_towns: Vec<String>,
-    /// Weather of the test drives: clear, cloudy, wet, wet-cloudy, rain, sunset or fog.
-    #[arg(long)]
-    test_weather: Option<String>,
     /// Seed of the learner's random draws.
     #[arg(long)]
     seed: Option<u64>,
-    /// Name of the run, in its report and its default folder runs/NAME
-    /// (default: from strategy and training set).
-    #[arg(long)]
-    name: Option<String>,
     /// The folder of this run's outputs (default: runs/NAME; for `suite`,
     /// runs/suite or runs/suite-validation). Its layout: docs/outputs.md.
     #[arg(long, value_name = "DIR")]
@@ -56,52 +31,158 @@ pub struct ExperimentArgs {
     force: bool,
 }
 
-impl ExperimentArgs {
-    /// The configuration: file (or the main job's defaults), then the flags.
-    fn config(&self) -> anyhow::Result<ExperimentConfig> {
-        self.config_over(ExperimentConfig::default())
-    }
+/// How the model learns: the commands that train.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct CodingArgs {
+    /// Steering range the output channels cover, LO,HI (e.g. -0.3,0.3).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
+    steer_range: Option<[f32; 2]>,
+    /// Weather of the training drives: clear, cloudy, wet, wet-cloudy, rain, sunset or fog.
+    #[arg(long)]
+    train_weather: Option<String>,
+}
 
+/// What one experiment trains on and how: `run` and `train` (the suite's
+/// grid names its own).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct MethodArgs {
+    /// Training set: TOWN, NxTOWN or TOWN@SEGMENTS, comma separated (town1, 4xtown1, rural:7, town4@7+1-2; `sim-proc map` lists the segments).
+    #[arg(long)]
+    train_set: Option<String>,
+    #[arg(long, help = concat!("Learner strategy: ", qhebb::strategy_forms!(), "."))]
+    strategy: Option<String>,
+    /// Training threshold tau (siphon: t_low unless given).
+    #[arg(long)]
+    tau: Option<f32>,
+    /// Name of the run, in its report and its default folder runs/NAME
+    /// (default: from strategy and training set).
+    #[arg(long)]
+    name: Option<String>,
+}
+
+/// Where a frozen model is tested: `run` and `test` (the suite's split
+/// names its towns).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct TestTownArgs {
+    /// Test towns, comma separated: town1, town2, town4, town7, urban:SEED, rural:SEED.
+    #[arg(long, value_delimiter = ',', value_parser = town_name)]
+    test_towns: Vec<String>,
+}
+
+/// Weather of the test drives: `run`, `test` and `suite`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct TestWeatherArg {
+    /// Weather of the test drives: clear, cloudy, wet, wet-cloudy, rain, sunset or fog.
+    #[arg(long)]
+    test_weather: Option<String>,
+}
+
+/// `supervisor run`: every flag of an experiment.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RunArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    method: MethodArgs,
+    #[command(flatten)]
+    coding: CodingArgs,
+    #[command(flatten)]
+    towns: TestTownArgs,
+    #[command(flatten)]
+    weather: TestWeatherArg,
+}
+
+/// `supervisor train`: the training half's flags.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    method: MethodArgs,
+    #[command(flatten)]
+    coding: CodingArgs,
+}
+
+/// `supervisor test`: the test half's flags.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TestArgs {
+    /// The model file (from `supervisor train`).
+    #[arg(long)]
+    model: PathBuf,
+    /// Name of the run, in its report and its default folder runs/NAME
+    /// (default: test-MODEL).
+    #[arg(long)]
+    name: Option<String>,
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    towns: TestTownArgs,
+    #[command(flatten)]
+    weather: TestWeatherArg,
+}
+
+/// The experiment a command's flags describe, over a base configuration.
+struct Flags<'a> {
+    common: &'a CommonArgs,
+    method: Option<&'a MethodArgs>,
+    coding: Option<&'a CodingArgs>,
+    towns: Option<&'a TestTownArgs>,
+    weather: Option<&'a TestWeatherArg>,
+    name: Option<&'a String>,
+}
+
+impl Flags<'_> {
     /// The configuration: file (or `base`), then the flags.
     fn config_over(&self, base: ExperimentConfig) -> anyhow::Result<ExperimentConfig> {
-        let mut cfg = match &self.config {
+        let mut cfg = match &self.common.config {
             Some(p) => ExperimentConfig::load(p)?,
             None => base,
         };
-        if let Some(s) = &self.train_set {
-            cfg.train.set = s.parse::<TrainingSet>()?;
-        }
-        if let Some(s) = &self.strategy {
-            cfg.learner.strategy = s.parse::<StrategyConfig>()?;
-            if let StrategyConfig::Siphon { t_low, .. } = cfg.learner.strategy {
-                cfg.learner.model.tau = t_low;
+        if let Some(m) = self.method {
+            if let Some(s) = &m.train_set {
+                cfg.train.set = s.parse::<TrainingSet>()?;
+            }
+            if let Some(s) = &m.strategy {
+                cfg.learner.strategy = s.parse::<StrategyConfig>()?;
+                if let StrategyConfig::Siphon { t_low, .. } = cfg.learner.strategy {
+                    cfg.learner.model.tau = t_low;
+                }
+            }
+            if let Some(t) = m.tau {
+                cfg.learner.model.tau = t;
             }
         }
-        if let Some(t) = self.tau {
-            cfg.learner.model.tau = t;
+        if let Some(c) = self.coding {
+            if let Some(r) = c.steer_range {
+                cfg.learner.model.steer_range = r;
+            }
+            if let Some(w) = &c.train_weather {
+                cfg.train.weather = w.clone();
+            }
         }
-        if let Some(r) = self.steer_range {
-            cfg.learner.model.steer_range = r;
+        if let Some(t) = self.towns.filter(|t| !t.test_towns.is_empty()) {
+            cfg.test.towns = t.test_towns.clone();
         }
-        if let Some(w) = &self.train_weather {
-            cfg.train.weather = w.clone();
-        }
-        if !self.test_towns.is_empty() {
-            cfg.test.towns = self.test_towns.clone();
-        }
-        if let Some(w) = &self.test_weather {
+        if let Some(w) = self.weather.and_then(|w| w.test_weather.as_ref()) {
             cfg.test.weather = w.clone();
         }
-        if let Some(s) = self.seed {
+        if let Some(s) = self.common.seed {
             cfg.learner.seed = s;
         }
-        if self.name.is_some() {
-            cfg.name = self.name.clone();
+        if let Some(n) = self.name {
+            cfg.name = Some(n.clone());
         }
         cfg.validate()?;
         Ok(cfg)
     }
 
+    /// The configuration: file (or the main job's defaults), then the flags.
+    fn config(&self) -> anyhow::Result<ExperimentConfig> {
+        self.config_over(ExperimentConfig::default())
+    }
+}
+
+impl CommonArgs {
     /// The run folder: `--out`, or runs/NAME.
     fn run_dir(&self, cfg: &ExperimentConfig) -> PathBuf {
         self.out.clone().unwrap_or_else(|| experiment::run_dir(cfg, Path::new(lab::out_dir::RUNS)))
@@ -169,8 +250,17 @@ fn print_results(report: &Report, dir: &std::path::Path) {
 }
 
 /// `supervisor run`: train, freeze, test, report.
-pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
-    let cfg = args.config()?;
+pub fn run(a: &RunArgs) -> anyhow::Result<()> {
+    let flags = Flags {
+        common: &a.common,
+        method: Some(&a.method),
+        coding: Some(&a.coding),
+        towns: Some(&a.towns),
+        weather: Some(&a.weather),
+        name: a.method.name.as_ref(),
+    };
+    let cfg = flags.config()?;
+    let args = &a.common;
     let dir = args.run_dir(&cfg);
     let report = experiment::run(&cfg, &dir, &args.launch()).context("running the experiment")?;
     print_results(&report, &dir);
@@ -178,8 +268,10 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
 }
 
 /// `supervisor train`: the training half; the model is saved in the run folder.
-pub fn train(args: &ExperimentArgs) -> anyhow::Result<()> {
-    let cfg = args.config()?;
+pub fn train(a: &TrainArgs) -> anyhow::Result<()> {
+    let flags = Flags { common: &a.common, method: Some(&a.method), coding: Some(&a.coding), towns: None, weather: None, name: a.method.name.as_ref() };
+    let cfg = flags.config()?;
+    let args = &a.common;
     let dir = args.run_dir(&cfg);
     let _lock = experiment::prepare_dir(&cfg, &dir, args.force)?;
     let t = experiment::train(&cfg, &dir, &args.launch()).context("training")?;
@@ -189,8 +281,10 @@ pub fn train(args: &ExperimentArgs) -> anyhow::Result<()> {
 }
 
 /// `supervisor test --model FILE`: the test half of a saved model.
-pub fn test(args: &ExperimentArgs, model: &std::path::Path) -> anyhow::Result<()> {
-    let mut cfg = args.config()?;
+pub fn test(a: &TestArgs) -> anyhow::Result<()> {
+    let flags = Flags { common: &a.common, method: None, coding: None, towns: Some(&a.towns), weather: Some(&a.weather), name: a.name.as_ref() };
+    let mut cfg = flags.config()?;
+    let (args, model) = (&a.common, a.model.as_path());
     if cfg.name.is_none() {
         let stem = model.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "model".into());
         cfg.name = Some(format!("test-{stem}"));
@@ -260,21 +354,21 @@ pub struct SuiteArgs {
     #[command(flatten)]
     slurm: crate::slurm_cli::SlurmArgs,
     #[command(flatten)]
-    args: ExperimentArgs,
+    common: CommonArgs,
+    #[command(flatten)]
+    coding: CodingArgs,
+    #[command(flatten)]
+    weather: TestWeatherArg,
 }
 
 /// `supervisor suite`: the thesis grid on one split, resumable.
 pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
     // The thesis grid: the thesis' values unless a --config says otherwise.
-    let cfg = a.args.config_over(ExperimentConfig::thesis())?;
-    anyhow::ensure!(a.args.test_towns.is_empty(), "suite: the test towns are the split's (--split validation|test), not --test-towns");
-    anyhow::ensure!(a.args.train_set.is_none(), "suite: the training sets are the grid's (--sets), not --train-set");
-    anyhow::ensure!(
-        a.args.strategy.is_none() && a.args.tau.is_none(),
-        "suite: the strategies and thresholds are the grid's methods (--methods), not --strategy/--tau"
-    );
-    anyhow::ensure!(a.args.name.is_none(), "suite: its experiments are named by the grid; --out names the suite's folder");
-    let root = a.args.out.clone().unwrap_or_else(|| suite::suite_dir(a.split));
+    // The test towns, training sets, strategies and names are the grid's
+    // and the split's: suite takes no flag for them.
+    let flags = Flags { common: &a.common, method: None, coding: Some(&a.coding), towns: None, weather: Some(&a.weather), name: None };
+    let cfg = flags.config_over(ExperimentConfig::thesis())?;
+    let root = a.common.out.clone().unwrap_or_else(|| suite::suite_dir(a.split));
     let opts = suite::SuiteOptions {
         split: a.split,
         variations: a.variations,
@@ -293,13 +387,13 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
         anyhow::ensure!(!a.status && a.task.is_none(), "--slurm submits the grid's unfinished experiments: not with --status or --task");
         // What has finished, from the folders (the tables are rewritten too).
         let status = suite::SuiteOptions { status_only: true, ..opts };
-        let results = suite::run_suite(&cfg, &root, &a.args.launch(), &status).context("reading the suite")?;
+        let results = suite::run_suite(&cfg, &root, &a.common.launch(), &status).context("reading the suite")?;
         let c = results.counts();
         anyhow::ensure!(c.running == 0, "{} experiments of {} are running; submit once they end", c.running, root.display());
         let name = format!("qhebb-suite-{}", a.split);
         return a.slurm.submit(&name, &root.join("slurm"), results.unfinished(), &[], &["--task", lab::slurm::TASK], &["--status"]);
     }
-    let results = suite::run_suite(&cfg, &root, &a.args.launch(), &opts).context("running the suite")?;
+    let results = suite::run_suite(&cfg, &root, &a.common.launch(), &opts).context("running the suite")?;
     if let Some(t) = a.task {
         let row = &results.rows[t];
         return match (&row.summary, &row.error) {

@@ -39,17 +39,11 @@ enum Cmd {
     Drive(DriveArgs),
     /// The main job: train online (default: siphon 0.05/0.40 on town1),
     /// freeze the model, test it on town2 and town7, write the report.
-    Run(experiment_cli::ExperimentArgs),
+    Run(experiment_cli::RunArgs),
     /// The training half of an experiment; saves the model in the run folder.
-    Train(experiment_cli::ExperimentArgs),
+    Train(experiment_cli::TrainArgs),
     /// The test half: a saved model drives every segment of the test towns.
-    Test {
-        /// The model file (from `supervisor train`).
-        #[arg(long)]
-        model: PathBuf,
-        #[command(flatten)]
-        args: experiment_cli::ExperimentArgs,
-    },
+    Test(experiment_cli::TestArgs),
     /// The thesis grid: every strategy on town1, 4 x town1 and town4, tested on the validation or test towns; resumable.
     Suite(experiment_cli::SuiteArgs),
     /// Records an auto-pilot drive (frames, GIST, steering, state) in MCAP, one pass per weather.
@@ -84,8 +78,7 @@ struct DriveArgs {
     /// Frames to drive (segments in order, restarted as they end).
     #[arg(long, default_value_t = 200)]
     frames: u64,
-    /// Learner strategy: autopilot | noisy-uniform:R[,HOLD] | noisy-gauss:SIGMA[,HOLD] | guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH | siphon-corrections:T_LOW,T_HIGH.
-    #[arg(long, default_value = "autopilot")]
+    #[arg(long, default_value = "autopilot", help = concat!("Learner strategy: ", qhebb::strategy_forms!(), "."))]
     strategy: String,
     /// Learner configuration (TOML) for learner-proc.
     #[arg(long)]
@@ -152,7 +145,7 @@ fn main() -> ExitCode {
         Cmd::Drive(a) => drive(a),
         Cmd::Run(a) => done(experiment_cli::run(&a)),
         Cmd::Train(a) => done(experiment_cli::train(&a)),
-        Cmd::Test { model, args } => done(experiment_cli::test(&args, &model)),
+        Cmd::Test(a) => done(experiment_cli::test(&a)),
         Cmd::Suite(a) => done(experiment_cli::suite(&a)),
         Cmd::Record(a) => done(dataset_cli::record(&a)),
         Cmd::Replay(a) => done(dataset_cli::replay(&a)),

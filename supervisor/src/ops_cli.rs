@@ -20,8 +20,7 @@ pub struct PipelineArgs {
     /// Town: town1, town2, town4, town7, urban:SEED or rural:SEED.
     #[arg(long, default_value = "town1")]
     town: String,
-    /// Learner strategy (spec as in `supervisor drive --help`).
-    #[arg(long, default_value = "autopilot")]
+    #[arg(long, default_value = "autopilot", help = concat!("Learner strategy: ", qhebb::strategy_forms!(), "."))]
     strategy: String,
     /// Learner configuration (TOML) for learner-proc.
     #[arg(long)]

@@ -238,4 +238,8 @@ fn teach_under_xvfb() {
 
     let inspect = Command::new(bin_dir().join("learner-proc")).arg("inspect").arg(out.join("model.qhebb")).output().unwrap();
     assert!(inspect.status.success(), "learner-proc inspect: {}", String::from_utf8_lossy(&inspect.stderr));
+    // The closing line names the command that opens the model (it once
+    // printed the frame count there).
+    let closing = format!("(learner-proc inspect {})", out.join("model.qhebb").display());
+    assert!(log_text().contains(&closing), "no {closing:?} in:\n{}", log_text());
 }

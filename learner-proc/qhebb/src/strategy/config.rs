@@ -85,9 +85,18 @@ impl SiphonLearning {
     }
 }
 
+/// The command-line forms of a strategy, as a literal: the one list that
+/// parse errors ([`SPEC_FORMS`]) and every command's `--help` (`concat!`)
+/// show.
+#[macro_export]
+macro_rules! strategy_forms {
+    () => {
+        "autopilot | noisy-uniform:R[,HOLD] | noisy-gauss:SIGMA[,HOLD] | guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH | siphon-corrections:T_LOW,T_HIGH | manual"
+    };
+}
+
 /// The command-line forms, listed in parse errors.
-pub const SPEC_FORMS: &str = "autopilot | noisy-uniform:R[,HOLD] | noisy-gauss:SIGMA[,HOLD] | \
-guided-equal | guided-logistic[:K,E0] | siphon:T_LOW,T_HIGH | siphon-corrections:T_LOW,T_HIGH | manual";
+pub const SPEC_FORMS: &str = crate::strategy_forms!();
 
 /// Why a strategy configuration is refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -135,7 +135,7 @@ impl Flags<'_> {
     /// The configuration: file (or `base`), then the flags.
     fn config_over(&self, base: ExperimentConfig) -> anyhow::Result<ExperimentConfig> {
         let mut cfg = match &self.common.config {
-            Some(p) => ExperimentConfig::load(p)?,
+            Some(p) => ExperimentConfig::load_over(p, &base)?,
             None => base,
         };
         if let Some(m) = self.method {

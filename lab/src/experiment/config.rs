@@ -259,6 +259,19 @@ impl ExperimentConfig {
     }
 }
 
+/// Lays `over` onto `into`, table by table; a table naming a variant
+/// (`kind`, `rule`) replaces the one beneath whole.
+fn overlay(into: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (into.get_mut(&key), value) {
+            (Some(toml::Value::Table(below)), toml::Value::Table(above)) if !above.contains_key("kind") && !above.contains_key("rule") => overlay(below, above),
+            (_, value) => {
+                into.insert(key, value);
+            }
+        }
+    }
+}
+
 /// TOML of `value` with its f32 numbers written as given: serde hands an
 /// f32 to the TOML writer as f64, so 0.05 would read 0.05000000074505806.
 /// A float that is exactly an f32 is written as that f32's shortest
@@ -286,15 +299,33 @@ pub fn to_toml<T: Serialize>(value: &T) -> Result<String, toml::ser::Error> {
 impl ExperimentConfig {
     /// Parses and validates a TOML configuration (`path` names it in errors).
     pub fn from_toml(text: &str, path: &str) -> Result<Self, ConfigError> {
-        let c: Self = toml::from_str(text).map_err(|e| ConfigError::Parse { path: path.into(), message: e.to_string() })?;
+        Self::from_toml_over(text, path, &Self::default())
+    }
+
+    /// Parses TOML over `base`: what the file leaves out, down to a single
+    /// key of a partial table (`[learner]` with only `seed`), is `base`'s,
+    /// not the library's defaults. A table that picks a variant (one with a
+    /// `kind` or `rule` key: a strategy, a prediction rule) is the file's
+    /// whole, since its other keys belong to that variant.
+    pub fn from_toml_over(text: &str, path: &str, base: &Self) -> Result<Self, ConfigError> {
+        let parse = |e: &dyn std::fmt::Display| ConfigError::Parse { path: path.into(), message: e.to_string() };
+        let file: toml::Table = toml::from_str(text).map_err(|e| parse(&e))?;
+        let mut merged = toml::Table::try_from(base).map_err(|e| parse(&e))?;
+        overlay(&mut merged, file);
+        let c: Self = merged.try_into().map_err(|e| parse(&e))?;
         c.validate()?;
         Ok(c)
     }
 
-    /// Reads and validates a TOML file.
+    /// Reads and validates a TOML file over the main job's defaults.
     pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
+        Self::load_over(path, &Self::default())
+    }
+
+    /// Reads and validates a TOML file over `base` ([`Self::from_toml_over`]).
+    pub fn load_over(path: &std::path::Path, base: &Self) -> Result<Self, ConfigError> {
         let text = shm_schemas::input::read_config(path)?;
-        Self::from_toml(&text, &path.display().to_string())
+        Self::from_toml_over(&text, &path.display().to_string(), base)
     }
 
     /// The configuration as TOML (what `run.toml` holds), numbers as given.
@@ -393,6 +424,38 @@ mod tests {
         let mut c = ExperimentConfig::default();
         c.learner.feature_range = qhebb::FeatureRange::Shared([0.0, 1e-45]);
         assert!(c.validate().is_err(), "a range no feature falls into");
+    }
+
+    /// A partial table fills from the main job's defaults (the documented
+    /// ones), not from the library's (strategy autopilot, K 7, range [0, 1]).
+    #[test]
+    fn a_partial_table_fills_from_the_main_job() {
+        let c = ExperimentConfig::from_toml("[learner]\nseed = 2\n", "x.toml").unwrap();
+        let mut main = ExperimentConfig::default();
+        main.learner.seed = 2;
+        assert_eq!(c, main);
+        let c = ExperimentConfig::from_toml("[learner.model]\nk_out = 11\n[learner.strategy]\nkind = \"autopilot\"\n", "x.toml").unwrap();
+        assert_eq!((c.learner.model.k_out, c.learner.model.steer_range, c.learner.strategy), (11, [-0.5, 0.5], StrategyConfig::Autopilot));
+        // A file over the thesis' base (the suite's) fills from the thesis.
+        let c = ExperimentConfig::from_toml_over("[learner]\nseed = 2\n", "x.toml", &ExperimentConfig::thesis()).unwrap();
+        assert_eq!(c.learner.model.k_out, 7);
+        assert!(ExperimentConfig::from_toml("[learner]\nsede = 2\n", "x.toml").is_err(), "a misspelt key is still refused");
+    }
+
+    /// The shipped configurations are complete: read over the defaults or
+    /// alone, they are the same experiment.
+    #[test]
+    fn shipped_configs_do_not_depend_on_the_defaults() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/experiments");
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                let alone: ExperimentConfig = toml::from_str(&text).unwrap();
+                assert_eq!(ExperimentConfig::load(&path).unwrap(), alone, "{}", path.display());
+                assert_eq!(ExperimentConfig::load_over(&path, &ExperimentConfig::thesis()).unwrap(), alone, "{}", path.display());
+            }
+        }
     }
 
     #[test]

@@ -45,7 +45,8 @@ pub struct ChildProc {
 impl ChildProc {
     pub fn spawn(spec: &ChildSpec, run: &RunIdentity) -> Result<Self, RuntimeError> {
         let mut cmd = Command::new(&spec.program);
-        cmd.arg("serve").args(&spec.args).envs(run.to_env()).stdin(Stdio::null()).process_group(0);
+        cmd.arg("serve").args(&spec.args).stdin(Stdio::null()).process_group(0);
+        let _key = run.hand_down(&mut cmd)?;
         // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
         unsafe {
             cmd.pre_exec(|| {

@@ -8,6 +8,7 @@ use std::time::Duration;
 use iceoryx2::prelude::*;
 use shm_schemas::RunIdentity;
 
+use crate::error::RuntimeError;
 use crate::report::CleanupReport;
 
 /// Where POSIX shared memory lives on Linux.
@@ -96,6 +97,13 @@ fn run_roots() -> Vec<(u64, PathBuf)> {
 
 /// The file in a run's root naming the supervisor that owns it.
 const OWNER: &str = "supervisor.pid";
+
+/// Creates `run`'s root 0700 (the umask cannot narrow what iceoryx2
+/// chmods itself).
+pub fn make_private_root(run: &RunIdentity) -> Result<(), RuntimeError> {
+    use std::os::unix::fs::DirBuilderExt;
+    std::fs::DirBuilder::new().mode(0o700).recursive(false).create(&run.root).map_err(|source| RuntimeError::Io { path: run.root.clone(), source })
+}
 
 /// Marks `run` as this process's (see [`sweep_stale_runs`]) and narrows
 /// what iceoryx2 leaves open to other users: the root to 0700 and the node

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use shm_schemas::clock::monotonic_ns;
-use shm_schemas::transport::{PublisherId, Refused};
+use shm_schemas::transport::Refused;
 use shm_schemas::{
     event, source, stamp, CameraFrame, Command, CommandKind, Control, Endpoint, Features, FrameInfo, Message, Receiver, Rejections, RunIdentity, SchemaError,
     Sender, Services, Stage, StageState, Status, Wheel,
@@ -171,8 +171,6 @@ struct Core {
     started: Option<Instant>,
     pid_board: PidBoard,
     redelivery: Redelivery,
-    /// Control publishers seen, with the pid that owns each (resolved once).
-    publishers: std::collections::HashMap<PublisherId, u32>,
     /// The viewer's latest wheel.
     wheel: Option<Wheel>,
     /// Where the last drive stopped, for [`Pipeline::drive_on`].
@@ -216,7 +214,7 @@ impl Pipeline {
         if swept > 0 {
             tracing::info!(swept, "removed resources of stale runs");
         }
-        let run = RunIdentity::fresh();
+        let run = RunIdentity::fresh()?;
         let bin_dir = spec.resolve_bin_dir()?;
         let mut slots = Vec::new();
         for stage in Stage::ALL {
@@ -247,6 +245,10 @@ impl Pipeline {
                 pids: Vec::new(),
             });
         }
+        // The root exists, owner-only, before iceoryx2 puts anything in it
+        // (it makes its folders 0750 and its files 0644): nothing under it is
+        // reachable by other users from the first byte.
+        cleanup::make_private_root(&run)?;
         let endpoint = Endpoint::new(&run, "supervisor", version)?;
         // Who owns the run: a later supervisor sweeps it at once when this
         // process is gone (a SIGKILL leaves no node behind to say so).
@@ -272,7 +274,6 @@ impl Pipeline {
             misses: 0,
             misses_by_stage: BTreeMap::new(),
             late_controls: 0,
-            impostor_controls: 0,
             redelivered: 0,
             restarts: BTreeMap::new(),
             hang_kills: BTreeMap::new(),
@@ -302,7 +303,6 @@ impl Pipeline {
             started: None,
             pid_board: PidBoard::default(),
             redelivery: Redelivery::default(),
-            publishers: Default::default(),
             wheel: None,
             carry: None,
             viewer: None,
@@ -541,6 +541,7 @@ impl Pipeline {
             for each in s.rejected.values() {
                 e.nan += each.nan;
                 e.header += each.header;
+                e.foreign += each.foreign;
             }
         }
         r
@@ -570,15 +571,22 @@ impl Pipeline {
         }
         let t0 = Instant::now();
         loop {
+            // The children's last statuses carry their final tallies
+            // (refused messages); read them before their exits are seen.
+            let exited: Vec<(usize, std::process::ExitStatus)> =
+                core.slots.iter_mut().enumerate().filter_map(|(i, s)| s.proc.as_mut().and_then(ChildProc::exited).map(|st| (i, st))).collect();
+            while let Ok(Some(s)) = ports.status.receive() {
+                if let Ok(s) = s {
+                    core.on_status(s.payload());
+                }
+            }
             let mut alive = 0;
-            for s in &mut core.slots {
-                if let Some(p) = &mut s.proc {
-                    if let Some(st) = p.exited() {
-                        tracing::info!(stage = %s.spec.stage, "exited: {}", describe(&st));
-                        s.proc = None;
-                    } else {
-                        alive += 1;
-                    }
+            for (i, s) in core.slots.iter_mut().enumerate() {
+                if let Some((_, st)) = exited.iter().find(|(e, _)| *e == i) {
+                    tracing::info!(stage = %s.spec.stage, "exited: {}", describe(st));
+                    s.proc = None;
+                } else if s.proc.is_some() {
+                    alive += 1;
                 }
             }
             if alive == 0 || t0.elapsed() > core.spec.stop_timeout {
@@ -630,8 +638,13 @@ impl Core {
         if let SchemaError::VersionMismatch { .. } = r.error {
             return Err(RuntimeError::SchemaMismatch { who: from.to_string(), error: r.error });
         }
-        tracing::warn!("supervisor refused a {topic} message from {from}: {}", r.error);
-        self.report.refused.entry(topic.to_string()).or_default().count(&r.error);
+        let tally = self.report.refused.entry(topic.to_string()).or_default();
+        tally.count(&r.error);
+        match r.error {
+            SchemaError::Foreign { .. } if tally.foreign > 1 => {}
+            SchemaError::Foreign { .. } => tracing::warn!("supervisor refuses {topic} messages from a process it did not start: {}", r.error),
+            _ => tracing::warn!("supervisor refused a {topic} message from {from}: {}", r.error),
+        }
         Ok(())
     }
 
@@ -686,12 +699,6 @@ impl Core {
         let mut out = Vec::new();
         while let Some(c) = ports.controls.receive()? {
             match c {
-                Ok(c) if !self.sent_by_learner(ports, Receiver::<Control>::publisher_of(&c)) => {
-                    self.report.impostor_controls += 1;
-                    if self.report.impostor_controls == 1 {
-                        tracing::warn!("refusing controls from a process that is not the learner this supervisor started");
-                    }
-                }
                 Ok(c) => {
                     let mut c = *c.payload();
                     c.header.stamps[stamp::CONTROL_RECEIVED] = monotonic_ns();
@@ -733,28 +740,6 @@ impl Core {
         Ok(())
     }
 
-    /// Whether publisher `id` belongs to a learner process this supervisor
-    /// started (any incarnation: a killed learner's last control may still
-    /// be in flight): iceoryx2's registry names the process behind every
-    /// publisher. An unresolved publisher is refused and looked up again
-    /// with its next sample.
-    fn sent_by_learner(&mut self, ports: &Ports, id: PublisherId) -> bool {
-        let pid = match self.publishers.get(&id) {
-            Some(&pid) => Some(pid),
-            None => {
-                let pid = ports.controls.publisher_pid(id);
-                if let Some(pid) = pid {
-                    if self.publishers.len() > 64 {
-                        self.publishers.clear(); // impostors come and go; the learner is looked up again
-                    }
-                    self.publishers.insert(id, pid);
-                }
-                pid
-            }
-        };
-        pid.is_some_and(|pid| self.slots[Stage::Learner as usize].pids.contains(&pid))
-    }
-
     /// After a restarted learner's ready: the latest features again, if they
     /// were published before it (its subscriber may have missed them) and
     /// their control never came.
@@ -792,7 +777,7 @@ impl Core {
         if !current {
             return; // a previous incarnation's last words
         }
-        slot.rejected.insert(s.pid, Rejections { nan: s.rejected_nan, header: s.rejected_header });
+        slot.rejected.insert(s.pid, Rejections { nan: s.rejected_nan, header: s.rejected_header, foreign: s.rejected_foreign });
         match StageState::from_u32(s.state) {
             Some(StageState::Ready) => {
                 slot.ready = true;

@@ -61,10 +61,6 @@ pub struct RunReport {
     pub misses_by_stage: BTreeMap<String, u64>,
     /// Controls that arrived after their deadline (discarded).
     pub late_controls: u64,
-    /// Controls from a publisher that is not the learner this supervisor
-    /// started (another process with the run's id and root): never applied
-    /// (docs/runtime.md, "Trust").
-    pub impostor_controls: u64,
     /// Features re-delivered to a restarted learner (durability.md).
     pub redelivered: u64,
     pub restarts: BTreeMap<String, usize>,
@@ -100,8 +96,11 @@ impl fmt::Display for RunReport {
             self.frames_accounted, self.frames_requested, self.controlled, self.misses, self.late_controls, self.frames_per_s, self.wall_s
         )?;
         writeln!(f, "misses by stage {:?}; restarts {:?}; hang kills {:?}", self.misses_by_stage, self.restarts, self.hang_kills)?;
-        if self.impostor_controls > 0 {
-            writeln!(f, "{} controls refused: not from the learner this supervisor started", self.impostor_controls)?;
+        for (topic, r) in self.refused.iter().filter(|(_, r)| r.foreign > 0) {
+            writeln!(f, "{} {topic} messages refused: not from a process this supervisor started (docs/runtime.md, \"Trust\")", r.foreign)?;
+        }
+        for (stage, r) in self.rejected.iter().filter(|(_, r)| r.foreign > 0) {
+            writeln!(f, "{} messages refused by {stage}: not from a process this supervisor started", r.foreign)?;
         }
         writeln!(
             f,

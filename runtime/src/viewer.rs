@@ -55,7 +55,7 @@ impl ObserverProc {
         let path = path.to_path_buf();
         let mut cmd = Command::new(&path);
         cmd.args(args);
-        cmd.envs(run.to_env());
+        let _key = run.hand_down(&mut cmd)?;
         // An observer yields the CPU to the pipeline: under SCHED_IDLE it runs
         // only on a core no stage wants (the stages leave most of a core
         // idle at 20 Hz), and at nice 10 where that policy is refused.

@@ -50,7 +50,8 @@ fn main() -> Result<(), BoxError> {
 
 fn spawn(role: &str, run: &RunIdentity, extra: &[(&str, String)]) -> Result<Child, BoxError> {
     let mut cmd = Command::new(std::env::current_exe()?);
-    cmd.env(ROLE, role).envs(run.to_env());
+    cmd.env(ROLE, role);
+    let _key = run.hand_down(&mut cmd)?;
     for (k, v) in extra {
         cmd.env(k, v);
     }
@@ -58,7 +59,7 @@ fn spawn(role: &str, run: &RunIdentity, extra: &[(&str, String)]) -> Result<Chil
 }
 
 fn iox_bench() -> Result<Histogram<u64>, BoxError> {
-    let run = RunIdentity::fresh();
+    let run = RunIdentity::fresh()?;
     let ep = Endpoint::new(&run, "bench-sender", SCHEMA_VERSION)?;
     let frames = ep.sender::<CameraFrame>(&FRAME)?;
     let acks = ep.receiver::<Control>(&ACK)?;
@@ -154,7 +155,7 @@ fn uds_bench() -> Result<Histogram<u64>, BoxError> {
     let dir = tempfile::tempdir()?;
     let path = dir.path().join("hop.sock");
     let listener = UnixListener::bind(&path)?;
-    let run = RunIdentity::fresh();
+    let run = RunIdentity::fresh()?;
     let mut child = spawn("uds", &run, &[("QHEBB_BENCH_SOCK", path.display().to_string())])?;
     let (mut stream, _) = listener.accept()?;
     let mut frame = vec![0u8; FRAME_BYTES];

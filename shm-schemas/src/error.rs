@@ -18,6 +18,8 @@ pub enum SchemaError {
     NonFinite { kind: MessageKind, frame_id: u64, field: &'static str },
     #[error("{kind:?} frame {frame_id}: field `{field}` = {value} is out of range")]
     OutOfRange { kind: MessageKind, frame_id: u64, field: &'static str, value: u64 },
+    #[error("a {kind:?} message without the run key's tag: not from a process this run's supervisor started; refused")]
+    Foreign { kind: MessageKind },
 }
 
 /// Failure of an iceoryx2 operation, with what was being done.
@@ -27,6 +29,8 @@ pub enum TransportError {
     Iceoryx { what: String, detail: String },
     #[error("invalid run configuration: {0}")]
     Config(String),
+    #[error(transparent)]
+    Key(#[from] crate::key::KeyError),
 }
 
 impl TransportError {

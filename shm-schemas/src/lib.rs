@@ -6,6 +6,7 @@
 pub mod clock;
 pub mod error;
 pub mod input;
+pub mod key;
 pub mod logging;
 pub mod messages;
 pub mod node;

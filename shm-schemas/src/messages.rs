@@ -122,7 +122,7 @@ pub mod stamp {
 }
 
 /// Common header of every message.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, AnyBitPattern)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, AnyBitPattern, bytemuck::NoUninit)]
 #[type_name("qhebb::Header")]
 #[repr(C)]
 pub struct Header {
@@ -138,11 +138,15 @@ pub struct Header {
     pub sim_time_ns: u64,
     /// Monotonic ns per [`stamp`] index (schema version 2 added indices 8..14).
     pub stamps: [u64; stamp::COUNT],
+    /// The run key's tag of the fields above ([`crate::key::RunKey::tag`]),
+    /// written by the sending port: proof that a process the run's
+    /// supervisor started sent it.
+    pub tag: u64,
 }
 
 impl Header {
     pub fn new(version: u32, kind: MessageKind, run_id: u64, frame_id: u64) -> Self {
-        Self { version, kind: kind as u32, run_id, frame_id, sim_time_ns: 0, stamps: [0; stamp::COUNT] }
+        Self { version, kind: kind as u32, run_id, frame_id, sim_time_ns: 0, stamps: [0; stamp::COUNT], tag: 0 }
     }
 
     /// Refuses a header of another schema version, kind or run.
@@ -652,6 +656,9 @@ pub struct Status {
     pub rejected_nan: u64,
     /// Messages rejected because of another schema version, kind or run.
     pub rejected_header: u64,
+    /// Messages refused for want of the run key's tag: sent by a process
+    /// the run's supervisor did not start.
+    pub rejected_foreign: u64,
     /// UTF-8, NUL-padded.
     pub text: [u8; TEXT_LEN],
 }
@@ -667,6 +674,7 @@ impl Status {
             processed: 0,
             rejected_nan: 0,
             rejected_header: 0,
+            rejected_foreign: 0,
             text: [0; TEXT_LEN],
         }
     }
@@ -709,6 +717,10 @@ pub fn text(field: &[u8; TEXT_LEN]) -> String {
 pub struct Rejections {
     pub nan: u64,
     pub header: u64,
+    /// Without the run key's tag (crate::key); absent in reports written
+    /// before the tag.
+    #[serde(default)]
+    pub foreign: u64,
 }
 
 impl Rejections {
@@ -716,6 +728,7 @@ impl Rejections {
     pub fn count(&mut self, e: &SchemaError) {
         match e {
             SchemaError::NonFinite { .. } | SchemaError::OutOfRange { .. } => self.nan += 1,
+            SchemaError::Foreign { .. } => self.foreign += 1,
             _ => self.header += 1,
         }
     }
@@ -755,7 +768,7 @@ mod tests {
         assert!(matches!(e, SchemaError::NonFinite { field: "predicted", .. }), "{e}");
         let mut r = Rejections::default();
         r.count(&e);
-        assert_eq!(r, Rejections { nan: 1, header: 0 });
+        assert_eq!(r, Rejections { nan: 1, header: 0, foreign: 0 });
         c.predicted = 0.0;
         assert!(c.validate(7, 9).is_ok());
     }

@@ -70,6 +70,16 @@ pub fn hangup_as_termination() {
     });
 }
 
+/// Makes every file and folder this process creates from now on private
+/// to its user (umask 077): a run's shared memory, its iceoryx2 root and
+/// its run folder are never open to group or others, not even while
+/// iceoryx2 creates them. The supervisor calls it first thing; every
+/// endpoint calls it before its first iceoryx2 object.
+pub fn private_files() {
+    // SAFETY: umask(2) only sets the process's file-mode mask.
+    unsafe { libc::umask(0o077) };
+}
+
 /// Result of waiting for work.
 #[derive(Debug, PartialEq, Eq)]
 pub enum Wake {
@@ -122,6 +132,7 @@ impl NodeLink {
         s.processed = self.processed.get();
         s.rejected_nan = self.rejections.get().nan;
         s.rejected_header = self.rejections.get().header;
+        s.rejected_foreign = self.rejections.get().foreign;
         set_text(&mut s.text, text);
         self.status.send_value(s)?;
         Ok(())
@@ -129,11 +140,18 @@ impl NodeLink {
 
     /// A refused message: a foreign schema version is fatal (reported, then
     /// the process exits with [`EXIT_SCHEMA_MISMATCH`]); NaN and the rest
-    /// are logged and counted, and the message is dropped.
+    /// are logged and counted, and the message is dropped. Messages without
+    /// the run key's tag are logged once (a foreign process may send many).
     pub fn refused<T: Message>(&self, from: &str, r: Refused<T>) -> Result<(), NodeError> {
         let mut tally = self.rejections.get();
         tally.count(&r.error);
         self.rejections.set(tally);
+        if let SchemaError::Foreign { .. } = r.error {
+            if tally.foreign == 1 {
+                tracing::warn!("{} refuses messages in {from}'s place from a process this run's supervisor did not start: {}", self.stage.binary(), r.error);
+            }
+            return Ok(());
+        }
         if let SchemaError::VersionMismatch { .. } = r.error {
             let text = format!("{} refused a message from {from}: {}", self.stage.binary(), r.error);
             tracing::error!("{text}");

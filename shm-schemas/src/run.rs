@@ -9,6 +9,7 @@ use iceoryx2::config::Config;
 use iceoryx2::prelude::{FileName, Path, SemanticString};
 
 use crate::error::TransportError;
+use crate::key::{RunKey, ENV_KEY_FD, KEY_FD};
 
 /// Environment variable carrying the run id to the children.
 pub const ENV_RUN_ID: &str = "QHEBB_RUN_ID";
@@ -48,30 +49,54 @@ impl Services {
     pub const MAX_NODES: usize = 16;
 }
 
-/// Identity of a run: its id and where its iceoryx2 resources live.
+/// Identity of a run: its id, where its iceoryx2 resources live, and its
+/// key (crate::key).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RunIdentity {
     pub run_id: u64,
     /// iceoryx2 root path (node and service directories); removed after the run.
     pub root: PathBuf,
+    /// The run's key: the supervisor's, or the one handed down to a child.
+    /// `None` names a run only (to clean up after it): its endpoints can
+    /// neither send nor verify a message.
+    pub key: Option<RunKey>,
 }
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
 impl RunIdentity {
-    /// A run id unique on this machine (pid, monotonic time and a counter).
-    pub fn fresh() -> Self {
+    /// A new run: an id unique on this machine (pid, monotonic time and a
+    /// counter) and a fresh key.
+    pub fn fresh() -> Result<Self, TransportError> {
         let pid = std::process::id() as u64;
         let t = crate::clock::monotonic_ns();
         let c = COUNTER.fetch_add(1, Ordering::Relaxed);
         let run_id = (pid << 40) ^ (t & 0xff_ffff_ffff) ^ (c << 36);
-        Self::with_id(run_id)
+        Ok(Self { key: Some(RunKey::fresh()?), ..Self::with_id(run_id) })
     }
 
-    /// The identity of run `run_id` with its default root under the temp dir.
+    /// The name of run `run_id`, with its default root under the temp dir
+    /// and no key (for cleaning up after it).
     pub fn with_id(run_id: u64) -> Self {
         let root = std::env::temp_dir().join(format!("qhebb-iox2-{run_id:x}"));
-        Self { run_id, root }
+        Self { run_id, root, key: None }
+    }
+
+    /// Sets up `cmd` as a process of this run: the run's id and root in its
+    /// environment, and its key on descriptor [`KEY_FD`] through a pipe (not
+    /// the environment). Keep the returned descriptor until `cmd` has been
+    /// spawned.
+    pub fn hand_down(&self, cmd: &mut std::process::Command) -> Result<std::os::fd::OwnedFd, TransportError> {
+        let key = self.key.as_ref().ok_or_else(|| TransportError::Config(format!("run {:x} has no key to hand down", self.run_id)))?;
+        let read = key.pipe()?;
+        let fd = std::os::fd::AsRawFd::as_raw_fd(&read);
+        cmd.envs(self.to_env()).env(ENV_KEY_FD, KEY_FD.to_string());
+        // SAFETY: the closure only calls dup2/fcntl (async-signal-safe) on a
+        // descriptor the parent keeps open until the spawn returns.
+        unsafe {
+            std::os::unix::process::CommandExt::pre_exec(cmd, move || RunKey::inherit_in_child(fd));
+        }
+        Ok(read)
     }
 
     /// The `global.prefix` of the run: every file iceoryx2 creates (in
@@ -89,7 +114,7 @@ impl RunIdentity {
     pub fn from_env() -> Result<Self, TransportError> {
         let id = std::env::var(ENV_RUN_ID).map_err(|_| TransportError::Config(format!("{ENV_RUN_ID} is not set (start me through the supervisor)")))?;
         let run_id = u64::from_str_radix(&id, 16).map_err(|e| TransportError::Config(format!("{ENV_RUN_ID}={id:?} is not a hex run id: {e}")))?;
-        let mut run = Self::with_id(run_id);
+        let mut run = Self { key: Some(RunKey::handed_down()?), ..Self::with_id(run_id) };
         if let Ok(root) = std::env::var(ENV_IOX_ROOT) {
             run.root = PathBuf::from(root);
         }
@@ -143,8 +168,8 @@ mod tests {
 
     #[test]
     fn fresh_ids_differ_and_round_trip_through_env() {
-        let a = RunIdentity::fresh();
-        let b = RunIdentity::fresh();
+        let a = RunIdentity::fresh().unwrap();
+        let b = RunIdentity::fresh().unwrap();
         assert_ne!(a.run_id, b.run_id);
         assert_ne!(a.prefix(), b.prefix());
         let env = a.to_env();
@@ -155,7 +180,7 @@ mod tests {
     #[test]
     fn the_written_config_reads_back_as_the_run_s() {
         let dir = tempfile::tempdir().unwrap();
-        let mut run = RunIdentity::fresh();
+        let mut run = RunIdentity::fresh().unwrap();
         run.root = dir.path().join("root");
         let path = run.write_iceoryx_config().unwrap();
         assert_eq!(path, run.root.join("config/iceoryx2.toml"));

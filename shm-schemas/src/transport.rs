@@ -17,6 +17,7 @@ use iceoryx2::sample::Sample;
 use iceoryx2::sample_mut::SampleMut;
 
 use crate::error::{SchemaError, TransportError};
+use crate::key::RunKey;
 use crate::messages::Message;
 use crate::run::{RunIdentity, Services, Topic};
 
@@ -27,6 +28,7 @@ pub type Received<T> = Sample<ipc::Service, T, ()>;
 pub struct Endpoint {
     node: Node<ipc::Service>,
     run: RunIdentity,
+    key: RunKey,
     version: u32,
 }
 
@@ -39,6 +41,9 @@ impl Endpoint {
     /// `QHEBB_SCHEMA_VERSION` does.
     pub fn new(run: &RunIdentity, name: &str, version: u32) -> Result<Self, TransportError> {
         crate::node::hangup_as_termination();
+        crate::node::private_files();
+        let key =
+            run.key.clone().ok_or_else(|| TransportError::Config(format!("run {:x} without its key: an endpoint could neither tag nor verify", run.run_id)))?;
         let config = run.iceoryx_config()?;
         let node_name = NodeName::new(name).map_err(|e| TransportError::iox(format!("node name {name}"), e))?;
         let node = NodeBuilder::new()
@@ -48,7 +53,7 @@ impl Endpoint {
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<ipc::Service>()
             .map_err(|e| TransportError::iox(format!("create node {name} in run {:x}", run.run_id), e))?;
-        Ok(Self { node, run: run.clone(), version })
+        Ok(Self { node, run: run.clone(), key, version })
     }
 
     pub fn node(&self) -> &Node<ipc::Service> {
@@ -113,7 +118,7 @@ impl Endpoint {
             .create()
             .map_err(|e| TransportError::iox(format!("publisher on {}", topic.data), e))?;
         let notifier = self.event(topic)?.notifier_builder().create().map_err(|e| TransportError::iox(format!("notifier on {}", topic.event), e))?;
-        Ok(Sender { publisher, notifier, topic: topic.data })
+        Ok(Sender { publisher, notifier, topic: topic.data, key: self.key.clone() })
     }
 
     /// The subscribing side of `topic`.
@@ -122,8 +127,7 @@ impl Endpoint {
         let subscriber =
             service.subscriber_builder().buffer_size(topic.buffer).create().map_err(|e| TransportError::iox(format!("subscriber on {}", topic.data), e))?;
         let listener = self.event(topic)?.listener_builder().create().map_err(|e| TransportError::iox(format!("listener on {}", topic.event), e))?;
-        let config = self.node.config().clone();
-        Ok(Receiver { subscriber, listener, topic: topic.data, version: self.version, run_id: self.run.run_id, service, config })
+        Ok(Receiver { subscriber, listener, topic: topic.data, version: self.version, run_id: self.run.run_id, key: self.key.clone() })
     }
 }
 
@@ -132,6 +136,7 @@ pub struct Sender<T: Message> {
     publisher: Publisher<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
     topic: &'static str,
+    key: RunKey,
 }
 
 /// A message being written in place in shared memory.
@@ -168,9 +173,11 @@ impl<T: Message> Loan<'_, T> {
         self.sample.payload_mut()
     }
 
-    /// Delivers the message and wakes the receivers.
-    pub fn send(self) -> Result<(), TransportError> {
+    /// Tags the message with the run key, delivers it and wakes the receivers.
+    pub fn send(mut self) -> Result<(), TransportError> {
         let topic = self.sender.topic;
+        let header = self.sample.payload_mut().header_mut();
+        header.tag = self.sender.key.tag(header);
         self.sample.send().map_err(|e| TransportError::iox(format!("send on {topic}"), e))?;
         self.sender.notifier.notify().map_err(|e| TransportError::iox(format!("notify on {topic}"), e))?;
         Ok(())
@@ -184,13 +191,8 @@ pub struct Receiver<T: Message> {
     topic: &'static str,
     version: u32,
     run_id: u64,
-    /// The service, for its registry of publishers (who sent a sample).
-    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
-    config: iceoryx2::config::Config,
+    key: RunKey,
 }
-
-/// The iceoryx2 identity of the publisher that sent a sample.
-pub type PublisherId = iceoryx2::identifiers::UniquePublisherId;
 
 /// A received message, or the reason it must be refused.
 pub type Checked<T> = Result<Received<T>, Refused<T>>;
@@ -212,52 +214,20 @@ impl<T: Message> Receiver<T> {
     }
 
     /// The next message, checked: `Some(Err(..))` for a message that must be
-    /// refused (another schema version or run, NaN); `None` when empty.
+    /// refused (no tag of the run's key, another schema version or run,
+    /// NaN); `None` when empty. The tag is checked first, so that nothing
+    /// a foreign process sends (a schema version it claims) is acted on.
     pub fn receive(&self) -> Result<Option<Checked<T>>, TransportError> {
         let sample = self.subscriber.receive().map_err(|e| TransportError::iox(format!("receive on {}", self.topic), e))?;
-        Ok(sample.map(|s| match s.payload().validate(self.version, self.run_id) {
-            Ok(()) => Ok(s),
-            Err(error) => Err(Refused { sample: s, error }),
-        }))
-    }
-}
-
-impl<T: Message> Receiver<T> {
-    /// The publisher that sent `sample` (from iceoryx2's sample header,
-    /// which the sending port writes, not the message).
-    pub fn publisher_of(sample: &Received<T>) -> PublisherId {
-        sample.header().publisher_id()
-    }
-
-    /// The process that owns publisher `id`: the node it was created under,
-    /// as iceoryx2's registry of the run knows it (the node's details are
-    /// written by its own process). `None`: the publisher is gone from the
-    /// registry, or its node's details cannot be read.
-    pub fn publisher_pid(&self, id: PublisherId) -> Option<u32> {
-        use iceoryx2::node::NodeView as _;
-        use iceoryx2::service::port_factory::PortFactory as _;
-        let mut node = None;
-        self.service.dynamic_config().list_publishers(|d| {
-            if d.publisher_id == id {
-                node = Some(d.node_id);
-                return CallbackProgression::Stop;
+        Ok(sample.map(|s| {
+            let header = s.payload().header();
+            let checked =
+                if self.key.tag(header) != header.tag { Err(SchemaError::Foreign { kind: T::KIND }) } else { s.payload().validate(self.version, self.run_id) };
+            match checked {
+                Ok(()) => Ok(s),
+                Err(error) => Err(Refused { sample: s, error }),
             }
-            CallbackProgression::Continue
-        });
-        let node = node?;
-        let mut pid = None;
-        Node::<ipc::Service>::list(&self.config, |state| {
-            let details = match &state {
-                NodeState::Alive(view) if *view.id() == node => view.details(),
-                // A node that just died: its last samples are still in flight.
-                NodeState::Dead(view) if *view.id() == node => view.details(),
-                _ => return CallbackProgression::Continue,
-            };
-            pid = details.as_ref().map(|d| d.process_id().value() as u32);
-            CallbackProgression::Stop
-        })
-        .ok()?;
-        pid
+        }))
     }
 }
 

@@ -131,6 +131,7 @@ fn fail(e: &anyhow::Error) -> ExitCode {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    shm_schemas::node::private_files();
     shm_schemas::node::hangup_as_termination();
     QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     shm_schemas::logging::init(if cli.quiet { "warn" } else { "info" });

@@ -157,6 +157,11 @@ impl Drive {
         self.child.id() as i32
     }
 
+    /// Stderr so far, without waiting.
+    pub fn stderr_so_far(&self) -> String {
+        self.stderr.text.lock().expect("lines lock").0.join("\n")
+    }
+
     /// The first stderr line starting with `prefix` (waits up to [`RUN_TIMEOUT`]).
     pub fn wait_line(&self, prefix: &str) -> String {
         self.wait_for(prefix, |l| l.starts_with(prefix))

@@ -16,7 +16,7 @@ use shm_schemas::{stamp, RunIdentity, Stage};
 
 use crate::plot::{Chart, Style};
 use crate::procfs;
-pub use crate::soak_report::{Fault, FaultKind, Growth, RecoverySummary, Sample, SoakReport};
+pub use crate::soak_report::{Fault, FaultKind, Growth, Impostor, RecoverySummary, Sample, SoakReport};
 use runtime::pipeline::{Flow, FrameRecord, Outcome, PidBoard, Pipeline};
 use runtime::{Mode, RunSpec, RuntimeError};
 
@@ -42,6 +42,10 @@ pub struct SoakOptions {
     pub out: PathBuf,
     /// Replace an earlier soak in `out` (`--force`); without it such a folder is refused.
     pub replace: bool,
+    /// With every fault, start an impostor node (docs/runtime.md, "Trust"):
+    /// sim-proc, vision-proc or learner-proc with the run's id and root, a
+    /// key of its own or none; each is killed at the next fault.
+    pub impostors: bool,
 }
 
 /// Why a soak did not run to its report.
@@ -78,6 +82,7 @@ impl Rng {
 #[derive(Default)]
 struct Shared {
     faults: Mutex<Vec<Fault>>,
+    impostors: Mutex<Vec<Impostor>>,
     stop: AtomicBool,
 }
 
@@ -118,6 +123,7 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakErr
     }
     let _ = std::fs::remove_dir_all(&state);
     spec.child_args.entry(Stage::Learner).or_default().push(format!("--state-dir={}", state.display()));
+    let spec_bin_dir = spec.resolve_bin_dir()?;
     let mut pipeline = match Pipeline::start(spec) {
         Ok(p) => p,
         Err(e) => {
@@ -127,6 +133,7 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakErr
         }
     };
     let run = pipeline.run().clone();
+    let bin_dir = spec_bin_dir.clone();
     tracing::info!("iox2: {}", pipeline.run().iox2_command());
     let board = pipeline.pid_board();
     let shared = Arc::new(Shared::default());
@@ -134,7 +141,7 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakErr
     let samples = Arc::new(Mutex::new(Vec::new()));
     let worker = {
         let (shared, samples, opts) = (Arc::clone(&shared), Arc::clone(&samples), opts.clone());
-        std::thread::spawn(move || watch(&board, &run, &shared, &samples, &opts, t0))
+        std::thread::spawn(move || watch(&board, &run, &bin_dir, &shared, &samples, &opts, t0))
     };
     let mut frames = 0u64;
     let mut gaps = Vec::new();
@@ -164,6 +171,7 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakErr
     run.frames_requested = run.frames_accounted; // the soak ends on time, not on a frame count
     outcome?;
     let faults = shared.faults.lock().map(|f| f.clone()).unwrap_or_default();
+    let impostors = shared.impostors.lock().map(|f| f.clone()).unwrap_or_default();
     let samples = samples.lock().map(|s| s.clone()).unwrap_or_default();
     let mut report = SoakReport {
         duration_s: t0.elapsed().as_secs_f64(),
@@ -172,6 +180,7 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakErr
         recovery: recovery_summary(&faults),
         growth: growth_checks(&samples),
         faults,
+        impostors,
         samples,
         failures: gaps,
         run,
@@ -216,6 +225,14 @@ fn judge(r: &mut SoakReport, alive: usize) {
     if alive != Stage::ALL.len() {
         r.failures.push(format!("{alive} of {} children running at the end", Stage::ALL.len()));
     }
+    for i in r.impostors.iter().filter(|i| !i.keyed && i.ended.as_deref().is_none_or(|e| e == "exit code 0")) {
+        r.failures.push(format!("an impostor {} without the key at {:.1} s joined the run ({:?})", i.stage, i.at_s, i.ended));
+    }
+    let keyed = r.impostors.iter().filter(|i| i.keyed).count() as u64;
+    let refused_status = r.run.refused.get("status").map_or(0, |t| t.foreign);
+    if refused_status < keyed {
+        r.failures.push(format!("{keyed} keyed impostors announced themselves, {refused_status} of their statuses refused"));
+    }
     for g in r.growth.iter().filter(|g| !g.ok) {
         r.failures.push(format!(
             "{} grows: last-quarter median {:.0} > limit {:.0} (first quarter {:.0})",
@@ -225,7 +242,8 @@ fn judge(r: &mut SoakReport, alive: usize) {
 }
 
 /// The sampler and, with a seed, the fault injector (one thread).
-fn watch(board: &PidBoard, run: &RunIdentity, shared: &Shared, samples: &Mutex<Vec<Sample>>, opts: &SoakOptions, t0: Instant) {
+fn watch(board: &PidBoard, run: &RunIdentity, bin_dir: &Path, shared: &Shared, samples: &Mutex<Vec<Sample>>, opts: &SoakOptions, t0: Instant) {
+    let mut impostor: Option<(std::process::Child, usize)> = None;
     let mut rng = opts.chaos.map(Rng);
     let mut next_fault = rng.as_mut().map(|r| t0 + Duration::from_secs_f64(r.uniform(opts.interval_s)));
     let mut stopped: Option<(u32, Instant)> = None;
@@ -288,6 +306,21 @@ fn watch(board: &PidBoard, run: &RunIdentity, shared: &Shared, samples: &Mutex<V
                 if let Ok(mut f) = shared.faults.lock() {
                     f.push(fault);
                 }
+                if opts.impostors {
+                    end_impostor(&mut impostor, shared);
+                    let (stage, keyed) = (Stage::ALL[(rng.next() % 3) as usize], rng.next() % 3 != 0);
+                    match start_impostor(bin_dir, run, stage, keyed) {
+                        Ok(child) => {
+                            let i = Impostor { at_s: t0.elapsed().as_secs_f64(), stage, pid: child.id(), keyed, ended: None };
+                            tracing::warn!(%stage, pid = i.pid, keyed, "chaos: an impostor");
+                            if let Ok(mut all) = shared.impostors.lock() {
+                                all.push(i);
+                                impostor = Some((child, all.len() - 1));
+                            }
+                        }
+                        Err(e) => tracing::error!("cannot start an impostor {stage}: {e}"),
+                    }
+                }
                 next_fault = Some(now + Duration::from_secs_f64(rng.uniform(opts.interval_s)));
             } else if now >= at && !recovered {
                 // The interval counts from the recovery.
@@ -296,9 +329,45 @@ fn watch(board: &PidBoard, run: &RunIdentity, shared: &Shared, samples: &Mutex<V
         }
         std::thread::sleep(Duration::from_millis(20));
     }
+    end_impostor(&mut impostor, shared);
     if let Some((pid, _)) = stopped {
         // SAFETY: kill(2) on our child's pid.
         unsafe { libc::kill(pid as i32, libc::SIGCONT) };
+    }
+}
+
+/// `BIN serve` of `stage` with `run`'s id and root and, when `keyed`, a
+/// key of its own (not the run's) on descriptor 3.
+fn start_impostor(bin_dir: &Path, run: &RunIdentity, stage: Stage, keyed: bool) -> Result<std::process::Child, Box<dyn std::error::Error>> {
+    let mut cmd = std::process::Command::new(bin_dir.join(stage.binary()));
+    cmd.arg("serve").stdin(std::process::Stdio::null()).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null());
+    if stage == Stage::Sim {
+        cmd.args(["--town", "town2"]);
+    }
+    if keyed {
+        let other = RunIdentity { key: Some(shm_schemas::key::RunKey::fresh()?), ..run.clone() };
+        let _key = other.hand_down(&mut cmd)?;
+        Ok(cmd.spawn()?)
+    } else {
+        cmd.envs(run.to_env());
+        Ok(cmd.spawn()?)
+    }
+}
+
+/// Kills the running impostor (a keyless one has exited already) and notes how it ended.
+fn end_impostor(impostor: &mut Option<(std::process::Child, usize)>, shared: &Shared) {
+    let Some((mut child, i)) = impostor.take() else { return };
+    let status = match child.try_wait() {
+        Ok(Some(s)) => Some(s),
+        _ => {
+            let _ = child.kill();
+            child.wait().ok()
+        }
+    };
+    if let (Ok(mut all), Some(s)) = (shared.impostors.lock(), status) {
+        if let Some(rec) = all.get_mut(i) {
+            rec.ended = Some(runtime::children::describe(&s));
+        }
     }
 }
 

@@ -44,6 +44,24 @@ pub struct Fault {
     pub at_ns: u64,
 }
 
+/// A node binary started beside the run with the run's id and root, as a
+/// careless neighbour would (docs/runtime.md, "Trust"): without the key, or
+/// with a key of its own.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Impostor {
+    /// Seconds since the soak started.
+    pub at_s: f64,
+    /// The kind of node it is (its binary).
+    pub stage: Stage,
+    pub pid: u32,
+    /// Given a key of its own (it joins, inert); without one it must
+    /// refuse to join.
+    pub keyed: bool,
+    /// How it ended: its exit status (the keyless ones exit by themselves;
+    /// a keyed one is killed at the next fault).
+    pub ended: Option<String>,
+}
+
 /// One sample of the resources.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Sample {
@@ -78,6 +96,9 @@ pub struct SoakReport {
     pub chaos_seed: Option<u64>,
     pub frames: u64,
     pub faults: Vec<Fault>,
+    /// Impostors started among the faults (`--impostors`).
+    #[serde(default)]
+    pub impostors: Vec<Impostor>,
     pub recovery: RecoverySummary,
     pub samples: Vec<Sample>,
     pub growth: Vec<Growth>,
@@ -115,6 +136,17 @@ impl SoakReport {
             "recovery (fault to next good frame): {} recovered, p50 {:.0} ms, max {:.0} ms\n",
             self.recovery.count, self.recovery.p50_ms, self.recovery.max_ms
         );
+        if !self.impostors.is_empty() {
+            let keyed = self.impostors.iter().filter(|i| i.keyed).count();
+            let refused: u64 = r.refused.values().map(|t| t.foreign).sum();
+            s += &format!(
+                "impostors: {} started ({} with a key of their own, {} without: refused to join), {} of their messages refused\n",
+                self.impostors.len(),
+                keyed,
+                self.impostors.len() - keyed,
+                refused
+            );
+        }
         for g in &self.growth {
             s += &format!(
                 "  {:<22} first quarter {:>9.0}  last quarter {:>9.0}  limit {:>9.0}  {}\n",

@@ -74,6 +74,10 @@ pub struct SoakArgs {
     /// Share of the faults that are SIGKILLs (the rest SIGSTOP/SIGCONT).
     #[arg(long, default_value_t = 0.5)]
     kill_share: f64,
+    /// With every fault, start an impostor node with the run's id and root
+    /// (a key of its own, or none), killed at the next fault (runtime.md, "Trust").
+    #[arg(long, requires = "chaos")]
+    impostors: bool,
     #[command(flatten)]
     pipeline: PipelineArgs,
 }
@@ -103,6 +107,7 @@ pub fn soak(a: &SoakArgs) -> anyhow::Result<ExitCode> {
         sample_every: Duration::from_millis(500),
         out: out.clone(),
         replace: a.pipeline.force,
+        impostors: a.impostors,
     };
     let report = soak::soak(a.pipeline.spec(), &opts).context("soak")?;
     print!("{}", report.summary());

@@ -3,7 +3,9 @@
 //! children -- at least 5 of them kills. Every fault is followed by a good
 //! frame, every frame is accounted for, neither memory nor shared-memory
 //! files grow, nothing of the run is left in /dev/shm, and `soak` says so
-//! with exit code 0.
+//! with exit code 0. With every fault an impostor node is started
+//! (`--impostors`): those without the key refuse to join, those with a key
+//! of their own are refused by the run, and neither costs a frame.
 
 use std::process::Command;
 
@@ -13,7 +15,7 @@ use e2e_tests::{assert_no_shm_left, bin_dir, by_stage, soak_report, FaultKind};
 fn soak_survives_chaos() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = Command::new(bin_dir().join("supervisor"))
-        .args(["soak", "--seconds", "40", "--chaos", "11", "--interval-s", "1,2", "--kill-share", "0.75"])
+        .args(["soak", "--seconds", "40", "--chaos", "11", "--interval-s", "1,2", "--kill-share", "0.75", "--impostors"])
         .arg("--out")
         .arg(dir.path())
         .env("NO_COLOR", "1")
@@ -38,4 +40,9 @@ fn soak_survives_chaos() {
     assert!(stdout.contains("PASSED"), "{stdout}");
     assert!(dir.path().join("soak_resources.png").is_file());
     assert_no_shm_left(run);
+    let (keyed, keyless): (Vec<_>, Vec<_>) = r.impostors.iter().partition(|i| i.keyed);
+    assert!(keyed.len() >= 2 && !keyless.is_empty(), "impostors {:?}", r.impostors);
+    assert!(keyless.iter().all(|i| i.ended.as_deref().is_some_and(|e| e != "exit code 0")), "a keyless impostor joined: {:?}", r.impostors);
+    assert!(run.refused.get("status").map_or(0, |t| t.foreign) >= keyed.len() as u64, "{:?}", run.refused);
+    assert!(stdout.contains("impostors: "), "{stdout}");
 }

@@ -121,7 +121,7 @@ impl Screen {
             l.map.x as f32 + 6.0,
             l.map.y as f32 + 4.0,
             14.0,
-            &format!("{} - segment {}/{}", self.town.name, self.last.map_or(0, |f| f.segment), self.town.segments.len()),
+            &map_title(self.town.name.as_str(), self.last.map(|f| f.segment), self.town.segments.len()),
             INK,
         );
         self.strip.draw(c, l.strip, &mut self.text);
@@ -172,19 +172,57 @@ fn hud(c: &mut Canvas, text: &mut Text, l: Layout, controls: &Controls, n: &Coun
     text.draw(c, x, y + 100.0, 13.0, "F1 help   arrows steer   Space model   T auto-pilot   N/P/R segment   W weather   S save   Esc quit", DIM);
 }
 
+/// The map's title: the town and the segment driven, numbered from 0 as
+/// everywhere else (`sim-proc map`, `--train-set town1@N`, the reports).
+fn map_title(town: &str, segment: Option<u32>, segments: usize) -> String {
+    match segment {
+        Some(s) => format!("{town} - segment {s} of 0-{}", segments.saturating_sub(1)),
+        None => format!("{town} - {segments} segments"),
+    }
+}
+
+/// Where the help's descriptions start, right of the keys.
+const HELP_TEXT_X: f32 = 180.0;
+
+/// The help's text size: 15 px, smaller if a description would run past
+/// the camera panel it is drawn over (text outside it would stay behind
+/// once the help closes).
+fn help_px(text: &Text, panel_width: f32) -> f32 {
+    let room = panel_width - HELP_TEXT_X - 8.0;
+    let fits = |px: f32| HELP.iter().all(|(_, what)| text.width(px, what) <= room);
+    let mut px = 15.0;
+    while px > 8.0 && !fits(px) {
+        px -= 0.5;
+    }
+    px
+}
+
 fn help(c: &mut Canvas, text: &mut Text, l: Layout) {
     let r = l.camera;
     text.draw(c, r.x as f32 + 16.0, r.y as f32 + 12.0, 18.0, "Keys", INK);
+    let px = help_px(text, r.w as f32);
     for (i, (key, what)) in HELP.iter().enumerate() {
         let y = r.y as f32 + 44.0 + 27.0 * i as f32;
-        text.draw(c, r.x as f32 + 16.0, y, 15.0, key, [255, 200, 40]);
-        text.draw(c, r.x as f32 + 180.0, y, 15.0, what, INK);
+        text.draw(c, r.x as f32 + 16.0, y, px, key, [255, 200, 40]);
+        text.draw(c, r.x as f32 + HELP_TEXT_X, y, px, what, INK);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_help_stays_inside_the_camera_panel() {
+        let text = Text::new();
+        let w = FRAME_WIDTH as f32;
+        let px = help_px(&text, w);
+        for (key, what) in HELP {
+            assert!(16.0 + text.width(px, key) < HELP_TEXT_X, "{key}");
+            assert!(HELP_TEXT_X + text.width(px, what) <= w - 8.0, "{what} runs past the panel at {px} px");
+        }
+        assert_eq!(map_title("town1", Some(0), 10), "town1 - segment 0 of 0-9");
+    }
 
     #[test]
     fn the_camera_is_shown_pixel_for_pixel_and_the_trail_grows() {

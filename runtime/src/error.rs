@@ -22,12 +22,10 @@ pub enum RuntimeError {
     RestartBudget { stage: Stage, restarts: usize, window_s: u64 },
     #[error("interrupted by a termination signal")]
     Interrupted,
-    #[error("waitset: {0}")]
-    WaitSet(String),
+    #[error("attaching to the supervisor's waitset: {0}")]
+    WaitSet(#[from] iceoryx2::waitset::WaitSetAttachmentError),
     #[error("i/o on {path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
-    #[error("invalid run specification: {0}")]
-    Spec(String),
     #[error("cannot start {path}: {source} (build the workspace binaries: cargo build --workspace --bins)")]
     ObserverSpawn { path: PathBuf, source: std::io::Error },
     #[error("viewer-proc exited before its window opened ({status}); its error is above")]

@@ -361,7 +361,7 @@ impl Pipeline {
         let ports = self.ports.as_ref().expect("ports live until finish");
         let core = &mut self.core;
         let ws = ports.endpoint.waitset()?;
-        let _g = ws.attach_notification(ports.status.listener()).map_err(|e| RuntimeError::WaitSet(format!("{e:?}")))?;
+        let _g = ws.attach_notification(ports.status.listener())?;
         let t0 = Instant::now();
         while !core.slots.iter().all(|s| s.ready) {
             core.intake(ports, Instant::now())?;
@@ -390,7 +390,7 @@ impl Pipeline {
         let ports = self.ports.as_ref().expect("ports live until finish");
         let core = &mut self.core;
         let ws = ports.endpoint.waitset()?;
-        let attach = |l| ws.attach_notification(l).map_err(|e| RuntimeError::WaitSet(format!("{e:?}")));
+        let attach = |l| ws.attach_notification(l).map_err(RuntimeError::WaitSet);
         let _g = [attach(ports.status.listener())?, attach(ports.frames.listener())?, attach(ports.features.listener())?, attach(ports.controls.listener())?];
         let mode = core.spec.mode;
         let period = core.spec.period;

@@ -37,10 +37,26 @@ pub enum ExperimentError {
     Io { what: &'static str, path: String, source: std::io::Error },
     #[error("model file {path}: {message}")]
     Model { path: String, message: String },
-    #[error("report: {0}")]
-    Report(String),
     #[error(transparent)]
     OutDir(#[from] crate::out_dir::OutDirError),
+    #[error("the auto-pilot's reference drive on {town}: {source}")]
+    Autopilot { town: String, source: sim::world::SimError },
+    #[error("no method or family `{0}` in the grid (suite.md lists the labels)")]
+    UnknownMethod(String),
+    #[error("`{name}` is not a training set of the grid ({valid})")]
+    UnknownSet { name: String, valid: String },
+    #[error("task {task} is outside the grid's {len} experiments (0..={})", len.saturating_sub(1))]
+    TaskOutOfRange { task: usize, len: usize },
+    #[error(transparent)]
+    Protocol(#[from] protocol::ProtocolError),
+    #[error("writing JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    #[error("reading {path}: {source}")]
+    BadJson { path: String, source: serde_json::Error },
+    #[error("writing the learner configuration: {0}")]
+    Toml(#[from] toml::ser::Error),
+    #[error("figure {path}: {source}")]
+    Figure { path: String, source: Box<dyn std::error::Error + Send + Sync> },
 }
 
 fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> ExperimentError + 'a {
@@ -113,7 +129,7 @@ fn run_spec(cfg: &ExperimentConfig, drive: Drive<'_>, learner_config: &Path, lau
 /// Writes the learner's configuration where learner-proc reads it.
 fn write_learner_config(cfg: &ExperimentConfig, dir: &Path) -> Result<PathBuf, ExperimentError> {
     let path = dir.join("learner.toml");
-    let text = config::to_toml(&cfg.learner).map_err(|e| ExperimentError::Report(e.to_string()))?;
+    let text = config::to_toml(&cfg.learner)?;
     std::fs::write(&path, text).map_err(io("writing", &path))?;
     Ok(path)
 }
@@ -210,7 +226,7 @@ pub fn test(cfg: &ExperimentConfig, model: &Path, dir: &Path, launch: &Launch) -
             // The thesis' reference: the auto-pilot's own driven positions on the same segment.
             let mut driven = Vec::new();
             sim::drive::drive_segment(std::sync::Arc::clone(&t), d.segment, &world, |o| driven.push([o.state.pose.x, o.state.pose.y]))
-                .map_err(|e| ExperimentError::Report(format!("auto-pilot on {town}: {e}")))?;
+                .map_err(|source| ExperimentError::Autopilot { town: town.clone(), source })?;
             traces.push(d.trace(&t.segments[d.segment].route, driven));
         }
         towns.push(TestTown { metrics: town_metrics(&traces), drive: TownDrive { town: town.clone(), segments: drives, run } });

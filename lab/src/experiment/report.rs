@@ -259,10 +259,10 @@ impl Report {
     /// Writes report.json, report.md and, last, summary.json (the marker
     /// of a finished run) into `dir`, each by temporary file and rename.
     pub fn write(&self, dir: &Path) -> Result<(), ExperimentError> {
-        let json = serde_json::to_string_pretty(self).map_err(|e| ExperimentError::Report(e.to_string()))?;
+        let json = serde_json::to_string_pretty(self)?;
         super::write_atomic(&dir.join("report.json"), json.as_bytes())?;
         super::write_atomic(&dir.join("report.md"), self.markdown().as_bytes())?;
-        let json = serde_json::to_string_pretty(&self.summary).map_err(|e| ExperimentError::Report(e.to_string()))?;
+        let json = serde_json::to_string_pretty(&self.summary)?;
         super::write_atomic(&dir.join("summary.json"), json.as_bytes())
     }
 }
@@ -271,6 +271,6 @@ impl Summary {
     /// Reads the summary.json of a finished run.
     pub fn load(path: &Path) -> Result<Self, ExperimentError> {
         let text = std::fs::read_to_string(path).map_err(super::io("reading", path))?;
-        serde_json::from_str(&text).map_err(|e| ExperimentError::Report(format!("{}: {e}", path.display())))
+        serde_json::from_str(&text).map_err(|source| ExperimentError::BadJson { path: path.display().to_string(), source })
     }
 }

@@ -114,12 +114,12 @@ impl SuiteOptions {
         let all = methods();
         for x in self.methods.iter().chain(&self.vary).flatten() {
             if !all.iter().any(|m| named(x, m)) {
-                return Err(ExperimentError::Report(format!("no method or family `{x}` in the grid (suite.md lists the labels)")));
+                return Err(ExperimentError::UnknownMethod(x.to_string()));
             }
         }
         for x in self.sets.iter().flatten() {
             if !TRAINING_SETS.contains(&x.as_str()) {
-                return Err(ExperimentError::Report(format!("`{x}` is not a training set of the grid ({})", TRAINING_SETS.join(", "))));
+                return Err(ExperimentError::UnknownSet { name: x.to_string(), valid: TRAINING_SETS.join(", ") });
             }
         }
         Ok(())
@@ -180,7 +180,7 @@ pub fn grid(base: &ExperimentConfig, opts: &SuiteOptions) -> Result<Vec<Entry>, 
                 if opts.split == Split::Validation {
                     let train: Vec<String> = cfg.train.set.passes().map(String::from).collect();
                     let towns = train.iter().chain(&cfg.test.towns).map(String::as_str);
-                    refuse_test_towns("a validation suite", towns).map_err(|e| ExperimentError::Report(e.to_string()))?;
+                    refuse_test_towns("a validation suite", towns)?;
                 }
                 out.push(Entry { method, variation, config: cfg });
             }
@@ -254,7 +254,7 @@ pub fn autopilot_reference(town: &str, limit: Option<usize>, autopilot: sim::wor
     for i in 0..count {
         let mut seg = Vec::new();
         let r = sim::drive::drive_segment(Arc::clone(&t), i, &config, |o| seg.push(o.state.steer))
-            .map_err(|e| ExperimentError::Report(format!("auto-pilot on {town}: {e}")))?;
+            .map_err(|source| ExperimentError::Autopilot { town: town.to_string(), source })?;
         completed += usize::from(r.completed());
         steering.push(seg);
     }
@@ -286,7 +286,7 @@ pub struct SuiteResults {
 pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &SuiteOptions) -> Result<SuiteResults, ExperimentError> {
     let grid = grid(base, opts)?;
     if let Some(t) = opts.task.filter(|&t| t >= grid.len()) {
-        return Err(ExperimentError::Report(format!("task {t} is outside the grid's {} experiments (0..={})", grid.len(), grid.len() - 1)));
+        return Err(ExperimentError::TaskOutOfRange { task: t, len: grid.len() });
     }
     std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
     let towns: Vec<String> = opts.split.towns().iter().map(|t| t.to_string()).collect();
@@ -392,10 +392,10 @@ fn model_line(base: &ExperimentConfig) -> String {
 /// `suite.md`, `suite.json` and `suite-completed.png` from `results`.
 pub fn write_outputs(results: &SuiteResults, root: &Path) -> Result<(), ExperimentError> {
     super::write_atomic(&root.join("suite.md"), markdown(results).as_bytes())?;
-    let json = serde_json::to_string_pretty(results).map_err(|e| ExperimentError::Report(e.to_string()))?;
+    let json = serde_json::to_string_pretty(results)?;
     super::write_atomic(&root.join("suite.json"), json.as_bytes())?;
     let p = root.join("suite-completed.png");
-    completed_chart(results).save(&p).map_err(|e| ExperimentError::Report(format!("{}: {e}", p.display())))
+    completed_chart(results).save(&p).map_err(|e| super::figures::fig_err(&p, e))
 }
 
 fn f3(v: Option<f64>) -> String {

@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::props::{clear_of_roads, rect_clear_of_roads};
 use super::segments::{pick_segments, SegmentTargets};
-use super::{Prop, PropKind, Road, Style, Town};
+use super::{GenerationError, Prop, PropKind, Road, Style, Town};
 use crate::geometry::route::{dist, offset_along_normals, Polyline, Turtle};
 
 /// Parameters of one rural layout.
@@ -58,7 +58,7 @@ const BAND_HALF: f32 = 70.0;
 const MAX_ARC: f32 = 110.0;
 
 /// Generates a rural town.
-pub fn generate(name: &str, p: &RuralParams, seed: u64) -> Result<Town, String> {
+pub fn generate(name: &str, p: &RuralParams, seed: u64) -> Result<Town, GenerationError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut roads: Vec<Road> = Vec::new();
     for (k, &lanes) in p.lanes.iter().enumerate() {
@@ -76,7 +76,7 @@ pub fn generate(name: &str, p: &RuralParams, seed: u64) -> Result<Town, String> 
                 break;
             }
         }
-        let centerline = found.ok_or_else(|| format!("could not lay out road {k} without self-overlap"))?;
+        let centerline = found.ok_or(GenerationError::RoadOverlap(k))?;
         roads.push(Road {
             id: k,
             centerline,

@@ -4,7 +4,7 @@
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
-use super::{Pose2, Road, Segment, SegmentKind};
+use super::{GenerationError, Pose2, Road, Segment, SegmentKind};
 use crate::geometry::route::{offset_along_normals, resample, wrap_angle, Polyline};
 
 /// How segments are cut out of the roads.
@@ -131,7 +131,7 @@ pub(crate) fn candidates_on(road: &Road, lane: u8, forward: bool, t: &SegmentTar
 
 /// Picks `t.count` segments (round-robin over right, left, straight and
 /// S-bend candidates, shuffled by the town's RNG), non-overlapping per lane.
-pub(crate) fn pick_segments(roads: &[Road], t: &SegmentTargets, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, String> {
+pub(crate) fn pick_segments(roads: &[Road], t: &SegmentTargets, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, GenerationError> {
     let mut all = Vec::new();
     for (k, road) in roads.iter().enumerate() {
         for forward in [true, false] {
@@ -171,11 +171,11 @@ pub(crate) fn pick_segments(roads: &[Road], t: &SegmentTargets, rng: &mut ChaCha
     }
     for kind in [SegmentKind::Left, SegmentKind::Right, SegmentKind::Straight] {
         if !chosen.iter().any(|c| c.kind == kind) {
-            return Err(format!("no {} segment found", kind.name()));
+            return Err(GenerationError::NoSegmentOfKind(kind.name()));
         }
     }
     if chosen.len() < 8 {
-        return Err(format!("only {} segments found, need at least 8", chosen.len()));
+        return Err(GenerationError::TooFewSegments(chosen.len()));
     }
     Ok(chosen.iter().map(|c| build_segment(&roads[c.road], c)).collect())
 }

@@ -15,12 +15,27 @@ pub const VALID: &str = "town1, town2, town4, town7, urban:SEED, rural:SEED (SEE
 pub enum TownError {
     #[error("unknown town spec {spec:?}; valid: {VALID}")]
     UnknownSpec { spec: String },
-    #[error("bad seed in town spec {spec:?}: {reason}; valid: {VALID}")]
-    BadSeed { spec: String, reason: String },
+    #[error("bad seed in town spec {spec:?}: {source}; valid: {VALID}")]
+    BadSeed { spec: String, source: std::num::ParseIntError },
     #[error("segment index {index} out of range for town {town}: it has {count} segments (valid 0..={})", count.saturating_sub(1))]
     SegmentOutOfRange { town: String, index: usize, count: usize },
-    #[error("town generation for {spec} failed: {reason}")]
-    Generation { spec: String, reason: String },
+    #[error("town generation for {spec} failed: {source}")]
+    Generation { spec: String, source: GenerationError },
+}
+
+/// Why a town generator found no town for its parameters and seed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GenerationError {
+    #[error("an urban grid needs at least 3x3 nodes, got {cols}x{rows}")]
+    GridTooSmall { cols: usize, rows: usize },
+    #[error("the node at {0:?} keeps four streets")]
+    FourWayNode([f32; 2]),
+    #[error("could not lay out road {0} without self-overlap")]
+    RoadOverlap(usize),
+    #[error("no {0} segment found")]
+    NoSegmentOfKind(&'static str),
+    #[error("only {0} segments found, need at least 8")]
+    TooFewSegments(usize),
 }
 
 /// A parsed town spec.
@@ -39,7 +54,7 @@ impl FromStr for TownSpec {
 
     fn from_str(s: &str) -> Result<Self, TownError> {
         let lower = s.trim().to_ascii_lowercase();
-        let seed = |rest: &str| rest.parse::<u64>().map_err(|e| TownError::BadSeed { spec: s.to_string(), reason: e.to_string() });
+        let seed = |rest: &str| rest.parse::<u64>().map_err(|e| TownError::BadSeed { spec: s.to_string(), source: e });
         match lower.as_str() {
             "town1" => Ok(Self::Town1),
             "town2" => Ok(Self::Town2),
@@ -84,6 +99,6 @@ impl TownSpec {
             Self::Town7 => rural::generate(&name, &rural::RuralParams::town7(), 7),
             Self::Rural(seed) => rural::generate(&name, &rural::RuralParams::random(seed), seed),
         };
-        town.map_err(|reason| TownError::Generation { spec: name, reason })
+        town.map_err(|source| TownError::Generation { spec: name, source })
     }
 }

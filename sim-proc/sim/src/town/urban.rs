@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use super::junction::{curbs, AXES};
 use super::props::{clear_of_carriageways, clear_of_roads, rect_clear_of_roads};
 use super::urban_segments::{pick, RoadEnds};
-use super::{Junction, Prop, PropKind, Road, Sidewalk, Style, Town};
+use super::{GenerationError, Junction, Prop, PropKind, Road, Sidewalk, Style, Town};
 use crate::geometry::route::{dist, offset_along_normals, Polyline, Turtle};
 
 /// Parameters of one urban layout.
@@ -90,9 +90,9 @@ struct Edge {
 }
 
 /// Generates an urban town.
-pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, String> {
+pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, GenerationError> {
     if p.cols < 3 || p.rows < 3 {
-        return Err("urban grid needs at least 3x3 nodes".into());
+        return Err(GenerationError::GridTooSmall { cols: p.cols, rows: p.rows });
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let line = |n: usize, rng: &mut ChaCha8Rng| {
@@ -150,7 +150,7 @@ pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, String> 
             let mut incident: Vec<usize> = (0..edges.len()).filter(|&k| edges[k].alive && (edges[k].a == n || edges[k].b == n)).collect();
             incident.shuffle(&mut rng);
             if !incident.into_iter().any(|e| remove_if_allowed(&mut edges, e)) {
-                return Err(format!("the node at {:?} keeps four streets", pos(n)));
+                return Err(GenerationError::FourWayNode(pos(n)));
             }
         }
     }

@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::junction::movement;
 use super::segments::{build_segment, candidates_on, headings, lane_line, segment_on_route, SegmentTargets};
-use super::{Junction, Road, Segment, SegmentKind};
+use super::{GenerationError, Junction, Road, Segment, SegmentKind};
 use crate::geometry::route::{wrap_angle, Polyline};
 
 /// Which junction (index in the town's list) each end of a road meets.
@@ -114,7 +114,7 @@ fn overlaps(a: &Segment, b: &Segment) -> bool {
 /// Picks `count` segments: 3 or 4 right turns, 3 or 4 left turns (junction
 /// turns first, a corner of the outer loop at most once each way), the
 /// rest straights; no two share a stretch of lane; then shuffles the order.
-pub(crate) fn pick(roads: &[Road], ends: &[RoadEnds], junctions: &[Junction], count: usize, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, String> {
+pub(crate) fn pick(roads: &[Road], ends: &[RoadEnds], junctions: &[Junction], count: usize, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, GenerationError> {
     let lane_offset = roads.first().map_or(2.0, |r| r.lane_width * 0.5);
     let through = junction_movements(roads, ends, junctions, lane_offset, rng);
     let mut corners = Vec::new();
@@ -167,11 +167,11 @@ pub(crate) fn pick(roads: &[Road], ends: &[RoadEnds], junctions: &[Junction], co
     }
     for kind in [SegmentKind::Left, SegmentKind::Right, SegmentKind::Straight] {
         if !chosen.iter().any(|c| c.kind == kind) {
-            return Err(format!("no {} segment found", kind.name()));
+            return Err(GenerationError::NoSegmentOfKind(kind.name()));
         }
     }
     if chosen.len() < 8 {
-        return Err(format!("only {} segments found, need at least 8", chosen.len()));
+        return Err(GenerationError::TooFewSegments(chosen.len()));
     }
     chosen.shuffle(rng);
     Ok(chosen)

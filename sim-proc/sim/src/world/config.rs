@@ -250,26 +250,44 @@ impl WorldConfig {
     }
 
     /// Checks the limits the rest of the code relies on.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), WorldConfigError> {
+        use WorldConfigError as E;
         // Each check also rejects NaN.
         if self.dt.is_nan() || self.dt <= 0.0 {
-            return Err(format!("dt must be positive, got {}", self.dt));
+            return Err(E::Dt(self.dt));
         }
         if self.substep_dt() > 1.0 / 60.0 + 1e-6 {
-            return Err(format!("physics sub-step {:.4} s exceeds 1/60 s: raise substeps (dt {} s, substeps {})", self.substep_dt(), self.dt, self.substeps));
+            return Err(E::Substep { substep: self.substep_dt(), dt: self.dt, substeps: self.substeps });
         }
         if self.target_speed_kmh.is_nan() || self.target_speed_kmh <= 0.0 {
-            return Err(format!("target_speed_kmh must be positive, got {}", self.target_speed_kmh));
+            return Err(E::TargetSpeed(self.target_speed_kmh));
         }
         if !(self.steer_rise_rate > 0.0 && self.steer_fall_rate > 0.0) {
-            return Err(format!("steering input rates must be positive, got rise {} and fall {}", self.steer_rise_rate, self.steer_fall_rate));
+            return Err(E::SteerRates { rise: self.steer_rise_rate, fall: self.steer_fall_rate });
         }
         if self.lookahead_m.is_nan() || self.lookahead_m < 0.0 {
-            return Err(format!("lookahead_m must be 0 (one second) or positive, got {}", self.lookahead_m));
+            return Err(E::Lookahead(self.lookahead_m));
         }
         if self.offroad_limit.is_nan() || self.offroad_limit <= 0.0 {
-            return Err(format!("offroad_limit must be positive, got {}", self.offroad_limit));
+            return Err(E::OffroadLimit(self.offroad_limit));
         }
         Ok(())
     }
+}
+
+/// A world configuration outside the limits the simulation relies on.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WorldConfigError {
+    #[error("dt must be positive, got {0}")]
+    Dt(f32),
+    #[error("physics sub-step {substep:.4} s exceeds 1/60 s: raise substeps (dt {dt} s, substeps {substeps})")]
+    Substep { substep: f32, dt: f32, substeps: u32 },
+    #[error("target_speed_kmh must be positive, got {0}")]
+    TargetSpeed(f32),
+    #[error("steering input rates must be positive, got rise {rise} and fall {fall}")]
+    SteerRates { rise: f32, fall: f32 },
+    #[error("lookahead_m must be 0 (one second) or positive, got {0}")]
+    Lookahead(f32),
+    #[error("offroad_limit must be positive, got {0}")]
+    OffroadLimit(f32),
 }

@@ -33,7 +33,7 @@ pub enum SimError {
     #[error(transparent)]
     Town(#[from] TownError),
     #[error("invalid world config: {0}")]
-    Config(String),
+    Config(#[from] config::WorldConfigError),
     #[error("steering {0} is not finite")]
     BadSteer(f32),
     #[error("segment {segment} already finished ({reason}); call reset_to_segment")]
@@ -147,7 +147,7 @@ impl World {
 
     /// As [`World::new`], sharing an already loaded town (no copy).
     pub fn with_shared_town(town: Arc<Town>, segment: usize, config: &WorldConfig) -> Result<World, SimError> {
-        config.validate().map_err(SimError::Config)?;
+        config.validate()?;
         let seg = town.segment(segment)?;
         let mut physics = physics::empty_world(config);
         physics::add_static_colliders(&mut physics, &town);

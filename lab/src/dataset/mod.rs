@@ -4,167 +4,35 @@
 //! auto-pilot through the pipeline and writes every n-th frame; `replay`
 //! feeds a recording back through vision and learner; `tune` trains on it.
 
-pub mod lengths;
-pub mod proto;
-pub mod reader;
 pub mod record;
 pub mod replay;
-pub mod schema;
 pub mod tap;
 pub mod teach_record;
-pub mod writer;
 
-use std::path::{Path, PathBuf};
+pub use recording::{proto, read, reader, recording_path, schema, writer, Damage, RecordedFrame, Recording, RecordingMeta, RecordingWriter, RECORDING, SIM_HZ};
+
+use std::path::PathBuf;
 
 use qhebb::offline::Sample;
-use serde::{Deserialize, Serialize};
-use shm_schemas::{FrameInfo, VehicleState};
 
-pub use reader::{read, Damage, Recording};
-pub use writer::RecordingWriter;
-
-use schema::{StateMsg, SteeringMsg};
-
-/// The recording's file in a run folder (`record --out DIR`, `teach --record`).
-pub const RECORDING: &str = "recording.mcap";
-
-/// A recording named by its file or by the run folder that holds it.
-pub fn recording_path(p: &Path) -> PathBuf {
-    if p.is_dir() {
-        p.join(RECORDING)
-    } else {
-        p.to_path_buf()
-    }
+/// The offline training samples of a recording: features and the
+/// auto-pilot's steering of each frame.
+pub fn samples(rec: &Recording) -> Vec<Sample> {
+    rec.frames.iter().map(|f| Sample { features: f.gist.clone(), steering: f.steering.autopilot }).collect()
 }
 
-/// Simulated frame rate of the pipeline (one step = 50 ms).
-pub const SIM_HZ: u32 = 20;
-
-/// What a recording holds, stored in its `qhebb.recording` metadata record.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RecordingMeta {
-    pub town: String,
-    /// One pass per weather, in this order.
-    pub weathers: Vec<String>,
-    /// Every `stride`-th simulated frame is recorded: `SIM_HZ / stride` Hz.
-    pub stride: u32,
-    pub schema_version: u32,
-    /// Wall-clock time of the first recorded frame (ns since the Unix
-    /// epoch): the log times are real times, so that tools show when a drive
-    /// was recorded. 0 in recordings made before it was stored.
-    pub start_unix_ns: u64,
-}
-
-impl RecordingMeta {
-    /// Recorded frames per simulated second.
-    pub fn hz(&self) -> f64 {
-        f64::from(SIM_HZ) / f64::from(self.stride.max(1))
-    }
-
-    /// Log time of recorded frame `index` (ns): recorded frames are
-    /// `stride` simulated steps apart.
-    pub fn log_time_ns(&self, index: u64) -> u64 {
-        self.start_unix_ns + index * u64::from(self.stride.max(1)) * 1_000_000_000 / u64::from(SIM_HZ)
-    }
-
-    /// Now, in ns since the Unix epoch (for [`RecordingMeta::start_unix_ns`]).
-    pub fn now_unix_ns() -> u64 {
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64)
-    }
-
-    pub(crate) fn to_map(&self) -> std::collections::BTreeMap<String, String> {
-        [
-            ("town", self.town.clone()),
-            ("weathers", self.weathers.join(",")),
-            ("stride", self.stride.to_string()),
-            ("hz", format!("{}", self.hz())),
-            ("sim_hz", SIM_HZ.to_string()),
-            ("schema_version", self.schema_version.to_string()),
-            ("start_unix_ns", self.start_unix_ns.to_string()),
-        ]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect()
-    }
-
-    pub(crate) fn from_map(m: &std::collections::BTreeMap<String, String>) -> Option<Self> {
-        Some(Self {
-            town: m.get("town")?.clone(),
-            weathers: m.get("weathers")?.split(',').filter(|s| !s.is_empty()).map(String::from).collect(),
-            stride: m.get("stride")?.parse().ok()?,
-            schema_version: m.get("schema_version")?.parse().ok()?,
-            start_unix_ns: m.get("start_unix_ns").map_or(Some(0), |v| v.parse().ok())?,
-        })
-    }
-}
-
-/// One recorded frame, complete (all four channels).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RecordedFrame {
-    pub state: StateMsg,
-    pub steering: SteeringMsg,
-    pub gist: Vec<f32>,
-    /// RGB pixels, row-major (`FRAME_BYTES`); `None` when read without images.
-    pub image: Option<Vec<u8>>,
-}
-
-impl RecordedFrame {
-    /// Frame `index` of pass `pass` (in `weather`), from what a [`tap::Tap`]
-    /// took of the run: the label is the auto-pilot's steering of the frame.
-    pub fn from_tap(index: u64, pass: u32, weather: &str, frame: tap::CameraFrameCopy, gist: Vec<f32>) -> Self {
-        let info = frame.info;
-        Self {
-            state: StateMsg::new(index, pass, weather, frame.sim_time_ns, &info),
-            steering: SteeringMsg { frame: index, autopilot: info.autopilot, applied: info.applied, applied_source: info.applied_source },
-            gist,
-            image: Some(frame.pixels),
-        }
-    }
-
-    /// Recorded frame index (0-based over the whole recording).
-    pub fn index(&self) -> u64 {
-        self.state.frame
-    }
-
-    /// The frame's information as the simulator published it.
-    pub fn info(&self) -> FrameInfo {
-        let s = &self.state;
-        FrameInfo {
-            state: VehicleState { x: s.x, y: s.y, heading: s.heading, speed: s.speed, lateral_offset: s.lateral_offset, progress: s.progress },
-            autopilot: self.steering.autopilot,
-            applied: self.steering.applied,
-            applied_source: self.steering.applied_source,
-            segment: s.segment,
-            events: s.events,
-            weather: s.weather.parse::<sim::render::Weather>().map_or(0, |w| w as u32),
-            // Recordings are auto-pilot drives: nobody at the wheel.
-            hands: Default::default(),
-        }
-    }
-
-    /// The offline training sample: features and the auto-pilot's steering.
-    pub fn sample(&self) -> Sample {
-        Sample { features: self.gist.clone(), steering: self.steering.autopilot }
-    }
+/// A recorded frame from what a [`tap::Tap`] took of the run.
+pub fn from_tap(index: u64, pass: u32, weather: &str, frame: tap::CameraFrameCopy, gist: Vec<f32>) -> RecordedFrame {
+    RecordedFrame::new(index, pass, weather, frame.sim_time_ns, &frame.info, frame.pixels, gist)
 }
 
 /// Why a recording cannot be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
+    #[error(transparent)]
+    Recording(#[from] recording::RecordingError),
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
-    #[error("{path}: not an MCAP file (no MCAP magic at byte 0)")]
-    NotMcap { path: PathBuf },
-    #[error("{path}: no `{}` metadata record before the first frame: not a qhebb recording", schema::METADATA_NAME)]
-    NoMetadata { path: PathBuf },
-    #[error("{path}: {damage}; nothing usable before it")]
-    Unusable { path: PathBuf, damage: Damage },
-    #[error("{path}: no complete frame")]
-    Empty { path: PathBuf },
-    #[error("writing {path}: {detail}")]
-    Write { path: PathBuf, detail: String },
-    #[error("frame image: {0}")]
-    Image(String),
     #[error("pipeline: {0}")]
     Pipeline(#[from] runtime::RuntimeError),
     #[error("the model to score: {0}")]

@@ -105,7 +105,7 @@ pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
             for f in rx {
                 writer.write(&f, None)?;
             }
-            writer.finish()
+            Ok(writer.finish()?)
         });
         let passes = drive_passes(spec, stride, &tx);
         drop(tx);
@@ -154,7 +154,7 @@ fn drive_passes(spec: &RecordSpec, stride: u32, tx: &crossbeam::channel::Sender<
                 skipped += 1;
                 return;
             };
-            let f = RecordedFrame::from_tap(index, pass as u32, weather, frame, gist);
+            let f = super::from_tap(index, pass as u32, weather, frame, gist);
             if tx.send(f).is_err() {
                 failure.get_or_insert(DatasetError::WriterStopped);
                 return;

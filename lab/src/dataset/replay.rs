@@ -74,7 +74,7 @@ pub fn serve_source(args: &SourceArgs) -> Result<(), NodeError> {
         header.sim_time_ns = f.state.sim_time_ns;
         header.stamps[stamp::SIM_RECEIVED] = received;
         msg.header = header;
-        msg.info = f.info();
+        msg.info = f.info(f.weather().parse::<sim::render::Weather>().map_or(0, |w| w as u32));
         msg.width = shm_schemas::FRAME_WIDTH as u32;
         msg.height = shm_schemas::FRAME_HEIGHT as u32;
         if let Some(px) = &f.image {

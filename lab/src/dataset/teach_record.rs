@@ -55,7 +55,7 @@ impl TeachRecorder {
                     writer.write(&frame, None)?;
                     writer.write_person(&person)?;
                 }
-                writer.finish()
+                Ok(writer.finish()?)
             })
             .map_err(|source| DatasetError::Io { path: path.to_path_buf(), source })?;
         Ok(Self { tap, tx: Some(tx), writer: Some(handle), index: 0, dropped: 0, path: path.to_path_buf() })
@@ -70,7 +70,7 @@ impl TeachRecorder {
         let info = frame.info;
         let weather = sim::render::Weather::NAMES.get(info.weather as usize).copied().unwrap_or("clear");
         let index = self.index;
-        let recorded = RecordedFrame::from_tap(index, 0, weather, frame, gist);
+        let recorded = super::from_tap(index, 0, weather, frame, gist);
         let person = PersonMsg {
             frame: index,
             steer: info.hands.steer,

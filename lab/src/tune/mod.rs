@@ -376,7 +376,7 @@ fn load(paths: &[std::path::PathBuf]) -> Result<(Vec<Sample>, Vec<String>), Tune
     let mut samples = Vec::new();
     let mut names = Vec::new();
     for p in paths {
-        let rec = crate::dataset::read(p, false)?;
+        let rec = crate::dataset::read(p, false).map_err(crate::dataset::DatasetError::from)?;
         // Tuning is a choice: it never sees a test town (docs/protocol.md).
         crate::experiment::protocol::refuse_test_towns("tune", [rec.meta.town.as_str()])
             .map_err(|source| TuneError::Protocol { path: p.display().to_string(), source })?;
@@ -385,7 +385,7 @@ fn load(paths: &[std::path::PathBuf]) -> Result<(Vec<Sample>, Vec<String>), Tune
             name.push_str(&format!("; damaged: {d}"));
         }
         names.push(name);
-        samples.extend(rec.samples());
+        samples.extend(crate::dataset::samples(&rec));
     }
     Ok((samples, names))
 }

@@ -16,9 +16,9 @@ use base64::Engine as _;
 use mcap::records::{op, Record};
 use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
 
-use super::lengths;
-use super::schema::{self, GistMsg, ImageMsg, StateMsg, SteeringMsg};
-use super::{DatasetError, RecordedFrame, RecordingMeta};
+use crate::lengths;
+use crate::schema::{self, GistMsg, ImageMsg, StateMsg, SteeringMsg};
+use crate::{RecordedFrame, RecordingError, RecordingMeta};
 
 /// The most a chunk may hold uncompressed (a recording's chunks hold a
 /// few frames, about 1 MiB): the decompressor allocates what the header
@@ -77,17 +77,10 @@ pub struct Recording {
     pub damage: Option<Damage>,
 }
 
-impl Recording {
-    /// The frames as offline training samples.
-    pub fn samples(&self) -> Vec<qhebb::offline::Sample> {
-        self.frames.iter().map(RecordedFrame::sample).collect()
-    }
-}
-
 /// Reads the whole recording (`images`: decode the camera frames too).
 /// Damage is not an error as long as a complete frame came before it: it is
 /// returned in [`Recording::damage`] and logged.
-pub fn read(path: &Path, images: bool) -> Result<Recording, DatasetError> {
+pub fn read(path: &Path, images: bool) -> Result<Recording, RecordingError> {
     let mut stream = FrameStream::open(path, images)?;
     let mut frames = Vec::new();
     let mut damage = None;
@@ -97,10 +90,10 @@ pub fn read(path: &Path, images: bool) -> Result<Recording, DatasetError> {
             Err(d) => damage = Some(d),
         }
     }
-    let meta = stream.meta.clone().ok_or(DatasetError::NoMetadata { path: path.to_path_buf() })?;
+    let meta = stream.meta.clone().ok_or(RecordingError::NoMetadata { path: path.to_path_buf() })?;
     match (frames.is_empty(), damage) {
-        (true, Some(damage)) => Err(DatasetError::Unusable { path: path.to_path_buf(), damage }),
-        (true, None) => Err(DatasetError::Empty { path: path.to_path_buf() }),
+        (true, Some(damage)) => Err(RecordingError::Unusable { path: path.to_path_buf(), damage }),
+        (true, None) => Err(RecordingError::Empty { path: path.to_path_buf() }),
         (false, damage) => {
             if let Some(d) = &damage {
                 tracing::warn!("{}: {d}; using the {} frames before it", path.display(), frames.len());
@@ -175,14 +168,14 @@ fn decode_png(png: &[u8]) -> Result<Vec<u8>, String> {
 
 impl FrameStream {
     /// A stream over the recording at `path`.
-    pub fn open(path: &Path, images: bool) -> Result<Self, DatasetError> {
-        let io = |source| DatasetError::Io { path: path.to_path_buf(), source };
+    pub fn open(path: &Path, images: bool) -> Result<Self, RecordingError> {
+        let io = |source| RecordingError::Io { path: path.to_path_buf(), source };
         let file = File::open(path).map_err(io)?;
         let len = file.metadata().map_err(io)?.len();
         let mut file = BufReader::with_capacity(1 << 20, file);
         let mut magic = [0u8; 8];
         if len < magic.len() as u64 || file.read_exact(&mut magic).is_err() || magic != *mcap::MAGIC {
-            return Err(DatasetError::NotMcap { path: path.to_path_buf() });
+            return Err(RecordingError::NotMcap { path: path.to_path_buf() });
         }
         Ok(Self {
             file,
@@ -323,7 +316,7 @@ impl FrameStream {
                 t if t == schema::STATE.topic => *p = Partial { state: Some(serde_json::from_slice(&m.data).map_err(e)?), ..Partial::default() },
                 t if t == schema::STEERING.topic => p.steering = Some(serde_json::from_slice(&m.data).map_err(e)?),
                 t if t == schema::GIST.topic && encoding == schema::Encoding::Protobuf.message_encoding() => {
-                    p.gist = Some(super::proto::decode_gist(&m.data).map_err(|e| e.to_string())?.1)
+                    p.gist = Some(crate::proto::decode_gist(&m.data).map_err(|e| e.to_string())?.1)
                 }
                 t if t == schema::GIST.topic => p.gist = Some(serde_json::from_slice::<GistMsg>(&m.data).map_err(e)?.gist),
                 t if t == schema::IMAGE.topic => {

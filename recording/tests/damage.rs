@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use lab::dataset::reader::DamageKind;
-use lab::dataset::schema::{PersonMsg, StateMsg, SteeringMsg};
-use lab::dataset::{read, DatasetError, RecordedFrame, RecordingMeta, RecordingWriter};
+use recording::reader::DamageKind;
+use recording::schema::{PersonMsg, StateMsg, SteeringMsg};
+use recording::{read, RecordedFrame, RecordingError, RecordingMeta, RecordingWriter};
 
 const FRAMES: u64 = 24;
 
@@ -110,15 +110,15 @@ fn unusable_files_are_clear_errors() {
     let bytes = std::fs::read(&p).unwrap();
     let not = dir.path().join("not.mcap");
     std::fs::write(&not, b"hello, not a recording").unwrap();
-    assert!(matches!(read(&not, false), Err(DatasetError::NotMcap { .. })));
+    assert!(matches!(read(&not, false), Err(RecordingError::NotMcap { .. })));
     // Cut inside the first chunk: nothing before the damage.
     let early = dir.path().join("early.mcap");
     std::fs::write(&early, &bytes[..2000]).unwrap();
     match read(&early, false) {
-        Err(e @ DatasetError::Unusable { .. }) => assert!(e.to_string().contains("truncated at byte"), "{e}"),
+        Err(e @ RecordingError::Unusable { .. }) => assert!(e.to_string().contains("truncated at byte"), "{e}"),
         other => panic!("expected an unusable recording, got {other:?}"),
     }
-    assert!(matches!(read(&dir.path().join("missing.mcap"), false), Err(DatasetError::Io { .. })));
+    assert!(matches!(read(&dir.path().join("missing.mcap"), false), Err(RecordingError::Io { .. })));
 }
 
 #[test]
@@ -213,7 +213,7 @@ fn a_recording_recompressed_with_zstd_reads_the_same() {
     bad[(first.chunk_start_offset + first.chunk_length - 100) as usize] ^= 0x5a;
     std::fs::write(&packed, &bad).unwrap();
     match read(&packed, true) {
-        Err(DatasetError::Unusable { damage, .. }) => assert_eq!(damage.offset, first.chunk_start_offset, "{damage}"),
+        Err(RecordingError::Unusable { damage, .. }) => assert_eq!(damage.offset, first.chunk_start_offset, "{damage}"),
         other => panic!("a corrupt first chunk must leave nothing usable: {other:?}"),
     }
 }

@@ -12,9 +12,9 @@ use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::{ExtendedColorType, ImageEncoder};
 use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
 
-use super::proto;
-use super::schema::{self, ChannelDef, Encoding, ImageMsg, PersonMsg, PoseMsg, Timestamp, CHANNELS};
-use super::{DatasetError, RecordedFrame, RecordingMeta};
+use crate::proto;
+use crate::schema::{self, ChannelDef, Encoding, ImageMsg, PersonMsg, PoseMsg, Timestamp, CHANNELS};
+use crate::{RecordedFrame, RecordingError, RecordingMeta};
 
 /// Chunk size: a few frames per chunk, so damage costs a few frames.
 pub const CHUNK_BYTES: u64 = 1 << 20;
@@ -32,14 +32,17 @@ pub struct RecordingWriter {
 }
 
 /// Encodes RGB pixels (`FRAME_WIDTH` x `FRAME_HEIGHT`) as PNG.
-pub fn encode_png(rgb: &[u8]) -> Result<Vec<u8>, DatasetError> {
+pub fn encode_png(rgb: &[u8]) -> Result<Vec<u8>, RecordingError> {
     if rgb.len() != FRAME_BYTES {
-        return Err(DatasetError::Image(format!("{} bytes, a frame has {FRAME_BYTES}", rgb.len())));
+        return Err(RecordingError::FrameSize { got: rgb.len() });
     }
     let mut png = Vec::with_capacity(FRAME_BYTES / 3);
-    PngEncoder::new_with_quality(&mut png, CompressionType::Fast, FilterType::Adaptive)
-        .write_image(rgb, FRAME_WIDTH as u32, FRAME_HEIGHT as u32, ExtendedColorType::Rgb8)
-        .map_err(|e| DatasetError::Image(e.to_string()))?;
+    PngEncoder::new_with_quality(&mut png, CompressionType::Fast, FilterType::Adaptive).write_image(
+        rgb,
+        FRAME_WIDTH as u32,
+        FRAME_HEIGHT as u32,
+        ExtendedColorType::Rgb8,
+    )?;
     Ok(png)
 }
 
@@ -55,22 +58,22 @@ fn add_channel<W: Write + Seek>(writer: &mut mcap::Writer<W>, def: &ChannelDef) 
 
 impl RecordingWriter {
     /// Creates `path` (replacing it) with the metadata record and the channels.
-    pub fn create(path: &Path, meta: &RecordingMeta) -> Result<Self, DatasetError> {
+    pub fn create(path: &Path, meta: &RecordingMeta) -> Result<Self, RecordingError> {
         Self::with_options(path, meta, CHUNK_BYTES, false)
     }
 
     /// As [`RecordingWriter::create`], with chunks of about `chunk_bytes`.
-    pub fn with_chunk_size(path: &Path, meta: &RecordingMeta, chunk_bytes: u64) -> Result<Self, DatasetError> {
+    pub fn with_chunk_size(path: &Path, meta: &RecordingMeta, chunk_bytes: u64) -> Result<Self, RecordingError> {
         Self::with_options(path, meta, chunk_bytes, false)
     }
 
     /// As [`RecordingWriter::create`], with chunks of about `chunk_bytes`,
     /// zstd-compressed when `zstd` (the PNG frames gain little; the JSON
     /// channels shrink).
-    pub fn with_options(path: &Path, meta: &RecordingMeta, chunk_bytes: u64, zstd: bool) -> Result<Self, DatasetError> {
-        let io = |source| DatasetError::Io { path: path.to_path_buf(), source };
+    pub fn with_options(path: &Path, meta: &RecordingMeta, chunk_bytes: u64, zstd: bool) -> Result<Self, RecordingError> {
+        let io = |source| RecordingError::Io { path: path.to_path_buf(), source };
         let file = File::create(path).map_err(io)?;
-        let wr = |e: mcap::McapError| DatasetError::Write { path: path.to_path_buf(), detail: e.to_string() };
+        let wr = |source: mcap::McapError| RecordingError::Write { path: path.to_path_buf(), source };
         let mut writer = mcap::WriteOptions::new()
             .compression(zstd.then_some(mcap::Compression::Zstd))
             .chunk_size(Some(chunk_bytes))
@@ -84,17 +87,21 @@ impl RecordingWriter {
         Ok(Self { writer, channels, person: None, meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
     }
 
-    fn err(&self, detail: impl std::fmt::Display) -> DatasetError {
-        DatasetError::Write { path: self.path.clone(), detail: detail.to_string() }
+    fn err(&self, source: mcap::McapError) -> RecordingError {
+        RecordingError::Write { path: self.path.clone(), source }
+    }
+
+    fn encode_err(&self, source: serde_json::Error) -> RecordingError {
+        RecordingError::Encode { path: self.path.clone(), source }
     }
 
     /// Appends one frame (its `image` must be set); `png` is its PNG when
     /// already encoded (e.g. by another thread).
-    pub fn write(&mut self, frame: &RecordedFrame, png: Option<Vec<u8>>) -> Result<(), DatasetError> {
+    pub fn write(&mut self, frame: &RecordedFrame, png: Option<Vec<u8>>) -> Result<(), RecordingError> {
         let png = match (png, &frame.image) {
             (Some(p), _) => p,
             (None, Some(rgb)) => encode_png(rgb)?,
-            (None, None) => return Err(self.err(format!("frame {} has no image", frame.index()))),
+            (None, None) => return Err(RecordingError::NoImage(frame.index())),
         };
         let index = frame.index();
         let time = self.meta.log_time_ns(index);
@@ -111,9 +118,9 @@ impl RecordingWriter {
             serde_json::to_vec(&image),
             serde_json::to_vec(&PoseMsg::car(time, frame.state.x, frame.state.y, frame.state.heading)),
         ];
-        let sequence = u32::try_from(index).map_err(|_| self.err("more than 2^32 frames"))?;
+        let sequence = u32::try_from(index).map_err(|_| RecordingError::TooManyFrames)?;
         for (&channel_id, payload) in self.channels.iter().zip(payloads) {
-            let data = payload.map_err(|e| self.err(e))?;
+            let data = payload.map_err(|e| self.encode_err(e))?;
             let header = mcap::records::MessageHeader { channel_id, sequence, log_time: time, publish_time: time };
             self.writer.write_to_known_channel(&header, &data).map_err(|e| self.err(e))?;
         }
@@ -122,14 +129,14 @@ impl RecordingWriter {
     }
 
     /// Appends the person at the wheel of the frame last written (teach).
-    pub fn write_person(&mut self, person: &PersonMsg) -> Result<(), DatasetError> {
+    pub fn write_person(&mut self, person: &PersonMsg) -> Result<(), RecordingError> {
         let channel_id = match self.person {
             Some(id) => id,
             None => *self.person.insert(add_channel(&mut self.writer, &schema::PERSON).map_err(|e| self.err(e))?),
         };
         let time = self.meta.log_time_ns(person.frame);
-        let sequence = u32::try_from(person.frame).map_err(|_| self.err("more than 2^32 frames"))?;
-        let data = serde_json::to_vec(person).map_err(|e| self.err(e))?;
+        let sequence = u32::try_from(person.frame).map_err(|_| RecordingError::TooManyFrames)?;
+        let data = serde_json::to_vec(person).map_err(|e| self.encode_err(e))?;
         let header = mcap::records::MessageHeader { channel_id, sequence, log_time: time, publish_time: time };
         self.writer.write_to_known_channel(&header, &data).map_err(|e| self.err(e))
     }
@@ -140,7 +147,7 @@ impl RecordingWriter {
     }
 
     /// Writes the summary and closes the file; returns the frames written.
-    pub fn finish(mut self) -> Result<u64, DatasetError> {
+    pub fn finish(mut self) -> Result<u64, RecordingError> {
         self.writer.finish().map_err(|e| self.err(e))?;
         Ok(self.frames)
     }

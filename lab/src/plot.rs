@@ -28,6 +28,9 @@ pub struct Series {
     pub points: Vec<[f64; 2]>,
     pub color: Rgb,
     pub style: Style,
+    /// A (low, high) range per point, drawn as a whisker through it (the
+    /// spread of a mean over variations); empty: none.
+    pub ranges: Vec<(f64, f64)>,
 }
 
 /// A chart: axes with ticks, a title, a legend, series and optional shaded
@@ -47,6 +50,9 @@ pub struct Chart {
     /// A logarithmic y axis (latency histograms: the tail's few frames show);
     /// values at or below 0 are left out.
     pub log_y: bool,
+    /// Names for the whole numbers of the x axis (a categorical axis: one
+    /// method per index), written at 45 degrees under their ticks.
+    pub x_names: Vec<String>,
 }
 
 /// Why a chart could not be written.
@@ -71,13 +77,23 @@ impl Chart {
             height: 420,
             y_range: None,
             log_y: false,
+            x_names: Vec::new(),
         }
     }
 
     /// Adds a series with the next palette colour.
     pub fn with(mut self, label: &str, points: Vec<[f64; 2]>, style: Style) -> Self {
         let color = PALETTE[self.series.len() % PALETTE.len()];
-        self.series.push(Series { label: label.into(), points, color, style });
+        self.series.push(Series { label: label.into(), points, color, style, ranges: Vec::new() });
+        self
+    }
+
+    /// Adds a series with a (low, high) range per point.
+    pub fn with_ranges(mut self, label: &str, points: Vec<[f64; 2]>, ranges: Vec<(f64, f64)>, style: Style) -> Self {
+        self = self.with(label, points, style);
+        if let Some(s) = self.series.last_mut() {
+            s.ranges = ranges;
+        }
         self
     }
 
@@ -100,6 +116,15 @@ impl Chart {
             x1 = x1.max(x);
             y0 = y0.min(y);
             y1 = y1.max(y);
+        }
+        for (lo, hi) in self.series.iter().flat_map(|s| s.ranges.iter()).filter_map(|&(lo, hi)| Some((self.y(lo)?, self.y(hi)?))) {
+            y0 = y0.min(lo);
+            y1 = y1.max(hi);
+        }
+        if !self.x_names.is_empty() {
+            // Every name has its place, with room for the bars beside it.
+            x0 = x0.min(-0.5);
+            x1 = x1.max(self.x_names.len() as f64 - 0.5);
         }
         if self.series.iter().any(|s| s.style == Style::Bars) {
             // Bars stand on 0, or on a count of 1 on a log axis.
@@ -142,24 +167,36 @@ impl Chart {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         root.fill(&WHITE)?;
         let ((x0, x1), (y0, y1)) = self.data_range();
+        let named = !self.x_names.is_empty();
+        let longest = self.x_names.iter().map(|n| n.chars().count()).max().unwrap_or(0) as u32;
         let mut cc = ChartBuilder::on(root)
             .caption(self.title.as_str(), (FONT, 17))
             .margin(12)
-            .x_label_area_size(42)
+            .x_label_area_size(if named { 44 + longest * 7 } else { 42 })
             .y_label_area_size(64)
             .build_cartesian_2d(x0..x1, y0..y1)?;
         let log = self.log_y;
         let y_label = |v: &f64| if log { tick_label(10f64.powf(*v)) } else { tick_label(*v) };
-        cc.configure_mesh()
-            .x_desc(self.x_label.as_str())
+        // Names are written below (rotated, hanging from their ticks), not as tick labels.
+        let x_label = |v: &f64| if named { String::new() } else { tick_label(*v) };
+        let mut mesh = cc.configure_mesh();
+        mesh.x_desc(self.x_label.as_str())
             .y_desc(if log { format!("{} (log)", self.y_label) } else { self.y_label.clone() })
-            .x_label_formatter(&|v| tick_label(*v))
+            .x_label_formatter(&x_label)
             .y_label_formatter(&y_label)
             .label_style((FONT, 12))
             .axis_desc_style((FONT, 13))
             .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(222, 222, 222))
-            .draw()?;
+            .bold_line_style(RGBColor(222, 222, 222));
+        if named {
+            mesh.disable_x_mesh();
+        }
+        mesh.draw()?;
+        let style = TextStyle::from((FONT, 12).into_font()).transform(FontTransform::Rotate90).color(&BLACK);
+        for (i, name) in self.x_names.iter().enumerate() {
+            let (px, py) = cc.backend_coord(&(i as f64, y0));
+            root.draw(&Text::new(name.as_str(), (px + 6, py + 6), style.clone()))?;
+        }
         if !self.spans.is_empty() {
             let c = rgb(self.span_color);
             cc.draw_series(self.spans.iter().map(|&(a, b)| Rectangle::new([(a, y0), (b, y1)], c.filled())))?;
@@ -175,6 +212,13 @@ impl Chart {
                 Style::Bars => cc.draw_series(pts.into_iter().map(|(x, y)| Rectangle::new([(x - bar_w / 2.0, base), (x + bar_w / 2.0, y)], color.filled())))?,
             };
             anno.label(s.label.as_str()).legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
+            let whiskers: Vec<(f64, f64, f64)> =
+                s.points.iter().zip(&s.ranges).filter_map(|(p, &(lo, hi))| Some((p[0], self.y(lo)?, self.y(hi)?))).filter(|(_, lo, hi)| hi > lo).collect();
+            let cap = bar_w * 0.3;
+            cc.draw_series(whiskers.iter().flat_map(|&(x, lo, hi)| {
+                [(x, lo, x, hi), (x - cap, lo, x + cap, lo), (x - cap, hi, x + cap, hi)]
+                    .map(|(xa, ya, xb, yb)| PathElement::new(vec![(xa, ya), (xb, yb)], BLACK.stroke_width(1)))
+            }))?;
         }
         if !self.series.is_empty() {
             cc.configure_series_labels()
@@ -265,6 +309,21 @@ mod tests {
         assert!(grey > 200, "{grey} grey pixels: no text?");
         let svg = std::fs::read_to_string(png.with_extension("svg")).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("latency") && svg.contains("<polyline"), "{}", &svg[..200.min(svg.len())]);
+    }
+
+    /// A categorical axis names its bars; a whisker spans its range.
+    #[test]
+    fn named_bars_with_ranges_draw() {
+        let mut chart =
+            Chart::new("suite", "method", "completed").with_ranges("town1", vec![[0.0, 10.0], [1.0, 4.0]], vec![(8.0, 13.0), (4.0, 4.0)], Style::Bars);
+        chart.x_names = vec!["siphon 0.05/0.40".into(), "auto-pilot tau 0.01".into()];
+        let ((x0, x1), (_, y1)) = chart.data_range();
+        assert!(x0 <= -0.5 && x1 >= 1.5 && y1 >= 13.0, "{x0} {x1} {y1}");
+        let dir = tempfile::tempdir().unwrap();
+        let png = dir.path().join("s.png");
+        chart.save(&png).unwrap();
+        let svg = std::fs::read_to_string(png.with_extension("svg")).unwrap();
+        assert!(svg.contains("siphon 0.05/0.40") && svg.contains("auto-pilot tau 0.01"), "the method names are written");
     }
 
     #[test]

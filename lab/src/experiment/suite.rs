@@ -541,20 +541,44 @@ fn set_of(row: &SuiteRow) -> Option<&'static str> {
 /// Completed test segments (all test towns together) per method, one bar
 /// series per training set (variation 0).
 pub fn completed_chart(r: &SuiteResults) -> Chart {
-    let mut chart = Chart::new("completed test segments per method (x: method index, see suite.md)", "method", "completed");
+    // The methods in the grid's order, each named under its bars.
+    let mut labels: Vec<&str> = Vec::new();
+    for row in &r.rows {
+        if !labels.contains(&row.method.label) {
+            labels.push(row.method.label);
+        }
+    }
+    let segments = r.rows.iter().find_map(|row| row.summary.as_ref()).map_or(0, |s| completed_total(s).1);
+    let varied = r.rows.iter().any(|row| row.variation > 0 && row.summary.is_some());
+    let title = if varied {
+        format!("completed test segments of {segments} per method: mean over the variations, whiskers from the least to the most")
+    } else {
+        format!("completed test segments of {segments} per method")
+    };
+    let mut chart = Chart::new(&title, "method", "completed");
     for (k, set) in TRAINING_SETS.into_iter().enumerate() {
         // The three training sets side by side around each method's index.
         let dx = (k as f64 - 1.0) * 0.28;
-        let pts: Vec<[f64; 2]> = r
-            .rows
-            .iter()
-            .filter(|row| row.variation == 0 && set_of(row) == Some(set))
-            .enumerate()
-            .filter_map(|(i, row)| row.summary.as_ref().map(|s| [i as f64 + dx, completed_total(s).0 as f64]))
-            .collect();
-        chart = chart.with(set, pts, Style::Bars);
+        let (mut pts, mut ranges) = (Vec::new(), Vec::new());
+        for (i, label) in labels.iter().enumerate() {
+            let done: Vec<f64> = r
+                .rows
+                .iter()
+                .filter(|row| row.method.label == *label && set_of(row) == Some(set))
+                .filter_map(|row| row.summary.as_ref().map(|s| completed_total(s).0 as f64))
+                .collect();
+            if done.is_empty() {
+                continue;
+            }
+            let mean = done.iter().sum::<f64>() / done.len() as f64;
+            pts.push([i as f64 + dx, mean]);
+            ranges.push((done.iter().copied().fold(f64::INFINITY, f64::min), done.iter().copied().fold(f64::NEG_INFINITY, f64::max)));
+        }
+        chart = chart.with_ranges(set, pts, ranges, Style::Bars);
     }
-    chart.width = 1100;
+    chart.x_names = labels.iter().map(|l| l.to_string()).collect();
+    chart.width = 1200;
+    chart.height = 560;
     chart
 }
 

@@ -139,10 +139,15 @@ impl Chart {
                 (a, b)
             }
         };
-        let xr = fix(x0, x1);
+        let mut xr = fix(x0, x1);
+        if self.series.iter().any(|s| s.style == Style::Bars && !s.points.is_empty()) && self.x_names.is_empty() {
+            // The outer bars whole, not cut by the axes.
+            let half = self.bar_width(xr.1 - xr.0) / 2.0;
+            xr = (xr.0 - half, xr.1 + half);
+        }
         let yr = self.y_range.and_then(|(a, b)| Some((self.y(a)?, self.y(b)?))).unwrap_or_else(|| {
             let (a, b) = fix(y0, y1);
-            let pad = (b - a) * 0.05;
+            let pad = (b - a) * 0.08;
             (a - pad, b + pad)
         });
         (xr, yr)
@@ -176,7 +181,12 @@ impl Chart {
             .y_label_area_size(64)
             .build_cartesian_2d(x0..x1, y0..y1)?;
         let log = self.log_y;
-        let y_label = |v: &f64| if log { tick_label(10f64.powf(*v)) } else { tick_label(*v) };
+        // A log axis is labelled at its decades only (1, 10, 100, ...).
+        let y_label = |v: &f64| match log {
+            true if (v - v.round()).abs() < 1e-9 => tick_label(10f64.powf(v.round())),
+            true => String::new(),
+            false => tick_label(*v),
+        };
         // Names are written below (rotated, hanging from their ticks), not as tick labels.
         let x_label = |v: &f64| if named { String::new() } else { tick_label(*v) };
         let mut mesh = cc.configure_mesh();
@@ -190,6 +200,10 @@ impl Chart {
             .bold_line_style(RGBColor(222, 222, 222));
         if named {
             mesh.disable_x_mesh();
+        }
+        if log {
+            // One label per decade: plotters puts its round values on the whole numbers of log10.
+            mesh.y_labels(((y1 - y0).ceil() as usize + 1).max(2));
         }
         mesh.draw()?;
         let style = TextStyle::from((FONT, 12).into_font()).transform(FontTransform::Rotate90).color(&BLACK);
@@ -285,7 +299,7 @@ mod tests {
     #[test]
     fn an_empty_bar_chart_draws_its_axes() {
         let chart = Chart::new("t", "x", "y").with("a", Vec::new(), Style::Bars).with("b", Vec::new(), Style::Bars);
-        assert_eq!(chart.data_range(), ((0.0, 1.0), (-0.05, 1.05)));
+        assert_eq!(chart.data_range(), ((0.0, 1.0), (-0.08, 1.08)));
         let dir = tempfile::tempdir().unwrap();
         chart.save(&dir.path().join("empty.png")).unwrap();
     }

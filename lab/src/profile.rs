@@ -127,8 +127,9 @@ fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), Runti
             let b = ((v.value_iterated_to() as f64 / width) as usize).min(39);
             bins[b] += v.count_at_value();
         }
-        let pts = bins.iter().enumerate().map(|(i, &n)| [(i as f64 + 0.5) * width / 1e3, n as f64]).collect();
-        let mut chart = Chart::new(&format!("{name}: latency histogram"), "latency (us)", "frames").with(name, pts, Style::Bars);
+        // Milliseconds, the unit of the printed table.
+        let pts = bins.iter().enumerate().map(|(i, &n)| [(i as f64 + 0.5) * width / 1e6, n as f64]).collect();
+        let mut chart = Chart::new(&format!("{name}: latency histogram"), "latency (ms)", "frames").with(name, pts, Style::Bars);
         chart.log_y = true;
         let path = out.join(format!("hist_{name}.png"));
         chart.save(&path).map_err(|e| output::err(&path, e))?;

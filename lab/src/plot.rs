@@ -51,8 +51,11 @@ pub struct Chart {
     /// values at or below 0 are left out.
     pub log_y: bool,
     /// Names for the whole numbers of the x axis (a categorical axis: one
-    /// method per index), written at 45 degrees under their ticks.
+    /// method per index), written rotated under their ticks.
     pub x_names: Vec<String>,
+    /// Vertical lines at these x, each with its label at the top of the
+    /// plot (segment boundaries, with the segment's number and outcome).
+    pub marks: Vec<(f64, String)>,
 }
 
 /// Why a chart could not be written.
@@ -78,6 +81,7 @@ impl Chart {
             y_range: None,
             log_y: false,
             x_names: Vec::new(),
+            marks: Vec::new(),
         }
     }
 
@@ -215,6 +219,13 @@ impl Chart {
             let c = rgb(self.span_color);
             cc.draw_series(self.spans.iter().map(|&(a, b)| Rectangle::new([(a, y0), (b, y1)], c.filled())))?;
         }
+        let grey = RGBColor(120, 120, 120);
+        cc.draw_series(self.marks.iter().map(|(x, _)| PathElement::new(vec![(*x, y0), (*x, y1)], grey.stroke_width(1))))?;
+        let mark_style = TextStyle::from((FONT, 11).into_font()).color(&grey);
+        for (x, label) in &self.marks {
+            let (px, py) = cc.backend_coord(&(*x, y1));
+            root.draw(&Text::new(label.as_str(), (px + 3, py + 3), mark_style.clone()))?;
+        }
         let bar_w = self.bar_width(x1 - x0);
         let base = 0.0f64.clamp(y0, y1);
         for s in &self.series {
@@ -280,9 +291,10 @@ fn rgb(c: Rgb) -> RGBColor {
 
 fn tick_label(t: f64) -> String {
     let a = t.abs();
-    if a == 0.0 {
+    // A value that prints as zero is zero (no "-0.00").
+    if a < 0.005 {
         "0".into()
-    } else if a >= 1000.0 || a.fract() == 0.0 {
+    } else if a >= 1000.0 || (t - t.round()).abs() < 1e-6 {
         format!("{t:.0}")
     } else if a >= 1.0 {
         format!("{t:.1}")

@@ -16,6 +16,7 @@ use super::config::ExperimentConfig;
 use super::drive::{Sample, SegmentDrive, MODE_MISSED};
 use super::report::Report;
 use super::ExperimentError;
+use crate::metrics::Outcome;
 use crate::plot::{Chart, Style};
 
 const AUTOPILOT_ROUTE: [u8; 3] = [40, 90, 230];
@@ -86,6 +87,18 @@ pub fn steering_chart(title: &str, drives: &[SegmentDrive], shade_autopilot: boo
         chart.with("model", pts(&|s| s.predicted.or(Some(0.0))), Style::Line)
     };
     chart.y_range = Some((-1.05, 1.05));
+    // Where each segment starts, with its number and how it ended.
+    let mut start = 0;
+    for d in drives {
+        let outcome = match d.outcome {
+            Outcome::Completed => "completed",
+            Outcome::Collision => "collision",
+            Outcome::OffRoad => "off road",
+            Outcome::TimeOut => "time-out",
+        };
+        chart.marks.push((start as f64, format!("{} {outcome}", d.segment)));
+        start += d.samples.len();
+    }
     if shade_autopilot {
         let mut start = None;
         for (i, s) in samples.iter().enumerate() {

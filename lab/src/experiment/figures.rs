@@ -53,22 +53,21 @@ pub fn write_all(report: &Report, cfg: &ExperimentConfig, dir: &Path) -> Result<
 /// The town's map with, per driven segment, the auto-pilot's route (blue)
 /// and the model's positions (red), numbered.
 pub fn route_map(town: &Town, drives: &[SegmentDrive]) -> Canvas {
-    let (mut c, view) = sim::map::base_map(town);
+    let (base, view) = sim::map::base_map(town);
+    let mut c = sim::map::with_caption_band(&base);
+    let mut text = sim::text::Text::new();
     let w = (1.0 * view.scale).max(2.0);
     for d in drives {
         let Some(seg) = town.segments.get(d.segment) else { continue };
         c.polyline(&view.line(&seg.route), w, AUTOPILOT_ROUTE);
         let model: Vec<[f32; 2]> = d.samples.iter().map(|s| [s.x, s.y]).collect();
         c.polyline(&view.line(&model), w, MODEL_ROUTE);
-        let start = view.px([seg.start.x, seg.start.y]);
-        let label = format!("{}", d.segment);
-        c.fill_rect(start[0] as i64 + 4, start[1] as i64 - 20, start[0] as i64 + 8 + Canvas::text_width(&label, 2), start[1] as i64 - 4, [255, 255, 255]);
-        c.text(start[0] as i64 + 6, start[1] as i64 - 18, &label, 2, [0, 0, 0]);
+        let mark = if d.outcome == Outcome::Completed { "" } else { " x" };
+        sim::map::label(&mut c, &mut text, view.px([seg.start.x, seg.start.y]), &format!("{}{mark}", d.segment), 15.0);
     }
-    let h = c.height() as i64;
-    c.text(8, h - 40, &format!("{}: blue auto-pilot route, red model", town.name), 2, [0, 0, 0]);
-    let done = drives.iter().filter(|d| d.outcome == crate::metrics::Outcome::Completed).count();
-    c.text(8, h - 20, &format!("completed {done} of {}", drives.len()), 2, [0, 0, 0]);
+    let done = drives.iter().filter(|d| d.outcome == Outcome::Completed).count();
+    let title = format!("{}: the model completed {done} of {} test segments (x: not completed)", town.name, drives.len());
+    sim::map::caption(&mut c, &mut text, &view, &title, &[("auto-pilot route", AUTOPILOT_ROUTE), ("the model's drive", MODEL_ROUTE)]);
     c
 }
 
@@ -119,15 +118,17 @@ pub fn steering_chart(title: &str, drives: &[SegmentDrive], shade_autopilot: boo
     chart
 }
 
-/// Draws a steering gauge: a bar from the centre, one per value.
-fn draw_gauge(c: &mut Canvas, y: i64, value: f32, colour: [u8; 3], label: &str) {
+/// Draws a steering gauge: a bar from the centre, one per value, its name
+/// on the left.
+fn draw_gauge(c: &mut Canvas, text: &mut sim::text::Text, y: i64, value: f32, colour: [u8; 3], label: &str) {
     let w = c.width() as i64;
-    let (cx, half) = (w / 2, w / 2 - 50);
+    let (cx, half) = (w / 2 + 40, w / 2 - 60);
+    c.fill_rect(0, y - 3, 96, y + 12, [0, 0, 0]);
+    text.draw(c, 4.0, (y - 3) as f32, 13.0, label, [255, 255, 255]);
     c.fill_rect(cx - half, y, cx + half, y + 8, [40, 40, 40]);
     let end = cx + (value.clamp(-1.0, 1.0) * half as f32) as i64;
     c.fill_rect(cx.min(end), y, cx.max(end) + 1, y + 8, colour);
     c.fill_rect(cx, y - 2, cx + 1, y + 10, [255, 255, 255]);
-    c.text(4, y, label, 1, [255, 255, 255]);
 }
 
 /// Renders the segment's recorded poses from the hood camera (real wgpu
@@ -141,17 +142,26 @@ pub fn hood_gif(seg: &SegmentDrive, weather: Weather, path: &Path) -> Result<(),
     let mut gif = GifEncoder::new_with_speed(file, 10);
     gif.set_repeat(Repeat::Infinite).map_err(|e| fig_err(path, e))?;
     let mut rgb = vec![0u8; (w * h * 3) as usize];
+    let mut text = sim::text::Text::new();
+    let outcome = match seg.outcome {
+        Outcome::Completed => "completed",
+        Outcome::Collision => "collision",
+        Outcome::OffRoad => "left the road",
+        Outcome::TimeOut => "time-out",
+    };
+    let caption = format!("{}, segment {}: the frozen model drives ({outcome})", seg.town, seg.segment);
     // At most 120 frames: every n-th sample, 10 frames per second of GIF.
     let step = seg.samples.len().div_ceil(120).max(1);
     for s in seg.samples.iter().step_by(step) {
         let pose = VehiclePose::new(f64::from(s.x), f64::from(s.y), f64::from(s.heading));
         renderer.render(&pose, weather, &mut rgb).map_err(|e| fig_err(path, e))?;
         let Some(mut c) = Canvas::from_rgb(w, h, rgb.clone()) else { continue };
-        draw_gauge(&mut c, h as i64 - 34, s.autopilot, AUTOPILOT_ROUTE, "AP");
-        draw_gauge(&mut c, h as i64 - 18, s.predicted.unwrap_or(0.0), MODEL_ROUTE, "QH");
+        c.fill_rect(0, 0, w as i64, 22, [0, 0, 0]);
+        text.draw(&mut c, 6.0, 3.0, 14.0, &caption, [255, 255, 255]);
+        draw_gauge(&mut c, &mut text, h as i64 - 36, s.autopilot, AUTOPILOT_ROUTE, "auto-pilot");
+        draw_gauge(&mut c, &mut text, h as i64 - 18, s.predicted.unwrap_or(0.0), MODEL_ROUTE, "model");
         let rgba: Vec<u8> = c.pixels().chunks(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
         let Some(img) = RgbaImage::from_raw(w, h, rgba) else { continue };
-        let img = image::imageops::resize(&img, w / 2, h / 2, image::imageops::FilterType::Triangle);
         gif.encode_frame(Frame::from_parts(img, 0, 0, Delay::from_numer_denom_ms(100 * step as u32 / 2, 1))).map_err(|e| fig_err(path, e))?;
     }
     Ok(())

@@ -12,6 +12,7 @@ pub mod map;
 pub mod raster;
 pub mod render;
 pub mod scene;
+pub mod text;
 pub mod town;
 /// The structured search of the auto-pilot's controller on training towns.
 pub mod tuning;

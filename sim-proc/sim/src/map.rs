@@ -5,6 +5,7 @@ use std::path::Path;
 
 use crate::geometry::route::offset_along_normals;
 use crate::raster::{Canvas, RasterError, Rgb};
+use crate::text::Text;
 use crate::town::{PropKind, Town};
 
 const GRASS: Rgb = [118, 160, 88];
@@ -45,14 +46,80 @@ impl View {
     }
 }
 
-/// Draws the map of `town`: roads, props and the numbered segments.
+/// Height of the caption band under a map (pixels): the caption, the
+/// legend and the scale bar live there, never over the town.
+pub const CAPTION_BAND: u32 = 78;
+
+/// Draws the map of `town`: roads, props and the numbered segments, with a
+/// caption band (title, legend, scale bar).
 pub fn render_map(town: &Town) -> Canvas {
-    let (mut c, view) = base_map(town);
-    let (scale, h) = (view.scale, c.height());
-    draw_segments(&mut c, &view, town, scale);
-    let title = format!("{} ({} segments)", town.name, town.segments.len());
-    c.text(8, i64::from(h) - 22, &title, 2, [0, 0, 0]);
+    let (c, view) = base_map(town);
+    let mut c = with_caption_band(&c);
+    let scale = view.scale;
+    let mut text = Text::new();
+    draw_segments(&mut c, &view, town, scale, &mut text);
+    let title = format!("{}: {} segments, numbered from 0; disc start, square end", town.name, town.segments.len());
+    caption(&mut c, &mut text, &view, &title, &[]);
     c
+}
+
+/// `map` with an empty white band of [`CAPTION_BAND`] pixels below it.
+pub fn with_caption_band(map: &Canvas) -> Canvas {
+    let (w, h) = (map.width(), map.height());
+    let mut c = Canvas::new(w, h + CAPTION_BAND, [255, 255, 255]);
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            if let Some(p) = map.get(x, y) {
+                c.put(x, y, p);
+            }
+        }
+    }
+    c
+}
+
+/// Writes the caption band of a map made by [`with_caption_band`]: `title`
+/// on its first line; on the second the legend (a swatch per entry) and a
+/// scale bar of a round length.
+pub fn caption(c: &mut Canvas, text: &mut Text, view: &View, title: &str, legend: &[(&str, Rgb)]) {
+    let (w, h) = (c.width() as i64, c.height() as i64);
+    let top = h - i64::from(CAPTION_BAND);
+    let ink = [20, 20, 20];
+    // Text shrinks to the map's width rather than run past it.
+    let fit = |text: &Text, s: &str, px: f32, room: f32| {
+        let mut px = px;
+        while px > 9.0 && text.width(px, s) > room {
+            px -= 0.5;
+        }
+        px
+    };
+    let room = w as f32 - 16.0;
+    text.draw(c, 8.0, (top + 5) as f32, fit(text, title, 16.0, room), title, ink);
+    let legend_text: String = legend.iter().map(|(l, _)| format!("      {l}   ")).collect();
+    let lpx = fit(text, &legend_text, 14.0, room);
+    let mut y = top + 29;
+    let mut x = 8.0;
+    for (label, colour) in legend {
+        c.fill_rect(x as i64, y + 4, x as i64 + 22, y + 10, *colour);
+        x += 28.0;
+        x += text.draw(c, x, y as f32, lpx, label, ink) + 18.0;
+    }
+    // The scale bar: the round length closest to a fifth of the width, on
+    // the legend's line when it fits beside it, else on its own.
+    let target = (w as f32 / 5.0) / view.scale;
+    let metres =
+        [10.0f32, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0].into_iter().min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs())).unwrap_or(100.0);
+    let len = (metres * view.scale) as i64;
+    let label = format!("{metres:.0} m");
+    let lw = text.width(14.0, &label) as i64;
+    if x as i64 + len + lw + 32 > w {
+        y += 24;
+    }
+    let x1 = w - 12 - lw - 8;
+    let x0 = x1 - len;
+    c.fill_rect(x0, y + 6, x1, y + 9, ink);
+    c.fill_rect(x0, y + 1, x0 + 2, y + 14, ink);
+    c.fill_rect(x1 - 2, y + 1, x1, y + 14, ink);
+    text.draw(c, (x1 + 8) as f32, y as f32, 14.0, &label, ink);
 }
 
 /// Draws roads and props only, and returns the transform for overlays.
@@ -119,8 +186,8 @@ pub fn base_map(town: &Town) -> (Canvas, View) {
     (c, view)
 }
 
-fn draw_segments(c: &mut Canvas, view: &View, town: &Town, scale: f32) {
-    let label_scale = if scale >= 1.5 { 3 } else { 2 };
+fn draw_segments(c: &mut Canvas, view: &View, town: &Town, scale: f32, text: &mut Text) {
+    let px = if scale >= 1.5 { 22.0 } else { 15.0 };
     for (i, seg) in town.segments.iter().enumerate() {
         let col = ROUTE[i % ROUTE.len()];
         c.polyline(&view.line(&seg.route), (1.2 * scale).max(2.0), col);
@@ -129,13 +196,16 @@ fn draw_segments(c: &mut Canvas, view: &View, town: &Town, scale: f32) {
         c.fill_rect(end[0] as i64 - r, end[1] as i64 - r, end[0] as i64 + r, end[1] as i64 + r, col);
         let start = view.px([seg.start.x, seg.start.y]);
         c.disc(start[0], start[1], (2.5 * scale).max(4.0), col);
-        let label = i.to_string();
-        let tw = Canvas::text_width(&label, label_scale);
-        let th = 7 * i64::from(label_scale);
-        let (lx, ly) = (start[0] as i64 + 6, start[1] as i64 - th - 6);
-        c.fill_rect(lx - 2, ly - 2, lx + tw + 2, ly + th + 2, [255, 255, 255]);
-        c.text(lx, ly, &label, label_scale, [0, 0, 0]);
+        label(c, text, start, &i.to_string(), px);
     }
+}
+
+/// A segment's number on a white box just above and right of `at` (pixels).
+pub fn label(c: &mut Canvas, text: &mut Text, at: [f32; 2], s: &str, px: f32) {
+    let (tw, th) = (text.width(px, s) as i64, px as i64);
+    let (lx, ly) = (at[0] as i64 + 6, at[1] as i64 - th - 6);
+    c.fill_rect(lx - 3, ly - 1, lx + tw + 3, ly + th + 2, [255, 255, 255]);
+    text.draw(c, lx as f32, ly as f32, px, s, [0, 0, 0]);
 }
 
 /// Draws the map of `town` and writes it as PNG.

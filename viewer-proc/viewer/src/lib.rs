@@ -5,7 +5,6 @@
 //! without a display.
 
 pub mod controls;
-pub mod font;
 pub mod layout;
 pub mod map_panel;
 pub mod screen;

@@ -6,10 +6,10 @@ use sim::render::{FRAME_HEIGHT, FRAME_WIDTH};
 use sim::town::Town;
 
 use crate::controls::{Controls, Driver, HELP};
-use crate::font::Text;
 use crate::layout::Layout;
 use crate::map_panel::MapPanel;
 use crate::strip::{Steering, Strip};
+use sim::text::Text;
 
 const BACKGROUND: Rgb = [12, 13, 16];
 const INK: Rgb = [225, 228, 232];

@@ -3,8 +3,8 @@
 
 use sim::raster::{Canvas, Rgb};
 
-use crate::font::Text;
 use crate::layout::Rect;
+use sim::text::Text;
 
 /// Frames shown (10 s at 20 Hz).
 pub const STRIP_FRAMES: usize = 200;

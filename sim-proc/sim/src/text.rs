@@ -1,9 +1,10 @@
-//! Anti-aliased text in the embedded DejaVu Sans Mono (`sim::raster::FONT_TTF`).
+//! Anti-aliased text in the embedded DejaVu Sans Mono ([`FONT_TTF`]), for
+//! everything drawn on a [`Canvas`]: maps, report figures, the teach window.
 
 use std::collections::HashMap;
 
+use crate::raster::{Canvas, Rgb, FONT_TTF};
 use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
-use sim::raster::{Canvas, Rgb, FONT_TTF};
 
 /// A rasterised glyph: its coverage, and where it sits from the pen position.
 struct Glyph {
@@ -14,8 +15,8 @@ struct Glyph {
     advance: f32,
 }
 
-/// The window's one typeface, with the glyphs drawn so far: the HUD says
-/// the same few characters every frame, so each is rasterised once.
+/// The one typeface, with the glyphs drawn so far: a HUD says the same few
+/// characters every frame, so each is rasterised once.
 pub struct Text {
     font: FontRef<'static>,
     glyphs: HashMap<(char, u32), Glyph>,

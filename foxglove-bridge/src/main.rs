@@ -4,11 +4,13 @@
 //! them with the official Foxglove SDK's WebSocket server. Nothing waits for
 //! it; a slow client loses messages, never the pipeline a deadline.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+mod scene;
 
 use anyhow::Context;
 use clap::Parser;
-use foxglove::messages::{FrameTransform, Quaternion, RawImage, Timestamp, Vector3};
+use foxglove::messages::{CameraCalibration, FrameTransform, Quaternion, RawImage, SceneUpdate, Timestamp, Vector3};
 use foxglove::{Channel, ChannelBuilder, Schema, WebSocketServer};
 use shm_schemas::node::{wait, Wake};
 use shm_schemas::{CameraFrame, Control, Endpoint, RunIdentity, Services};
@@ -19,6 +21,9 @@ struct Args {
     /// Address to listen on, HOST:PORT.
     #[arg(long, default_value = "127.0.0.1:8765")]
     addr: String,
+    /// The run's town, drawn in the 3D panel (`/scene`); without it only the car's pose and trail.
+    #[arg(long)]
+    town: Option<String>,
     /// Speak this schema version instead of the built one (tests of the schema check).
     #[arg(long, hide = true)]
     schema_version: Option<u32>,
@@ -47,7 +52,15 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let server = WebSocketServer::new().name("qhebb").bind(host, port).start_blocking().context("starting the WebSocket server")?;
     tracing::info!("foxglove: ws://{}:{port} (Foxglove: Open connection, Foxglove WebSocket)", host);
     let camera = Channel::<RawImage>::new("/camera/image");
+    let calibration = Channel::<CameraCalibration>::new("/camera/calibration");
     let pose = Channel::<FrameTransform>::new("/tf");
+    let scene = Channel::<SceneUpdate>::new("/scene");
+    let town = args.town.as_deref().map(sim::town::Town::from_spec).transpose()?;
+    let town_scene = town.as_ref().map(scene::town);
+    let mut trail: Vec<[f32; 2]> = Vec::new();
+    // A client that connects later gets the town and the trail within a
+    // second or two: they are sent again on a timer (WebSocket has no latching).
+    let (mut town_sent, mut trail_sent) = (None::<Instant>, Instant::now());
     let steering = ChannelBuilder::new("/steering")
         .message_encoding("json")
         .schema(Schema::new("qhebb.LiveSteering", "jsonschema", STEERING_SCHEMA.as_bytes()))
@@ -67,7 +80,19 @@ fn run(args: &Args) -> anyhow::Result<()> {
                 latest = Some(f);
             }
         }
+        let now = Instant::now();
+        if town_sent.is_none_or(|t| now - t > Duration::from_secs(2)) {
+            if let Some(s) = &town_scene {
+                scene.log(s);
+            }
+            town_sent = Some(now);
+        }
+        if now - trail_sent > Duration::from_millis(500) && !trail.is_empty() {
+            scene.log(&scene::trail(&trail));
+            trail_sent = now;
+        }
         if let Some(f) = latest {
+            calibration.log(&scene::calibration(f.width, f.height));
             camera.log(&RawImage {
                 timestamp: Some(Timestamp::now()),
                 frame_id: "hood_camera".into(),
@@ -81,6 +106,12 @@ fn run(args: &Args) -> anyhow::Result<()> {
         while let Some(c) = controls.receive()? {
             let Ok(c) = c else { continue };
             let i = &c.info;
+            if i.events & shm_schemas::event::SEGMENT_START != 0 {
+                trail.clear();
+            }
+            if trail.len() < 20_000 {
+                trail.push([i.state.x, i.state.y]);
+            }
             let (half_sin, half_cos) = (0.5 * i.state.heading).sin_cos();
             pose.log(&FrameTransform {
                 timestamp: Some(Timestamp::now()),

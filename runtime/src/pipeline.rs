@@ -315,7 +315,7 @@ impl Pipeline {
         p.core.post_pids();
         p.wait_ready()?;
         if let Some(addr) = p.core.spec.foxglove.clone() {
-            p.core.bridge = Some(ObserverProc::spawn_bridge(&bin_dir, &addr, &p.core.run)?);
+            p.core.bridge = Some(ObserverProc::spawn_bridge(&bin_dir, &addr, &p.core.spec.town, &p.core.run)?);
         }
         if let Some(v) = p.core.spec.viewer.clone() {
             let mut viewer = ObserverProc::spawn(&bin_dir, &p.core.spec.town, &v, &p.core.run)?;

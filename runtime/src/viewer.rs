@@ -47,8 +47,8 @@ impl ObserverProc {
     }
 
     /// The Foxglove bridge, serving on `addr` (HOST:PORT).
-    pub(crate) fn spawn_bridge(bin_dir: &Path, addr: &str, run: &RunIdentity) -> Result<Self, RuntimeError> {
-        Self::spawn_observer(&bin_dir.join(BRIDGE_BINARY), &["--addr".to_string(), addr.to_string()], run)
+    pub(crate) fn spawn_bridge(bin_dir: &Path, addr: &str, town: &str, run: &RunIdentity) -> Result<Self, RuntimeError> {
+        Self::spawn_observer(&bin_dir.join(BRIDGE_BINARY), &["--addr".to_string(), addr.to_string(), "--town".into(), town.to_string()], run)
     }
 
     fn spawn_observer(path: &Path, args: &[String], run: &RunIdentity) -> Result<Self, RuntimeError> {

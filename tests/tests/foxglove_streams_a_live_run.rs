@@ -2,7 +2,10 @@
 //! official Foxglove SDK's WebSocket server, and a real client (Python's
 //! `websockets`, speaking the protocol the Foxglove app speaks:
 //! examples/python/foxglove_client.py) sees the camera, pose and steering
-//! channels advertised, subscribes to the camera and receives a frame.
+//! channels advertised (with the town's `/scene` and the camera's
+//! calibration), subscribes to the camera and receives a frame; every topic
+//! the shipped layout (examples/foxglove/qhebb-layout.json) opens is one of
+//! those advertised.
 //! Without the `websockets` package it says so and passes; CI installs it.
 
 use std::process::{Command, Stdio};
@@ -34,10 +37,36 @@ fn foxglove_streams_a_live_run() {
     let mut err = String::new();
     std::io::Read::read_to_string(drive.stderr.as_mut().unwrap(), &mut err).unwrap();
     assert!(out.status.success(), "client failed:\n{text}\n{}\nsupervisor:\n{err}", String::from_utf8_lossy(&out.stderr));
-    for line in
-        ["channel /camera/image foxglove.RawImage protobuf", "channel /tf foxglove.FrameTransform protobuf", "channel /steering qhebb.LiveSteering json"]
-    {
+    for line in [
+        "channel /camera/image foxglove.RawImage protobuf",
+        "channel /camera/calibration foxglove.CameraCalibration protobuf",
+        "channel /tf foxglove.FrameTransform protobuf",
+        "channel /scene foxglove.SceneUpdate protobuf",
+        "channel /steering qhebb.LiveSteering json",
+    ] {
         assert!(text.contains(line), "{line:?} not in:\n{text}");
+    }
+    let layout: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/foxglove/qhebb-layout.json")).unwrap())
+            .expect("the layout is JSON");
+    let mut topics = Vec::new();
+    fn walk(v: &serde_json::Value, key: &str, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Object(m) => m.iter().for_each(|(k, v)| {
+                if k.starts_with('/') {
+                    out.push(k.clone());
+                }
+                walk(v, k, out)
+            }),
+            serde_json::Value::Array(a) => a.iter().for_each(|v| walk(v, key, out)),
+            serde_json::Value::String(s) if s.starts_with('/') && key != "label" => out.push(s.split('.').next().unwrap_or(s).to_string()),
+            _ => {}
+        }
+    }
+    walk(&layout, "", &mut topics);
+    assert!(topics.len() >= 5, "{topics:?}");
+    for t in &topics {
+        assert!(text.contains(&format!("channel {t} ")), "the layout opens {t}, which the bridge does not advertise:\n{text}");
     }
     // One RGB frame (500 x 350 x 3 bytes) and its protobuf fields.
     let bytes: usize = text

@@ -1,0 +1,115 @@
+//! The town as Foxglove sees it: carriageways, lane markings, sidewalks and
+//! buildings as `foxglove.SceneUpdate` primitives in the `world` frame (the
+//! simulator's metres, z up), the driven trail, and the hood camera's
+//! `foxglove.CameraCalibration` (a pinhole of the camera's field of view).
+
+use foxglove::messages::{CameraCalibration, Color, CubePrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3};
+use sim::render::CameraParams;
+use sim::town::{PropKind, Town};
+
+fn color(r: f64, g: f64, b: f64) -> Option<Color> {
+    Some(Color { r, g, b, a: 1.0 })
+}
+
+fn line(points: &[[f32; 2]], z: f64, thickness: f64, c: Option<Color>) -> LinePrimitive {
+    LinePrimitive {
+        r#type: foxglove::messages::line_primitive::Type::LineStrip as i32,
+        pose: Some(Pose { position: Some(Vector3 { x: 0.0, y: 0.0, z }), orientation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }) }),
+        thickness,
+        scale_invariant: false,
+        points: points.iter().map(|p| Point3 { x: f64::from(p[0]), y: f64::from(p[1]), z: 0.0 }).collect(),
+        color: c,
+        colors: Vec::new(),
+        indices: Vec::new(),
+    }
+}
+
+fn yaw(angle: f32) -> Option<Quaternion> {
+    let (s, c) = (0.5 * angle).sin_cos();
+    Some(Quaternion { x: 0.0, y: 0.0, z: f64::from(s), w: f64::from(c) })
+}
+
+fn entity(id: &str) -> SceneEntity {
+    SceneEntity { timestamp: Some(Timestamp::now()), frame_id: "world".into(), id: id.into(), frame_locked: true, ..Default::default() }
+}
+
+/// The town: one entity of roads (sidewalk, carriageway, centre marking,
+/// each a thick line along the road's centre line), one of junction
+/// squares and buildings.
+pub fn town(t: &Town) -> SceneUpdate {
+    let mut roads = entity("town/roads");
+    for r in &t.roads {
+        if let Some(sw) = r.sidewalk {
+            roads.lines.push(line(&r.centerline, 0.0, 2.0 * f64::from(r.half_width() + sw.width), color(0.68, 0.67, 0.65)));
+        }
+        roads.lines.push(line(&r.centerline, 0.01, 2.0 * f64::from(r.paved_half_width()), color(0.27, 0.27, 0.29)));
+        roads.lines.push(line(&r.centerline, 0.02, 0.15, color(0.95, 0.8, 0.2)));
+    }
+    let mut solids = entity("town/solids");
+    for j in &t.junctions {
+        let s = 2.0 * f64::from(j.half_size());
+        solids.cubes.push(CubePrimitive {
+            pose: Some(Pose { position: Some(Vector3 { x: f64::from(j.center[0]), y: f64::from(j.center[1]), z: 0.0 }), orientation: yaw(0.0) }),
+            size: Some(Vector3 { x: s, y: s, z: 0.03 }),
+            color: color(0.27, 0.27, 0.29),
+        });
+    }
+    for p in &t.props {
+        let (w, d, h, c) = match p.kind {
+            PropKind::Building { w, d, h } => (w, d, h, color(0.59, 0.47, 0.39)),
+            PropKind::Barn { w, d, h } => (w, d, h, color(0.59, 0.18, 0.16)),
+            _ => continue,
+        };
+        solids.cubes.push(CubePrimitive {
+            pose: Some(Pose {
+                position: Some(Vector3 { x: f64::from(p.position[0]), y: f64::from(p.position[1]), z: f64::from(h) / 2.0 }),
+                orientation: yaw(p.yaw),
+            }),
+            size: Some(Vector3 { x: f64::from(w), y: f64::from(d), z: f64::from(h) }),
+            color: c,
+        });
+    }
+    SceneUpdate { deletions: Vec::new(), entities: vec![roads, solids] }
+}
+
+/// The car's trail so far (the model's or the auto-pilot's drive), red.
+pub fn trail(points: &[[f32; 2]]) -> SceneUpdate {
+    let mut e = entity("trail");
+    e.lines.push(line(points, 0.05, 0.4, color(0.9, 0.16, 0.16)));
+    SceneUpdate { deletions: Vec::new(), entities: vec![e] }
+}
+
+/// The hood camera as a pinhole of its horizontal field of view, square
+/// pixels, no distortion (what the renderer draws).
+pub fn calibration(width: u32, height: u32) -> CameraCalibration {
+    let f = f64::from(width) / 2.0 / (CameraParams::default().hfov / 2.0).tan();
+    let (cx, cy) = (f64::from(width) / 2.0, f64::from(height) / 2.0);
+    CameraCalibration {
+        timestamp: Some(Timestamp::now()),
+        frame_id: "hood_camera".into(),
+        width,
+        height,
+        distortion_model: "plumb_bob".into(),
+        d: vec![0.0; 5],
+        k: vec![f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0],
+        r: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        p: vec![f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_town_has_its_roads_and_buildings() {
+        let t = Town::from_spec("town1").unwrap();
+        let u = town(&t);
+        let roads = &u.entities[0];
+        assert!(roads.lines.len() >= 2 * t.roads.len());
+        let buildings = t.props.iter().filter(|p| matches!(p.kind, PropKind::Building { .. })).count();
+        assert_eq!(u.entities[1].cubes.len(), t.junctions.len() + buildings);
+        let k = calibration(500, 350).k;
+        assert!((k[0] - 250.0).abs() < 1e-9, "a 90 degree field of view over 500 pixels: f = 250");
+    }
+}

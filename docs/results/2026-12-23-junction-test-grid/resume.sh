@@ -3,7 +3,8 @@
 # sessions and machines: seeds runs/suite with the summaries committed here,
 # runs `supervisor suite` (only the unfinished experiments run), and copies
 # every summary that lands back into summaries/ (commit them as they come).
-#   bash docs/results/2026-12-23-junction-test-grid/resume.sh &
+#   bash docs/results/2026-12-23-junction-test-grid/resume.sh [SUITE ARGS] &
+# (SUITE ARGS, e.g. --variations 3 --vary siphon, go to `supervisor suite`).
 set -u
 cd "$(dirname "$0")/../../.."
 here=docs/results/2026-12-23-junction-test-grid
@@ -14,7 +15,7 @@ for f in "$here"/summaries/*.json; do
   mkdir -p "runs/suite/$n"
   [ -f "runs/suite/$n/summary.json" ] || cp "$f" "runs/suite/$n/summary.json"
 done
-"${QHEBB_BIN:-./target/release}"/supervisor suite --quiet > runs/suite.log 2>&1 &
+"${QHEBB_BIN:-./target/release}"/supervisor suite --quiet "$@" > runs/suite.log 2>&1 &
 suite=$!
 while kill -0 $suite 2>/dev/null; do
   sleep 30

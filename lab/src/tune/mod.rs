@@ -33,12 +33,28 @@ pub enum TuneError {
     Learn(#[from] LearnError),
     #[error("feature range: {0}")]
     Range(#[from] crate::feature_range::FeatureRangeError),
-    #[error("{0}")]
-    Data(String),
+    #[error("train fraction {0} must be in (0, 1)")]
+    TrainFraction(f64),
+    #[error("{name}: {frames} frames, need at least 2 to split")]
+    TooFewFrames { name: String, frames: usize },
+    #[error("no training frames")]
+    NoTrainingFrames,
+    #[error("no test frames")]
+    NoTestFrames,
+    #[error("a tuning thread panicked")]
+    ThreadPanicked,
+    #[error("no shard holds group {0}")]
+    GroupMissing(usize),
+    #[error("feature statistics: {0}")]
+    FeatureStats(#[from] vision::feature_stats::StatsError),
     #[error("{what} {path}: {source}")]
     Io { what: &'static str, path: String, source: std::io::Error },
-    #[error("report: {0}")]
-    Report(String),
+    #[error("writing JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Write(#[from] crate::experiment::ExperimentError),
+    #[error("figure: {0}")]
+    Figure(#[from] crate::plot::PlotError),
     #[error("{path}: {source}")]
     Protocol { path: String, source: crate::experiment::protocol::ProtocolError },
     #[error("{shard} of {count} shards have no results in {dir} (failed or not run: {missing:?}); run those shards again")]
@@ -155,11 +171,11 @@ impl Split {
     /// Chronological: the first `fraction` of the frames train, the rest test.
     pub fn chronological(samples: Vec<Sample>, fraction: f64, name: &str) -> Result<Self, TuneError> {
         if !(fraction > 0.0 && fraction < 1.0) {
-            return Err(TuneError::Data(format!("train fraction {fraction} must be in (0, 1)")));
+            return Err(TuneError::TrainFraction(fraction));
         }
         let cut = ((samples.len() as f64 * fraction).round() as usize).clamp(1, samples.len().saturating_sub(1));
         if samples.len() < 2 {
-            return Err(TuneError::Data(format!("{name}: {} frames, need at least 2 to split", samples.len())));
+            return Err(TuneError::TooFewFrames { name: name.to_string(), frames: samples.len() });
         }
         let mut train = samples;
         let test = train.split_off(cut);
@@ -253,9 +269,9 @@ pub fn run_grid(spec: &TuneSpec, split: &Split) -> Result<Vec<TuneResult>, TuneE
 /// The grid's groups of `spec.shard` (all without one), each with its
 /// index in the whole grid and its results, in grid order.
 fn run_groups(spec: &TuneSpec, split: &Split) -> Result<Vec<(usize, Vec<TuneResult>)>, TuneError> {
-    let features = split.train.first().map(|s| s.features.len()).ok_or_else(|| TuneError::Data("no training frames".into()))?;
+    let features = split.train.first().map(|s| s.features.len()).ok_or(TuneError::NoTrainingFrames)?;
     if split.test.is_empty() {
-        return Err(TuneError::Data("no test frames".into()));
+        return Err(TuneError::NoTestFrames);
     }
     let coder = &InputCoder::new(K_IN, features, &spec.range)?;
     let groups: Vec<(usize, Group)> = spec.grid.groups().into_iter().enumerate().filter(|(i, _)| spec.shard.is_none_or(|s| i % s.count == s.index)).collect();
@@ -291,9 +307,9 @@ fn run_groups(spec: &TuneSpec, split: &Split) -> Result<Vec<(usize, Vec<TuneResu
             std::thread::sleep(std::time::Duration::from_millis(200));
         }
     })
-    .map_err(|_| TuneError::Data("a tuning thread panicked".into()))?;
+    .map_err(|_| TuneError::ThreadPanicked)?;
     bar.finish(finished.load(Ordering::Relaxed));
-    let slots = slots.into_inner().map_err(|_| TuneError::Data("a tuning thread panicked".into()))?;
+    let slots = slots.into_inner().map_err(|_| TuneError::ThreadPanicked)?;
     let mut results = Vec::with_capacity(groups.len());
     for ((index, _), slot) in groups.iter().zip(slots) {
         match slot {
@@ -331,7 +347,7 @@ fn collect_shards(out: &std::path::Path, count: usize, spec: &TuneSpec, split: &
         return Err(TuneError::MissingShards { dir: out.join("shards").display().to_string(), shard: missing.len(), count, missing });
     }
     merged.into_iter().enumerate().try_fold(Vec::new(), |mut all, (g, r)| {
-        all.extend(r.ok_or_else(|| TuneError::Data(format!("no shard holds group {g}")))?);
+        all.extend(r.ok_or(TuneError::GroupMissing(g))?);
         Ok(all)
     })
 }
@@ -427,8 +443,8 @@ pub fn tune(job: &TuneJob) -> Result<Tuned, TuneError> {
             let path = shard_path(&job.out, shard.index, shard.count);
             let io = |what, source| TuneError::Io { what, path: path.display().to_string(), source };
             std::fs::create_dir_all(path.parent().unwrap_or(&job.out)).map_err(|e| io("creating the folder of", e))?;
-            let text = serde_json::to_string(&file).map_err(|e| TuneError::Report(e.to_string()))?;
-            crate::experiment::write_atomic(&path, text.as_bytes()).map_err(|e| TuneError::Report(e.to_string()))?;
+            let text = serde_json::to_string(&file)?;
+            crate::experiment::write_atomic(&path, text.as_bytes())?;
             return Ok(Tuned::Shard(path));
         }
         Phase::Collect { shards } => collect_shards(&job.out, shards, &spec, &split)?,
@@ -481,7 +497,7 @@ pub fn tune(job: &TuneJob) -> Result<Tuned, TuneError> {
             );
             let name = format!("top{}-{}.png", rank + 1, order.name());
             let path = job.out.join(&name);
-            report::steering_chart(&title, &labels, &predictions).save(&path).map_err(|e| TuneError::Report(format!("{}: {e}", path.display())))?;
+            report::steering_chart(&title, &labels, &predictions).save(&path)?;
             plots.push(name);
         }
     }

@@ -24,7 +24,7 @@ pub struct RangeChoice {
 }
 
 fn stats_err(e: vision::feature_stats::StatsError) -> TuneError {
-    TuneError::Data(format!("feature statistics: {e}"))
+    TuneError::FeatureStats(e)
 }
 
 impl RangeChoice {

@@ -145,7 +145,7 @@ impl TuneReport {
         };
         std::fs::create_dir_all(dir).map_err(io("creating", dir))?;
         let p = dir.join("tune.json");
-        let json = serde_json::to_string_pretty(self).map_err(|e| TuneError::Report(e.to_string()))?;
+        let json = serde_json::to_string_pretty(self)?;
         std::fs::write(&p, json).map_err(io("writing", &p))?;
         let p = dir.join("tune.md");
         std::fs::write(&p, self.markdown(top)).map_err(io("writing", &p))

@@ -19,6 +19,18 @@ pub enum Outcome {
     TimeOut,
 }
 
+impl Outcome {
+    /// The outcome as the reports, the figures and the JSON name it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Collision => "collision",
+            Outcome::OffRoad => "off-road",
+            Outcome::TimeOut => "time-out",
+        }
+    }
+}
+
 /// One driven test segment: what the model did against what the auto-pilot did.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SegmentTrace {
@@ -134,6 +146,13 @@ pub fn jumps_per_100<'a>(segments: impl IntoIterator<Item = &'a [f32]>) -> Optio
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_outcome_is_named_as_in_the_json() {
+        for o in [Outcome::Completed, Outcome::Collision, Outcome::OffRoad, Outcome::TimeOut] {
+            assert_eq!(serde_json::to_value(o).unwrap(), o.name());
+        }
+    }
 
     #[test]
     fn jumps_count_large_steps_within_segments_only() {

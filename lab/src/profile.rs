@@ -106,7 +106,7 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
         run,
     };
     let json_path = out.join("profile.json");
-    let text = crate::provenance::stamped(&report).and_then(|v| serde_json::to_string_pretty(&v)).map_err(|e| output::err(&json_path, e))?;
+    let text = crate::provenance::stamped_json(&report).map_err(|e| output::err(&json_path, e))?;
     output::write(&json_path, text)?;
     plots(&book, &stamped, out)?;
     let trace_path = out.join("trace.json");

@@ -90,14 +90,14 @@ fn utc(secs: u64) -> String {
     format!("{year:04}-{month:02}-{day:02} {h:02}:{m:02} UTC")
 }
 
-/// `report` as JSON with the current provenance beside its own fields: the
-/// runtime's reports know nothing of builds and machines.
-pub fn stamped(report: &impl Serialize) -> Result<serde_json::Value, serde_json::Error> {
+/// `report` as pretty JSON text with the current provenance beside its own
+/// fields: the runtime's reports know nothing of builds and machines.
+pub fn stamped_json(report: &impl Serialize) -> Result<String, serde_json::Error> {
     let mut v = serde_json::to_value(report)?;
     if let Some(map) = v.as_object_mut() {
         map.insert("provenance".into(), serde_json::to_value(Provenance::current())?);
     }
-    Ok(v)
+    serde_json::to_string_pretty(&v)
 }
 
 #[cfg(test)]

@@ -123,7 +123,7 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakErr
     }
     let _ = std::fs::remove_dir_all(&state);
     spec.child_args.entry(Stage::Learner).or_default().push(format!("--state-dir={}", state.display()));
-    let spec_bin_dir = spec.resolve_bin_dir()?;
+    let bin_dir = spec.resolve_bin_dir()?;
     let mut pipeline = match Pipeline::start(spec) {
         Ok(p) => p,
         Err(e) => {
@@ -133,7 +133,6 @@ pub fn soak(mut spec: RunSpec, opts: &SoakOptions) -> Result<SoakReport, SoakErr
         }
     };
     let run = pipeline.run().clone();
-    let bin_dir = spec_bin_dir.clone();
     tracing::info!("iox2: {}", pipeline.run().iox2_command());
     let board = pipeline.pid_board();
     let shared = Arc::new(Shared::default());
@@ -344,14 +343,14 @@ fn start_impostor(bin_dir: &Path, run: &RunIdentity, stage: Stage, keyed: bool) 
     if stage == Stage::Sim {
         cmd.args(["--town", "town2"]);
     }
-    if keyed {
-        let other = RunIdentity { key: Some(shm_schemas::key::RunKey::fresh()?), ..run.clone() };
-        let _key = other.hand_down(&mut cmd)?;
-        Ok(cmd.spawn()?)
+    // The pipe of a key of its own lives until the spawn.
+    let _key = if keyed {
+        Some(RunIdentity { key: Some(shm_schemas::key::RunKey::fresh()?), ..run.clone() }.hand_down(&mut cmd)?)
     } else {
         cmd.envs(run.to_env());
-        Ok(cmd.spawn()?)
-    }
+        None
+    };
+    Ok(cmd.spawn()?)
 }
 
 /// Kills the running impostor (a keyless one has exited already) and notes how it ended.
@@ -373,7 +372,7 @@ fn end_impostor(impostor: &mut Option<(std::process::Child, usize)>, shared: &Sh
 
 fn write(r: &SoakReport, out: &Path) -> Result<(), RuntimeError> {
     let json = out.join("soak.json");
-    let text = crate::provenance::stamped(r).and_then(|v| serde_json::to_string_pretty(&v)).map_err(|e| crate::output::err(&json, e))?;
+    let text = crate::provenance::stamped_json(r).map_err(|e| crate::output::err(&json, e))?;
     crate::output::write(&json, text)?;
     crate::output::write(&out.join("soak.txt"), r.summary())?;
     let mut chart = Chart::new("resident memory and shm files", "time (s)", "RSS (MiB) / shm files");

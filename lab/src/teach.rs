@@ -189,7 +189,7 @@ pub fn teach(a: &TeachSpec) -> Result<Taught, TeachError> {
     let recorded = recorder.map(TeachRecorder::finish);
     let report = pipeline.finish();
     let report_path = a.out.join("report.json");
-    let text = serde_json::to_string_pretty(&crate::provenance::stamped(&report)?)?;
+    let text = crate::provenance::stamped_json(&report)?;
     std::fs::write(&report_path, text).map_err(|source| TeachError::Write { path: report_path.clone(), source })?;
     let recorded = recorded.transpose()?;
     saved.map_err(|source| TeachError::Save { path: model.clone(), source })?;

@@ -77,21 +77,6 @@ pub struct TestWeatherArg {
     test_weather: Option<String>,
 }
 
-/// `supervisor run`: every flag of an experiment.
-#[derive(clap::Args, Debug, Clone)]
-pub struct RunArgs {
-    #[command(flatten)]
-    common: CommonArgs,
-    #[command(flatten)]
-    method: MethodArgs,
-    #[command(flatten)]
-    coding: CodingArgs,
-    #[command(flatten)]
-    towns: TestTownArgs,
-    #[command(flatten)]
-    weather: TestWeatherArg,
-}
-
 /// `supervisor train`: the training half's flags.
 #[derive(clap::Args, Debug, Clone)]
 pub struct TrainArgs {
@@ -101,6 +86,18 @@ pub struct TrainArgs {
     method: MethodArgs,
     #[command(flatten)]
     coding: CodingArgs,
+}
+
+/// `supervisor run`: every flag of an experiment, the training half's and
+/// the test towns'.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RunArgs {
+    #[command(flatten)]
+    train: TrainArgs,
+    #[command(flatten)]
+    towns: TestTownArgs,
+    #[command(flatten)]
+    weather: TestWeatherArg,
 }
 
 /// `supervisor test`: the test half's flags.
@@ -131,7 +128,12 @@ struct Flags<'a> {
     name: Option<&'a String>,
 }
 
-impl Flags<'_> {
+impl<'a> Flags<'a> {
+    /// The flags of the training half (`train`, and `run` before its test towns).
+    fn training(t: &'a TrainArgs) -> Self {
+        Flags { common: &t.common, method: Some(&t.method), coding: Some(&t.coding), towns: None, weather: None, name: t.method.name.as_ref() }
+    }
+
     /// The configuration: file (or `base`), then the flags.
     fn config_over(&self, base: ExperimentConfig) -> anyhow::Result<ExperimentConfig> {
         let mut cfg = match &self.common.config {
@@ -251,16 +253,10 @@ fn print_results(report: &Report, dir: &std::path::Path) {
 
 /// `supervisor run`: train, freeze, test, report.
 pub fn run(a: &RunArgs) -> anyhow::Result<()> {
-    let flags = Flags {
-        common: &a.common,
-        method: Some(&a.method),
-        coding: Some(&a.coding),
-        towns: Some(&a.towns),
-        weather: Some(&a.weather),
-        name: a.method.name.as_ref(),
-    };
+    let t = &a.train;
+    let flags = Flags { towns: Some(&a.towns), weather: Some(&a.weather), ..Flags::training(t) };
     let cfg = flags.config()?;
-    let args = &a.common;
+    let args = &t.common;
     let dir = args.run_dir(&cfg);
     let report = experiment::run(&cfg, &dir, &args.launch()).context("running the experiment")?;
     print_results(&report, &dir);
@@ -269,8 +265,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
 
 /// `supervisor train`: the training half; the model is saved in the run folder.
 pub fn train(a: &TrainArgs) -> anyhow::Result<()> {
-    let flags = Flags { common: &a.common, method: Some(&a.method), coding: Some(&a.coding), towns: None, weather: None, name: a.method.name.as_ref() };
-    let cfg = flags.config()?;
+    let cfg = Flags::training(a).config()?;
     let args = &a.common;
     let dir = args.run_dir(&cfg);
     let _lock = experiment::prepare_dir(&cfg, &dir, args.force)?;

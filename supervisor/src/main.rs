@@ -216,7 +216,7 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     println!("{report}");
     println!("provenance: {}", lab::provenance::Provenance::current());
     if let Some(path) = a.json {
-        let text = serde_json::to_string_pretty(&lab::provenance::stamped(&report)?)?;
+        let text = lab::provenance::stamped_json(&report)?;
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
     }
     saved?;

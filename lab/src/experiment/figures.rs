@@ -89,13 +89,7 @@ pub fn steering_chart(title: &str, drives: &[SegmentDrive], shade_autopilot: boo
     // Where each segment starts, with its number and how it ended.
     let mut start = 0;
     for d in drives {
-        let outcome = match d.outcome {
-            Outcome::Completed => "completed",
-            Outcome::Collision => "collision",
-            Outcome::OffRoad => "off road",
-            Outcome::TimeOut => "time-out",
-        };
-        chart.marks.push((start as f64, format!("{} {outcome}", d.segment)));
+        chart.marks.push((start as f64, format!("{} {}", d.segment, d.outcome.name())));
         start += d.samples.len();
     }
     if shade_autopilot {
@@ -143,13 +137,7 @@ pub fn hood_gif(seg: &SegmentDrive, weather: Weather, path: &Path) -> Result<(),
     gif.set_repeat(Repeat::Infinite).map_err(|e| fig_err(path, e))?;
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     let mut text = sim::text::Text::new();
-    let outcome = match seg.outcome {
-        Outcome::Completed => "completed",
-        Outcome::Collision => "collision",
-        Outcome::OffRoad => "left the road",
-        Outcome::TimeOut => "time-out",
-    };
-    let caption = format!("{}, segment {}: the frozen model drives ({outcome})", seg.town, seg.segment);
+    let caption = format!("{}, segment {}: the frozen model drives ({})", seg.town, seg.segment, seg.outcome.name());
     // At most 120 frames: every n-th sample, 10 frames per second of GIF.
     let step = seg.samples.len().div_ceil(120).max(1);
     for s in seg.samples.iter().step_by(step) {

@@ -94,10 +94,6 @@ impl Limits {
     }
 }
 
-fn outcome_name(o: crate::metrics::Outcome) -> String {
-    serde_json::to_value(o).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
-}
-
 /// Steering jumps per 100 frames of one value of each sample, per segment.
 fn steering_jumps(drive: &super::drive::TownDrive, value: impl Fn(&super::drive::Sample) -> f32) -> Option<f64> {
     let per_segment: Vec<Vec<f32>> = drive.segments.iter().map(|s| s.samples.iter().map(&value).collect()).collect();
@@ -120,7 +116,7 @@ impl Report {
                 asld_lane: t.metrics.map(|m| m.asld_lane),
                 frames: t.drive.segments.iter().map(|s| s.samples.len()).sum(),
                 misses: t.drive.run.misses,
-                outcomes: t.drive.segments.iter().map(|s| outcome_name(s.outcome)).collect(),
+                outcomes: t.drive.segments.iter().map(|s| s.outcome.name().to_string()).collect(),
                 jumps_per_100: steering_jumps(&t.drive, |s| s.applied),
                 autopilot_jumps_per_100: steering_jumps(&t.drive, |s| s.autopilot),
             })
@@ -231,7 +227,7 @@ impl Report {
             let town = sim::town::Town::from_spec(&t.drive.town).ok();
             for seg in &t.drive.segments {
                 let road = town.as_ref().and_then(|town| town.segments.get(seg.segment).map(|s| s.summary(&town.roads))).unwrap_or_default();
-                let _ = writeln!(md, "| {} | {} | {} | {} | {} |", t.drive.town, seg.segment, road, outcome_name(seg.outcome), seg.samples.len());
+                let _ = writeln!(md, "| {} | {} | {} | {} | {} |", t.drive.town, seg.segment, road, seg.outcome.name(), seg.samples.len());
             }
         }
         let l = &self.limits;

@@ -65,16 +65,11 @@ pub fn render_map(town: &Town) -> Canvas {
 
 /// `map` with an empty white band of [`CAPTION_BAND`] pixels below it.
 pub fn with_caption_band(map: &Canvas) -> Canvas {
+    // Rows are contiguous: the band is white rows appended to the pixels.
     let (w, h) = (map.width(), map.height());
-    let mut c = Canvas::new(w, h + CAPTION_BAND, [255, 255, 255]);
-    for y in 0..h as i64 {
-        for x in 0..w as i64 {
-            if let Some(p) = map.get(x, y) {
-                c.put(x, y, p);
-            }
-        }
-    }
-    c
+    let mut pixels = map.pixels().to_vec();
+    pixels.resize(pixels.len() + (w * CAPTION_BAND * 3) as usize, 255);
+    Canvas::from_rgb(w, h + CAPTION_BAND, pixels).expect("the size matches the pixels")
 }
 
 /// Writes the caption band of a map made by [`with_caption_band`]: `title`
@@ -85,17 +80,10 @@ pub fn caption(c: &mut Canvas, text: &mut Text, view: &View, title: &str, legend
     let top = h - i64::from(CAPTION_BAND);
     let ink = [20, 20, 20];
     // Text shrinks to the map's width rather than run past it.
-    let fit = |text: &Text, s: &str, px: f32, room: f32| {
-        let mut px = px;
-        while px > 9.0 && text.width(px, s) > room {
-            px -= 0.5;
-        }
-        px
-    };
     let room = w as f32 - 16.0;
-    text.draw(c, 8.0, (top + 5) as f32, fit(text, title, 16.0, room), title, ink);
+    text.draw(c, 8.0, (top + 5) as f32, text.fit(16.0, 9.0, room, &[title]), title, ink);
     let legend_text: String = legend.iter().map(|(l, _)| format!("      {l}   ")).collect();
-    let lpx = fit(text, &legend_text, 14.0, room);
+    let lpx = text.fit(14.0, 9.0, room, &[&legend_text]);
     let mut y = top + 29;
     let mut x = 8.0;
     for (label, colour) in legend {

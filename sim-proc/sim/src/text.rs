@@ -39,6 +39,17 @@ impl Text {
         s.chars().map(|ch| sf.h_advance(sf.glyph_id(ch))).sum()
     }
 
+    /// The largest size from `px` down (in half pixels, to `min`) at which
+    /// every one of `lines` is at most `room` wide: text that shrinks to
+    /// its panel rather than run past it.
+    pub fn fit(&self, px: f32, min: f32, room: f32, lines: &[&str]) -> f32 {
+        let mut px = px;
+        while px > min && lines.iter().any(|s| self.width(px, s) > room) {
+            px -= 0.5;
+        }
+        px
+    }
+
     /// Draws `s` with its top-left corner at `(x, y)`, `px` pixels tall;
     /// returns its width. The pen advances by whole glyph advances from `x`,
     /// and glyphs are placed on whole pixels (a monospace HUD needs no more).

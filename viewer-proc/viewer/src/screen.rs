@@ -188,13 +188,8 @@ const HELP_TEXT_X: f32 = 180.0;
 /// the camera panel it is drawn over (text outside it would stay behind
 /// once the help closes).
 fn help_px(text: &Text, panel_width: f32) -> f32 {
-    let room = panel_width - HELP_TEXT_X - 8.0;
-    let fits = |px: f32| HELP.iter().all(|(_, what)| text.width(px, what) <= room);
-    let mut px = 15.0;
-    while px > 8.0 && !fits(px) {
-        px -= 0.5;
-    }
-    px
+    let lines: Vec<&str> = HELP.iter().map(|(_, what)| *what).collect();
+    text.fit(15.0, 8.0, panel_width - HELP_TEXT_X - 8.0, &lines)
 }
 
 fn help(c: &mut Canvas, text: &mut Text, l: Layout) {

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Read what qhebb-drive writes, with pip packages only (numpy, mcap).
+"""Read what qhebb-drive writes, with pip packages only (numpy, mcap and
+the official protobuf decoder for MCAP, mcap-protobuf-support).
 
-    pip install numpy mcap
+    pip install numpy mcap mcap-protobuf-support
     learner-proc export RUN_DIR/model.qhebb --npy EXPORT_DIR
     python3 examples/python/read_run.py RUN_DIR EXPORT_DIR RECORDING
 
@@ -15,7 +16,6 @@ Prints one `key value` line per figure, so that a script (or the test
 `python_reads_a_run`) can compare them with what the Rust tools say.
 """
 
-import base64
 import json
 import sys
 from collections import Counter
@@ -23,38 +23,10 @@ from pathlib import Path
 
 import numpy as np
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
-
-def varint(data, pos):
-    value, shift = 0, 0
-    while True:
-        b = data[pos]
-        pos += 1
-        value |= (b & 0x7F) << shift
-        if b < 0x80:
-            return value, pos
-        shift += 7
-
-
-def gist_of(encoding, data):
-    """The features of a /vision/gist message: protobuf qhebb.Gist (field 2,
-    packed little-endian floats), or the JSON form of older recordings."""
-    if encoding != "protobuf":
-        return np.asarray(json.loads(data)["gist"], dtype=np.float32)
-    pos = 0
-    while pos < len(data):
-        key, pos = varint(data, pos)
-        field, wire = key >> 3, key & 7
-        if wire == 0:
-            _, pos = varint(data, pos)
-        elif wire == 2:
-            n, pos = varint(data, pos)
-            if field == 2:
-                return np.frombuffer(data[pos:pos + n], dtype="<f4")
-            pos += n
-        else:
-            raise ValueError(f"unexpected wire type {wire} in qhebb.Gist")
-    return np.zeros(0, dtype=np.float32)
+# The channels in protobuf: decoded from the descriptors the file carries.
+PROTOBUF_TOPICS = ["/vision/gist", "/camera/image", "/camera/calibration", "/scene"]
 
 
 def main(run_dir: Path, export_dir: Path, recording: Path) -> None:
@@ -76,30 +48,39 @@ def main(run_dir: Path, export_dir: Path, recording: Path) -> None:
     per_feature = linkage.reshape(params["k_out"], params["features"], params["k_in"]).sum(axis=(0, 2))
     print("features_used", int(np.count_nonzero(per_feature)))
 
-    topics = Counter()
-    first_gist = None
-    first_png = None
-    first_time = None
     if recording.is_dir():
         recording = recording / "recording.mcap"
+    topics = Counter()
+    first_time = None
     with open(recording, "rb") as f:
-        for _schema, channel, message in make_reader(f).iter_messages():
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _schema, channel, message in reader.iter_messages():
             topics[channel.topic] += 1
-            if first_time is None:
+            if first_time is None or message.log_time < first_time:
                 first_time = message.log_time
-            if channel.topic == "/vision/gist" and first_gist is None:
-                first_gist = gist_of(channel.message_encoding, message.data)
-            if channel.topic == "/camera/image" and first_png is None:
-                first_png = base64.b64decode(json.loads(message.data)["data"])
+        first = {}
+        trail_points = 0
+        for _schema, channel, _message, decoded in reader.iter_decoded_messages(topics=PROTOBUF_TOPICS):
+            first.setdefault(channel.topic, decoded)
+            if channel.topic == "/scene":
+                for entity in decoded.entities:
+                    if entity.id == "trail":
+                        trail_points = max(trail_points, len(entity.lines[0].points))
     for topic, n in sorted(topics.items()):
         print("messages", topic, n)
     if first_time is not None:
         print("first_log_time_s", first_time // 1_000_000_000)
-    if first_gist is not None:
-        print("gist_length", first_gist.size)
-    if first_png is not None:
-        print("first_frame_png", "yes" if first_png.startswith(b"\x89PNG") else "no")
-
+    if "/vision/gist" in first:
+        print("gist_length", len(first["/vision/gist"].gist))
+    if "/camera/image" in first:
+        image = first["/camera/image"]
+        print("first_frame_png", "yes" if image.format == "png" and image.data.startswith(b"\x89PNG") else "no")
+    if "/camera/calibration" in first:
+        calibration = first["/camera/calibration"]
+        print("camera", f"{calibration.width}x{calibration.height}", "fx", f"{calibration.K[0]:.1f}")
+    if "/scene" in first:
+        print("town_entities", " ".join(e.id for e in first["/scene"].entities))
+        print("longest_trail", trail_points)
 
 if __name__ == "__main__":
     if len(sys.argv) != 4:

@@ -6,12 +6,11 @@
 
 use std::time::{Duration, Instant};
 
-mod scene;
-
 use anyhow::Context;
 use clap::Parser;
-use foxglove::messages::{CameraCalibration, FrameTransform, Quaternion, RawImage, SceneUpdate, Timestamp, Vector3};
+use foxglove::messages::{CameraCalibration, FrameTransform, RawImage, SceneUpdate, Timestamp};
 use foxglove::{Channel, ChannelBuilder, Schema, WebSocketServer};
+use recording::foxglove as scene;
 use shm_schemas::node::{wait, Wake};
 use shm_schemas::{CameraFrame, Control, Endpoint, RunIdentity, Services};
 
@@ -56,7 +55,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let pose = Channel::<FrameTransform>::new("/tf");
     let scene = Channel::<SceneUpdate>::new("/scene");
     let town = args.town.as_deref().map(sim::town::Town::from_spec).transpose()?;
-    let town_scene = town.as_ref().map(scene::town);
+    let town_scene = town.as_ref().map(|t| scene::town(t, Timestamp::now()));
     let mut trail: Vec<[f32; 2]> = Vec::new();
     // A client that connects later gets the town and the trail within a
     // second or two: they are sent again on a timer (WebSocket has no latching).
@@ -88,14 +87,14 @@ fn run(args: &Args) -> anyhow::Result<()> {
             town_sent = Some(now);
         }
         if now - trail_sent > Duration::from_millis(500) && !trail.is_empty() {
-            scene.log(&scene::trail(&trail));
+            scene.log(&scene::trail(&trail, Timestamp::now()));
             trail_sent = now;
         }
         if let Some(f) = latest {
-            calibration.log(&scene::calibration(f.width, f.height));
+            calibration.log(&scene::calibration(f.width, f.height, Timestamp::now()));
             camera.log(&RawImage {
                 timestamp: Some(Timestamp::now()),
-                frame_id: "hood_camera".into(),
+                frame_id: scene::HOOD_CAMERA.into(),
                 width: f.width,
                 height: f.height,
                 encoding: "rgb8".into(),
@@ -112,14 +111,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
             if trail.len() < 20_000 {
                 trail.push([i.state.x, i.state.y]);
             }
-            let (half_sin, half_cos) = (0.5 * i.state.heading).sin_cos();
-            pose.log(&FrameTransform {
-                timestamp: Some(Timestamp::now()),
-                parent_frame_id: "world".into(),
-                child_frame_id: "car".into(),
-                translation: Some(Vector3 { x: f64::from(i.state.x), y: f64::from(i.state.y), z: 0.0 }),
-                rotation: Some(Quaternion { x: 0.0, y: 0.0, z: f64::from(half_sin), w: f64::from(half_cos) }),
-            });
+            pose.log(&scene::car_pose(i.state.x, i.state.y, i.state.heading, Timestamp::now()));
             let msg = serde_json::json!({
                 "frame": c.header.frame_id,
                 "segment": i.segment,

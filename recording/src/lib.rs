@@ -4,8 +4,11 @@
 //! channel so that Foxglove and the official readers open it; written in
 //! CRC-checked chunks and read back record by record, so that a truncated
 //! or corrupt file gives an error that says where and keeps the frames
-//! before it. No pipeline, no IPC: the lab's record and replay drive it.
+//! before it. The camera, the car's pose, the town and the trail are in
+//! Foxglove's own protobuf schemas, the ones the live bridge serves
+//! ([`foxglove`]). No pipeline, no IPC: the lab's record and replay drive it.
 
+pub mod foxglove;
 pub mod lengths;
 pub mod proto;
 pub mod reader;
@@ -171,4 +174,6 @@ pub enum RecordingError {
     FrameSize { got: usize },
     #[error("encoding a frame image: {0}")]
     Image(#[from] image::ImageError),
+    #[error("the recording's town: {0}")]
+    Town(#[from] sim::town::TownError),
 }

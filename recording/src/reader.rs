@@ -17,7 +17,7 @@ use mcap::records::{op, Record};
 use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
 
 use crate::lengths;
-use crate::schema::{self, GistMsg, ImageMsg, StateMsg, SteeringMsg};
+use crate::schema::{self, GistMsg, StateMsg, SteeringMsg};
 use crate::{RecordedFrame, RecordingError, RecordingMeta};
 
 /// The most a chunk may hold uncompressed (a recording's chunks hold a
@@ -153,6 +153,21 @@ fn record_name(opcode: u8) -> &'static str {
         op::STATISTICS => "statistics",
         _ => "unknown",
     }
+}
+
+/// The PNG of an image message: `foxglove.CompressedImage` in protobuf, or
+/// the JSON form (base64) of older recordings.
+fn image_png(encoding: &str, data: &[u8]) -> Result<Vec<u8>, String> {
+    if encoding == schema::Encoding::Protobuf.message_encoding() {
+        let image = <::foxglove::messages::CompressedImage as ::foxglove::Decode>::decode(data).map_err(|e| e.to_string())?;
+        if image.format != "png" {
+            return Err(format!("an image in `{}`, recordings hold png", image.format));
+        }
+        return Ok(image.data.to_vec());
+    }
+    let msg: serde_json::Value = serde_json::from_slice(data).map_err(|e| e.to_string())?;
+    let text = msg["data"].as_str().ok_or("an image message without `data`")?;
+    base64::engine::general_purpose::STANDARD.decode(text).map_err(|e| e.to_string())
 }
 
 fn decode_png(png: &[u8]) -> Result<Vec<u8>, String> {
@@ -319,15 +334,7 @@ impl FrameStream {
                     p.gist = Some(crate::proto::decode_gist(&m.data).map_err(|e| e.to_string())?.1)
                 }
                 t if t == schema::GIST.topic => p.gist = Some(serde_json::from_slice::<GistMsg>(&m.data).map_err(e)?.gist),
-                t if t == schema::IMAGE.topic => {
-                    p.image = Some(if s.images {
-                        let msg: ImageMsg = serde_json::from_slice(&m.data).map_err(e)?;
-                        let png = base64::engine::general_purpose::STANDARD.decode(msg.data).map_err(|e| e.to_string())?;
-                        Some(decode_png(&png)?)
-                    } else {
-                        None
-                    })
-                }
+                t if t == schema::IMAGE.topic => p.image = Some(if s.images { Some(decode_png(&image_png(&encoding, &m.data)?)?) } else { None }),
                 _ => {}
             }
             Ok(())

@@ -7,10 +7,9 @@ use shm_schemas::FrameInfo;
 /// How a channel's messages are encoded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Encoding {
-    /// JSON messages with a JSON schema (`schema` is its text).
+    /// JSON messages with a JSON schema.
     Json,
-    /// Protobuf messages; the MCAP schema is a `FileDescriptorSet`
-    /// (`super::proto`), `schema` the `.proto` text it describes.
+    /// Protobuf messages; the MCAP schema is a `FileDescriptorSet`.
     Protobuf,
 }
 
@@ -32,33 +31,76 @@ impl Encoding {
     }
 }
 
-/// One channel: topic, schema name, schema text and encoding.
+/// A channel's schema, as the MCAP schema record carries it.
+#[derive(Debug, Clone, Copy)]
+pub enum Schema {
+    /// A JSON schema (its text).
+    Json(&'static str),
+    /// A protobuf message: the `FileDescriptorSet` that describes it.
+    Protobuf(fn() -> Vec<u8>),
+}
+
+/// One channel: topic, schema name and schema.
 #[derive(Debug, Clone, Copy)]
 pub struct ChannelDef {
     pub topic: &'static str,
     pub schema_name: &'static str,
-    pub schema: &'static str,
-    pub encoding: Encoding,
+    pub schema: Schema,
 }
 
-/// The hood camera, as Foxglove's `foxglove.CompressedImage` (PNG: lossless,
-/// so a replay feeds vision exactly the recorded pixels).
+impl ChannelDef {
+    pub fn encoding(&self) -> Encoding {
+        match self.schema {
+            Schema::Json(_) => Encoding::Json,
+            Schema::Protobuf(_) => Encoding::Protobuf,
+        }
+    }
+
+    /// The bytes of the channel's schema record.
+    pub fn schema_data(&self) -> Vec<u8> {
+        match self.schema {
+            Schema::Json(text) => text.as_bytes().to_vec(),
+            Schema::Protobuf(descriptor) => descriptor(),
+        }
+    }
+}
+
+/// The descriptor of one of Foxglove's own messages, as the official SDK
+/// ships it (the schema the live bridge serves).
+fn foxglove_descriptor<T: ::foxglove::Encode>() -> Vec<u8> {
+    T::get_schema().map(|s| s.data.into_owned()).unwrap_or_default()
+}
+
+/// The hood camera, as Foxglove's `foxglove.CompressedImage` in protobuf
+/// (PNG: lossless, so a replay feeds vision exactly the recorded pixels).
+/// Recordings from before it have the JSON form (base64 PNG), which readers
+/// still take.
 pub const IMAGE: ChannelDef = ChannelDef {
     topic: "/camera/image",
     schema_name: "foxglove.CompressedImage",
-    schema: r#"{"title":"foxglove.CompressedImage","type":"object","properties":{
-"timestamp":{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},
-"frame_id":{"type":"string"},
-"data":{"type":"string","contentEncoding":"base64"},
-"format":{"type":"string"}}}"#,
-    encoding: Encoding::Json,
+    schema: Schema::Protobuf(foxglove_descriptor::<::foxglove::messages::CompressedImage>),
 };
+
+/// The hood camera's pinhole model (`foxglove.CameraCalibration`), once at
+/// the start, so that the image panel can project the 3D scene onto it.
+pub const CALIBRATION: ChannelDef = ChannelDef {
+    topic: "/camera/calibration",
+    schema_name: "foxglove.CameraCalibration",
+    schema: Schema::Protobuf(foxglove_descriptor::<::foxglove::messages::CameraCalibration>),
+};
+
+/// The town (once at the start) and the car's trail through the current
+/// segment (about once a second, and complete at each segment's end) as
+/// `foxglove.SceneUpdate`, for the 3D panel.
+pub const SCENE: ChannelDef =
+    ChannelDef { topic: "/scene", schema_name: "foxglove.SceneUpdate", schema: Schema::Protobuf(foxglove_descriptor::<::foxglove::messages::SceneUpdate>) };
 
 /// Vehicle state and the frame's place in the drive.
 pub const STATE: ChannelDef = ChannelDef {
     topic: "/vehicle/state",
     schema_name: "qhebb.VehicleState",
-    schema: r#"{"title":"qhebb.VehicleState","type":"object","properties":{
+    schema: Schema::Json(
+        r#"{"title":"qhebb.VehicleState","type":"object","properties":{
 "frame":{"type":"integer","description":"recorded frame index"},
 "pass":{"type":"integer","description":"recording pass (one per weather)"},
 "weather":{"type":"string"},
@@ -67,46 +109,34 @@ pub const STATE: ChannelDef = ChannelDef {
 "sim_time_ns":{"type":"integer","description":"since the segment's start"},
 "x":{"type":"number"},"y":{"type":"number"},"heading":{"type":"number"},
 "speed":{"type":"number"},"lateral_offset":{"type":"number"},"progress":{"type":"number"}}}"#,
-    encoding: Encoding::Json,
+    ),
 };
 
 /// The auto-pilot's steering (the label) and the control applied before the frame.
 pub const STEERING: ChannelDef = ChannelDef {
     topic: "/autopilot/steering",
     schema_name: "qhebb.Steering",
-    schema: r#"{"title":"qhebb.Steering","type":"object","properties":{
+    schema: Schema::Json(
+        r#"{"title":"qhebb.Steering","type":"object","properties":{
 "frame":{"type":"integer"},
 "autopilot":{"type":"number","minimum":-1,"maximum":1},
 "applied":{"type":"number","minimum":-1,"maximum":1},
 "applied_source":{"type":"integer","description":"0 learner, 1 fallback auto-pilot"}}}"#,
-    encoding: Encoding::Json,
+    ),
 };
 
 /// The 2048 GIST features as vision-proc computed them, in protobuf
 /// (`qhebb.Gist`, super::proto): 8.2 KB a frame instead of about 20 KB of
 /// JSON numbers. Recordings from before it have the JSON form
 /// (`{"frame", "gist": [...]}`), which readers still take.
-pub const GIST: ChannelDef = ChannelDef {
-    topic: "/vision/gist",
-    schema_name: super::proto::GIST_MESSAGE,
-    schema: "syntax = \"proto3\"; package qhebb; message Gist { uint64 frame = 1; repeated float gist = 2; }",
-    encoding: Encoding::Protobuf,
-};
+pub const GIST: ChannelDef =
+    ChannelDef { topic: "/vision/gist", schema_name: super::proto::GIST_MESSAGE, schema: Schema::Protobuf(super::proto::descriptor_set) };
 
-/// The car in the world, as Foxglove's `foxglove.FrameTransform` (frame
-/// `car` in `world`, z up, yaw about z), so that the 3D panel follows the
-/// drive. Derived from the state; a replay does not need it.
-pub const POSE: ChannelDef = ChannelDef {
-    topic: "/tf",
-    schema_name: "foxglove.FrameTransform",
-    schema: r#"{"title":"foxglove.FrameTransform","type":"object","properties":{
-"timestamp":{"type":"object","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}},
-"parent_frame_id":{"type":"string"},
-"child_frame_id":{"type":"string"},
-"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},
-"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}"#,
-    encoding: Encoding::Json,
-};
+/// The car in the world, as Foxglove's `foxglove.FrameTransform` in
+/// protobuf (frame `car` in `world`, z up, yaw about z), so that the 3D
+/// panel follows the drive. Derived from the state; a replay does not need it.
+pub const POSE: ChannelDef =
+    ChannelDef { topic: "/tf", schema_name: "foxglove.FrameTransform", schema: Schema::Protobuf(foxglove_descriptor::<::foxglove::messages::FrameTransform>) };
 
 /// A person at the wheel (`supervisor teach --record`): their steering, who
 /// drove and what the learner applied and learned. Only taught recordings
@@ -114,7 +144,8 @@ pub const POSE: ChannelDef = ChannelDef {
 pub const PERSON: ChannelDef = ChannelDef {
     topic: "/person/steering",
     schema_name: "qhebb.Person",
-    schema: r#"{"title":"qhebb.Person","type":"object","properties":{
+    schema: Schema::Json(
+        r#"{"title":"qhebb.Person","type":"object","properties":{
 "frame":{"type":"integer"},
 "steer":{"type":"number","minimum":-1,"maximum":1},
 "touched":{"type":"boolean","description":"a steering key was held"},
@@ -122,73 +153,14 @@ pub const PERSON: ChannelDef = ChannelDef {
 "applied":{"type":"number","minimum":-1,"maximum":1},
 "label":{"type":"number"},
 "trained":{"type":"boolean"}}}"#,
-    encoding: Encoding::Json,
+    ),
 };
 
-/// Every channel, in the order a frame's messages are written.
+/// The channels of every frame, in the order a frame's messages are written.
 pub const CHANNELS: [ChannelDef; 5] = [STATE, STEERING, GIST, IMAGE, POSE];
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Vector3 {
-    pub x: f64,
-    pub y: f64,
-    pub z: f64,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Quaternion {
-    pub x: f64,
-    pub y: f64,
-    pub z: f64,
-    pub w: f64,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PoseMsg {
-    pub timestamp: Timestamp,
-    pub parent_frame_id: String,
-    pub child_frame_id: String,
-    pub translation: Vector3,
-    pub rotation: Quaternion,
-}
-
-impl PoseMsg {
-    /// The car at `(x, y)` heading `yaw` (radians from +x, counter-clockwise).
-    pub fn car(time_ns: u64, x: f32, y: f32, yaw: f32) -> Self {
-        let half = f64::from(yaw) / 2.0;
-        Self {
-            timestamp: Timestamp::from_ns(time_ns),
-            parent_frame_id: "world".into(),
-            child_frame_id: "car".into(),
-            translation: Vector3 { x: f64::from(x), y: f64::from(y), z: 0.0 },
-            rotation: Quaternion { x: 0.0, y: 0.0, z: half.sin(), w: half.cos() },
-        }
-    }
-}
 
 /// Name of the metadata record describing the recording.
 pub const METADATA_NAME: &str = "qhebb.recording";
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Timestamp {
-    pub sec: u64,
-    pub nsec: u32,
-}
-
-impl Timestamp {
-    pub fn from_ns(ns: u64) -> Self {
-        Self { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 }
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ImageMsg {
-    pub timestamp: Timestamp,
-    pub frame_id: String,
-    /// Base64 of the PNG file.
-    pub data: String,
-    pub format: String,
-}
 
 /// serde_json parses floats best-effort (within an ulp of f64); an f32
 /// written as the f64 it equals therefore still reads back bit-exactly.

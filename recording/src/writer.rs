@@ -7,14 +7,17 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
-use base64::Engine as _;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::{ExtendedColorType, ImageEncoder};
 use shm_schemas::{FRAME_BYTES, FRAME_HEIGHT, FRAME_WIDTH};
 
+use crate::foxglove::{self as fg, timestamp};
 use crate::proto;
-use crate::schema::{self, ChannelDef, Encoding, ImageMsg, PersonMsg, PoseMsg, Timestamp, CHANNELS};
+use crate::schema::{self, ChannelDef, PersonMsg, CHANNELS};
 use crate::{RecordedFrame, RecordingError, RecordingMeta};
+
+/// Simulated nanoseconds between two trail updates in the scene.
+const TRAIL_EVERY_NS: u64 = 1_000_000_000;
 
 /// Chunk size: a few frames per chunk, so damage costs a few frames.
 pub const CHUNK_BYTES: u64 = 1 << 20;
@@ -26,6 +29,9 @@ pub struct RecordingWriter {
     channels: [u16; CHANNELS.len()],
     /// The [`schema::PERSON`] channel, added by the first person message.
     person: Option<u16>,
+    /// The [`schema::SCENE`] channel.
+    scene: u16,
+    trail: Trail,
     meta: RecordingMeta,
     path: PathBuf,
     frames: u64,
@@ -46,14 +52,33 @@ pub fn encode_png(rgb: &[u8]) -> Result<Vec<u8>, RecordingError> {
     Ok(png)
 }
 
+/// The car's trail through the segment being recorded: what the 3D panel
+/// shows behind the car.
+#[derive(Default)]
+struct Trail {
+    points: Vec<[f32; 2]>,
+    /// (pass, segment) of the points.
+    segment: Option<(u32, u32)>,
+    /// Log time of the last frame added and of the last trail written.
+    last: u64,
+    sent: u64,
+    /// Points added since the trail was last written.
+    unsent: bool,
+}
+
 /// Adds `def`'s schema record and channel; the channel's id.
 fn add_channel<W: Write + Seek>(writer: &mut mcap::Writer<W>, def: &ChannelDef) -> Result<u16, mcap::McapError> {
-    let data = match def.encoding {
-        Encoding::Json => def.schema.as_bytes().to_vec(),
-        Encoding::Protobuf => proto::descriptor_set(),
-    };
-    let schema = writer.add_schema(def.schema_name, def.encoding.schema_encoding(), &data)?;
-    writer.add_channel(schema, def.topic, def.encoding.message_encoding(), &BTreeMap::new())
+    let encoding = def.encoding();
+    let schema = writer.add_schema(def.schema_name, encoding.schema_encoding(), &def.schema_data())?;
+    writer.add_channel(schema, def.topic, encoding.message_encoding(), &BTreeMap::new())
+}
+
+/// A Foxglove message in protobuf. Encoding into a `Vec` cannot fail:
+/// prost's one error is a buffer without room, and a `Vec` grows.
+fn protobuf(message: &impl ::foxglove::Encode) -> Vec<u8> {
+    let mut out = Vec::with_capacity(message.encoded_len().unwrap_or(64));
+    message.encode(&mut out).expect("a Vec grows to fit a protobuf message");
+    out
 }
 
 impl RecordingWriter {
@@ -69,7 +94,8 @@ impl RecordingWriter {
 
     /// As [`RecordingWriter::create`], with chunks of about `chunk_bytes`,
     /// zstd-compressed when `zstd` (the PNG frames gain little; the JSON
-    /// channels shrink).
+    /// channels shrink). The recording starts with the camera's calibration
+    /// and the town (`meta.town`) as a scene.
     pub fn with_options(path: &Path, meta: &RecordingMeta, chunk_bytes: u64, zstd: bool) -> Result<Self, RecordingError> {
         let io = |source| RecordingError::Io { path: path.to_path_buf(), source };
         let file = File::create(path).map_err(io)?;
@@ -84,7 +110,48 @@ impl RecordingWriter {
         for (id, def) in channels.iter_mut().zip(CHANNELS) {
             *id = add_channel(&mut writer, &def).map_err(wr)?;
         }
-        Ok(Self { writer, channels, person: None, meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
+        let calibration = add_channel(&mut writer, &schema::CALIBRATION).map_err(wr)?;
+        let scene = add_channel(&mut writer, &schema::SCENE).map_err(wr)?;
+        let town = sim::town::Town::from_spec(&meta.town)?;
+        let start = meta.log_time_ns(0);
+        let header = |channel_id| mcap::records::MessageHeader { channel_id, sequence: 0, log_time: start, publish_time: start };
+        let camera = fg::calibration(FRAME_WIDTH as u32, FRAME_HEIGHT as u32, timestamp(start));
+        writer.write_to_known_channel(&header(calibration), &protobuf(&camera)).map_err(wr)?;
+        writer.write_to_known_channel(&header(scene), &protobuf(&fg::town(&town, timestamp(start)))).map_err(wr)?;
+        Ok(Self { writer, channels, person: None, scene, trail: Trail::default(), meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
+    }
+
+    /// Writes the trail as it is now, at log time `time`.
+    fn send_trail(&mut self, time: u64) -> Result<(), RecordingError> {
+        let data = protobuf(&fg::trail(&self.trail.points, timestamp(time)));
+        let sequence = u32::try_from(self.frames).unwrap_or(u32::MAX);
+        let header = mcap::records::MessageHeader { channel_id: self.scene, sequence, log_time: time, publish_time: time };
+        self.writer.write_to_known_channel(&header, &data).map_err(|e| self.err(e))?;
+        self.trail.sent = time;
+        self.trail.unsent = false;
+        Ok(())
+    }
+
+    /// Adds the frame's position to the trail: a new segment (or pass)
+    /// first completes the old trail and starts a new one.
+    fn extend_trail(&mut self, frame: &RecordedFrame, time: u64) -> Result<(), RecordingError> {
+        let s = &frame.state;
+        let segment = Some((s.pass, s.segment));
+        let starts = s.events & shm_schemas::event::SEGMENT_START != 0;
+        if (segment != self.trail.segment || starts) && !self.trail.points.is_empty() {
+            if self.trail.unsent {
+                self.send_trail(self.trail.last)?;
+            }
+            self.trail.points.clear();
+        }
+        self.trail.segment = segment;
+        self.trail.points.push([s.x, s.y]);
+        self.trail.last = time;
+        self.trail.unsent = true;
+        if self.trail.points.len() == 1 || time >= self.trail.sent + TRAIL_EVERY_NS {
+            self.send_trail(time)?;
+        }
+        Ok(())
     }
 
     fn err(&self, source: mcap::McapError) -> RecordingError {
@@ -105,18 +172,13 @@ impl RecordingWriter {
         };
         let index = frame.index();
         let time = self.meta.log_time_ns(index);
-        let image = ImageMsg {
-            timestamp: Timestamp::from_ns(time),
-            frame_id: "hood_camera".into(),
-            data: base64::engine::general_purpose::STANDARD.encode(&png),
-            format: "png".into(),
-        };
+        let s = &frame.state;
         let payloads = [
-            serde_json::to_vec(&frame.state),
+            serde_json::to_vec(s),
             serde_json::to_vec(&frame.steering),
             Ok(proto::encode_gist(index, &frame.gist)),
-            serde_json::to_vec(&image),
-            serde_json::to_vec(&PoseMsg::car(time, frame.state.x, frame.state.y, frame.state.heading)),
+            Ok(protobuf(&fg::png_image(png, timestamp(time)))),
+            Ok(protobuf(&fg::car_pose(s.x, s.y, s.heading, timestamp(time)))),
         ];
         let sequence = u32::try_from(index).map_err(|_| RecordingError::TooManyFrames)?;
         for (&channel_id, payload) in self.channels.iter().zip(payloads) {
@@ -124,6 +186,7 @@ impl RecordingWriter {
             let header = mcap::records::MessageHeader { channel_id, sequence, log_time: time, publish_time: time };
             self.writer.write_to_known_channel(&header, &data).map_err(|e| self.err(e))?;
         }
+        self.extend_trail(frame, time)?;
         self.frames += 1;
         Ok(())
     }
@@ -148,6 +211,9 @@ impl RecordingWriter {
 
     /// Writes the summary and closes the file; returns the frames written.
     pub fn finish(mut self) -> Result<u64, RecordingError> {
+        if self.trail.unsent {
+            self.send_trail(self.trail.last)?;
+        }
         self.writer.finish().map_err(|e| self.err(e))?;
         Ok(self.frames)
     }

@@ -3,6 +3,8 @@
 
 use std::path::Path;
 
+use foxglove::messages::{CompressedImage, FrameTransform, SceneUpdate};
+use foxglove::Decode;
 use recording::reader::DamageKind;
 use recording::schema::{PersonMsg, StateMsg, SteeringMsg};
 use recording::{read, RecordedFrame, RecordingError, RecordingMeta, RecordingWriter};
@@ -130,27 +132,43 @@ fn standard_mcap_readers_accept_the_file() {
     write(&p);
     let bytes = std::fs::read(&p).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
-    assert_eq!(summary.channels.len(), 5);
+    assert_eq!(summary.channels.len(), 7);
     let topics: Vec<&str> = summary.channels.values().map(|c| c.topic.as_str()).collect();
-    for t in ["/camera/image", "/vehicle/state", "/autopilot/steering", "/vision/gist", "/tf"] {
+    for t in ["/camera/image", "/camera/calibration", "/scene", "/vehicle/state", "/autopilot/steering", "/vision/gist", "/tf"] {
         assert!(topics.contains(&t), "{topics:?}");
     }
     for c in summary.channels.values() {
         let schema = c.schema.as_ref().expect("a schema");
         match c.topic.as_str() {
-            // The features in protobuf, with the descriptor the file carries.
+            // Our own messages in JSON, the features in protobuf.
+            "/vehicle/state" | "/autopilot/steering" => assert!(c.message_encoding == "json" && schema.encoding == "jsonschema", "{}", c.topic),
             "/vision/gist" => assert!(c.message_encoding == "protobuf" && schema.encoding == "protobuf" && schema.name == "qhebb.Gist"),
-            _ => assert!(c.message_encoding == "json" && schema.encoding == "jsonschema", "{}", c.topic),
+            // Foxglove's own schemas, as the live bridge serves them.
+            _ => assert!(c.message_encoding == "protobuf" && schema.name.starts_with("foxglove.") && !schema.data.is_empty(), "{}", c.topic),
         }
     }
     let messages = mcap::MessageStream::new(&bytes).unwrap().collect::<Result<Vec<_>, _>>().unwrap();
-    assert_eq!(messages.len() as u64, 5 * FRAMES);
-    assert_eq!(summary.stats.map(|s| s.message_count), Some(5 * FRAMES));
+    let count = |topic: &str| messages.iter().filter(|m| m.channel.topic == topic).count() as u64;
+    for t in ["/camera/image", "/vehicle/state", "/autopilot/steering", "/vision/gist", "/tf"] {
+        assert_eq!(count(t), FRAMES, "{t}");
+    }
+    assert_eq!(count("/camera/calibration"), 1);
+    // The town, then the trail: 24 frames at 10 Hz over 3 segments of 10,
+    // 10 and 4 frames, each trail written when it starts, after a second and
+    // complete at its end.
+    let scenes: Vec<SceneUpdate> = messages.iter().filter(|m| m.channel.topic == "/scene").map(|m| SceneUpdate::decode(&m.data[..]).unwrap()).collect();
+    assert_eq!(scenes[0].entities.iter().map(|e| e.id.as_str()).collect::<Vec<_>>(), ["town/roads", "town/solids"]);
+    let trails: Vec<usize> = scenes[1..].iter().map(|s| s.entities[0].lines[0].points.len()).collect();
+    assert_eq!(trails, [1, 10, 1, 10, 1, 4]);
+    assert_eq!(summary.stats.map(|s| s.message_count), Some(messages.len() as u64));
     // Real times: the recording's start plus the frames' simulated time.
     assert!(messages.iter().all(|m| m.log_time >= 1_766_000_000_000_000_000), "log times start at the recording's wall-clock start");
     let pose = messages.iter().find(|m| m.channel.topic == "/tf").unwrap();
-    let tf: serde_json::Value = serde_json::from_slice(&pose.data).unwrap();
-    assert_eq!((tf["parent_frame_id"].as_str(), tf["child_frame_id"].as_str()), (Some("world"), Some("car")));
+    let tf = FrameTransform::decode(&pose.data[..]).unwrap();
+    assert_eq!((tf.parent_frame_id.as_str(), tf.child_frame_id.as_str()), ("world", "car"));
+    let image = messages.iter().find(|m| m.channel.topic == "/camera/image").unwrap();
+    let image = CompressedImage::decode(&image.data[..]).unwrap();
+    assert!(image.format == "png" && image.data.starts_with(b"\x89PNG"));
 }
 
 #[test]

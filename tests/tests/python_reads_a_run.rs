@@ -1,8 +1,11 @@
-//! The Python example (`examples/python/read_run.py`, numpy and mcap from
-//! pip) reads a real run folder, its exported model and a real recording,
-//! and gives the figures the Rust tools give: the run's trained frames, the
-//! matrix's shape and non-zeros (`learner-proc inspect`), the recording's
-//! frames per channel (`supervisor record`).
+//! The Python example (`examples/python/read_run.py`: numpy, mcap and the
+//! official `mcap-protobuf-support` from pip) reads a real run folder, its
+//! exported model and a real recording, and gives the figures the Rust
+//! tools give: the run's trained frames, the matrix's shape and non-zeros
+//! (`learner-proc inspect`), the recording's frames per channel (`supervisor
+//! record`), and the Foxglove messages decoded by the official decoder from
+//! the descriptors the file carries: the camera, its calibration, the town
+//! and the trail.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -42,7 +45,7 @@ fn python_reads_a_run() {
         .arg(&script)
         .args([&run_dir, &d.join("export"), &rec_dir])
         .output()
-        .expect("python3 (with `pip install numpy mcap`, as .ci/run does)");
+        .expect("python3 (with `pip install numpy mcap mcap-protobuf-support`, as .ci/setup does)");
     let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success(), "read_run.py failed:\n{stdout}\n{stderr}");
     eprintln!("{stdout}");
@@ -75,4 +78,9 @@ fn python_reads_a_run() {
     let first: u64 = py["first_log_time_s"].parse().unwrap();
     assert!(first.abs_diff(now) < 86_400, "first log time {first} s, now {now} s");
     assert_eq!(py["first_frame_png"], "yes");
+    assert_eq!(py["camera"], "500x350 fx 250.0");
+    assert!(stdout.lines().any(|l| l == "messages /camera/calibration 1"), "{stdout}");
+    assert_eq!(py["town_entities"], "town/roads town/solids");
+    // Every recorded frame of the one segment is on its complete trail.
+    assert_eq!(py["longest_trail"], frames);
 }

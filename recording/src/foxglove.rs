@@ -1,11 +1,24 @@
-//! The town as Foxglove sees it: carriageways, lane markings, sidewalks and
-//! buildings as `foxglove.SceneUpdate` primitives in the `world` frame (the
-//! simulator's metres, z up), the driven trail, and the hood camera's
-//! `foxglove.CameraCalibration` (a pinhole of the camera's field of view).
+//! The messages of Foxglove's own schemas that a run is shown with, one
+//! family for the live bridge and for recordings: the town as
+//! `foxglove.SceneUpdate` primitives in the `world` frame (the simulator's
+//! metres, z up: carriageways, lane markings, sidewalks, junctions and
+//! buildings), the driven trail, the car's `foxglove.FrameTransform`, the
+//! hood camera's `foxglove.CameraCalibration` (a pinhole of its field of
+//! view) and its image. All protobuf: MCAP readers decode them from the
+//! descriptors the file carries (`mcap-protobuf-support` in Python).
 
-use foxglove::messages::{CameraCalibration, Color, CubePrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3};
+pub use ::foxglove::messages::Timestamp;
+use ::foxglove::messages::{
+    CameraCalibration, Color, CompressedImage, CubePrimitive, FrameTransform, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate, Vector3,
+};
 use sim::render::CameraParams;
 use sim::town::{PropKind, Town};
+
+/// A timestamp `ns` nanoseconds after the Unix epoch (saturating in 2106).
+pub fn timestamp(ns: u64) -> Timestamp {
+    let sec = u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX);
+    Timestamp::new(sec, (ns % 1_000_000_000) as u32)
+}
 
 fn color(r: f64, g: f64, b: f64) -> Option<Color> {
     Some(Color { r, g, b, a: 1.0 })
@@ -13,7 +26,7 @@ fn color(r: f64, g: f64, b: f64) -> Option<Color> {
 
 fn line(points: &[[f32; 2]], z: f64, thickness: f64, c: Option<Color>) -> LinePrimitive {
     LinePrimitive {
-        r#type: foxglove::messages::line_primitive::Type::LineStrip as i32,
+        r#type: ::foxglove::messages::line_primitive::Type::LineStrip as i32,
         pose: Some(Pose { position: Some(Vector3 { x: 0.0, y: 0.0, z }), orientation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }) }),
         thickness,
         scale_invariant: false,
@@ -29,15 +42,15 @@ fn yaw(angle: f32) -> Option<Quaternion> {
     Some(Quaternion { x: 0.0, y: 0.0, z: f64::from(s), w: f64::from(c) })
 }
 
-fn entity(id: &str) -> SceneEntity {
-    SceneEntity { timestamp: Some(Timestamp::now()), frame_id: "world".into(), id: id.into(), frame_locked: true, ..Default::default() }
+fn entity(id: &str, time: Timestamp) -> SceneEntity {
+    SceneEntity { timestamp: Some(time), frame_id: "world".into(), id: id.into(), frame_locked: true, ..Default::default() }
 }
 
 /// The town: one entity of roads (sidewalk, carriageway, centre marking,
 /// each a thick line along the road's centre line), one of junction
 /// squares and buildings.
-pub fn town(t: &Town) -> SceneUpdate {
-    let mut roads = entity("town/roads");
+pub fn town(t: &Town, time: Timestamp) -> SceneUpdate {
+    let mut roads = entity("town/roads", time);
     for r in &t.roads {
         if let Some(sw) = r.sidewalk {
             roads.lines.push(line(&r.centerline, 0.0, 2.0 * f64::from(r.half_width() + sw.width), color(0.68, 0.67, 0.65)));
@@ -45,7 +58,7 @@ pub fn town(t: &Town) -> SceneUpdate {
         roads.lines.push(line(&r.centerline, 0.01, 2.0 * f64::from(r.paved_half_width()), color(0.27, 0.27, 0.29)));
         roads.lines.push(line(&r.centerline, 0.02, 0.15, color(0.95, 0.8, 0.2)));
     }
-    let mut solids = entity("town/solids");
+    let mut solids = entity("town/solids", time);
     for j in &t.junctions {
         let s = 2.0 * f64::from(j.half_size());
         solids.cubes.push(CubePrimitive {
@@ -73,20 +86,20 @@ pub fn town(t: &Town) -> SceneUpdate {
 }
 
 /// The car's trail so far (the model's or the auto-pilot's drive), red.
-pub fn trail(points: &[[f32; 2]]) -> SceneUpdate {
-    let mut e = entity("trail");
+pub fn trail(points: &[[f32; 2]], time: Timestamp) -> SceneUpdate {
+    let mut e = entity("trail", time);
     e.lines.push(line(points, 0.05, 0.4, color(0.9, 0.16, 0.16)));
     SceneUpdate { deletions: Vec::new(), entities: vec![e] }
 }
 
 /// The hood camera as a pinhole of its horizontal field of view, square
 /// pixels, no distortion (what the renderer draws).
-pub fn calibration(width: u32, height: u32) -> CameraCalibration {
+pub fn calibration(width: u32, height: u32, time: Timestamp) -> CameraCalibration {
     let f = f64::from(width) / 2.0 / (CameraParams::default().hfov / 2.0).tan();
     let (cx, cy) = (f64::from(width) / 2.0, f64::from(height) / 2.0);
     CameraCalibration {
-        timestamp: Some(Timestamp::now()),
-        frame_id: "hood_camera".into(),
+        timestamp: Some(time),
+        frame_id: HOOD_CAMERA.into(),
         width,
         height,
         distortion_model: "plumb_bob".into(),
@@ -97,6 +110,28 @@ pub fn calibration(width: u32, height: u32) -> CameraCalibration {
     }
 }
 
+/// The car at `(x, y)` heading `yaw` (radians from +x, counter-clockwise):
+/// frame `car` in `world`, so that the 3D panel follows the drive.
+pub fn car_pose(x: f32, y: f32, yaw: f32, time: Timestamp) -> FrameTransform {
+    let (half_sin, half_cos) = (0.5 * f64::from(yaw)).sin_cos();
+    FrameTransform {
+        timestamp: Some(time),
+        parent_frame_id: "world".into(),
+        child_frame_id: "car".into(),
+        translation: Some(Vector3 { x: f64::from(x), y: f64::from(y), z: 0.0 }),
+        rotation: Some(Quaternion { x: 0.0, y: 0.0, z: half_sin, w: half_cos }),
+    }
+}
+
+/// The frame id of the hood camera's images and calibration.
+pub const HOOD_CAMERA: &str = "hood_camera";
+
+/// A camera frame as PNG (lossless, so that a replay feeds vision exactly
+/// the recorded pixels; about a quarter of the raw RGB the live bridge sends).
+pub fn png_image(png: Vec<u8>, time: Timestamp) -> CompressedImage {
+    CompressedImage { timestamp: Some(time), frame_id: HOOD_CAMERA.into(), data: png.into(), format: "png".into() }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -104,12 +139,12 @@ mod tests {
     #[test]
     fn the_town_has_its_roads_and_buildings() {
         let t = Town::from_spec("town1").unwrap();
-        let u = town(&t);
+        let u = town(&t, timestamp(0));
         let roads = &u.entities[0];
         assert!(roads.lines.len() >= 2 * t.roads.len());
         let buildings = t.props.iter().filter(|p| matches!(p.kind, PropKind::Building { .. })).count();
         assert_eq!(u.entities[1].cubes.len(), t.junctions.len() + buildings);
-        let k = calibration(500, 350).k;
+        let k = calibration(500, 350, timestamp(0)).k;
         assert!((k[0] - 250.0).abs() < 1e-9, "a 90 degree field of view over 500 pixels: f = 250");
     }
 }

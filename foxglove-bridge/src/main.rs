@@ -57,6 +57,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let town = args.town.as_deref().map(sim::town::Town::from_spec).transpose()?;
     let town_scene = town.as_ref().map(|t| scene::town(t, Timestamp::now()));
     let mut trail: Vec<[f32; 2]> = Vec::new();
+    let mut segment = None::<usize>;
     // A client that connects later gets the town and the trail within a
     // second or two: they are sent again on a timer (WebSocket has no latching).
     let (mut town_sent, mut trail_sent) = (None::<Instant>, Instant::now());
@@ -87,7 +88,8 @@ fn run(args: &Args) -> anyhow::Result<()> {
             town_sent = Some(now);
         }
         if now - trail_sent > Duration::from_millis(500) && !trail.is_empty() {
-            scene.log(&scene::trail(&trail, Timestamp::now()));
+            let route = town.as_ref().zip(segment).and_then(|(t, s)| t.segments.get(s)).map(|s| s.route.as_slice());
+            scene.log(&scene::drive(route, &trail, Timestamp::now()));
             trail_sent = now;
         }
         if let Some(f) = latest {
@@ -108,6 +110,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
             if i.events & shm_schemas::event::SEGMENT_START != 0 {
                 trail.clear();
             }
+            segment = Some(i.segment as usize);
             if trail.len() < 20_000 {
                 trail.push([i.state.x, i.state.y]);
             }

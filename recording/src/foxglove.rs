@@ -85,11 +85,20 @@ pub fn town(t: &Town, time: Timestamp) -> SceneUpdate {
     SceneUpdate { deletions: Vec::new(), entities: vec![roads, solids] }
 }
 
-/// The car's trail so far (the model's or the auto-pilot's drive), red.
-pub fn trail(points: &[[f32; 2]], time: Timestamp) -> SceneUpdate {
+/// The segment being driven: its route (the lane centre it asks for, blue,
+/// when known) and the car's trail so far (the model's or the auto-pilot's
+/// drive, red, above it).
+pub fn drive(route: Option<&[[f32; 2]]>, trail: &[[f32; 2]], time: Timestamp) -> SceneUpdate {
+    let mut entities = Vec::new();
+    if let Some(route) = route {
+        let mut e = entity("route", time);
+        e.lines.push(line(route, 0.04, 0.25, color(0.2, 0.45, 0.95)));
+        entities.push(e);
+    }
     let mut e = entity("trail", time);
-    e.lines.push(line(points, 0.05, 0.4, color(0.9, 0.16, 0.16)));
-    SceneUpdate { deletions: Vec::new(), entities: vec![e] }
+    e.lines.push(line(trail, 0.05, 0.4, color(0.9, 0.16, 0.16)));
+    entities.push(e);
+    SceneUpdate { deletions: Vec::new(), entities }
 }
 
 /// The hood camera as a pinhole of its horizontal field of view, square

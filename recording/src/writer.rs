@@ -59,6 +59,8 @@ struct Trail {
     points: Vec<[f32; 2]>,
     /// (pass, segment) of the points.
     segment: Option<(u32, u32)>,
+    /// The town's segments' routes.
+    routes: Vec<Vec<[f32; 2]>>,
     /// Log time of the last frame added and of the last trail written.
     last: u64,
     sent: u64,
@@ -118,12 +120,14 @@ impl RecordingWriter {
         let camera = fg::calibration(FRAME_WIDTH as u32, FRAME_HEIGHT as u32, timestamp(start));
         writer.write_to_known_channel(&header(calibration), &protobuf(&camera)).map_err(wr)?;
         writer.write_to_known_channel(&header(scene), &protobuf(&fg::town(&town, timestamp(start)))).map_err(wr)?;
-        Ok(Self { writer, channels, person: None, scene, trail: Trail::default(), meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
+        let trail = Trail { routes: town.segments.iter().map(|s| s.route.clone()).collect(), ..Trail::default() };
+        Ok(Self { writer, channels, person: None, scene, trail, meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
     }
 
     /// Writes the trail as it is now, at log time `time`.
     fn send_trail(&mut self, time: u64) -> Result<(), RecordingError> {
-        let data = protobuf(&fg::trail(&self.trail.points, timestamp(time)));
+        let route = self.trail.segment.and_then(|(_, s)| self.trail.routes.get(s as usize)).map(Vec::as_slice);
+        let data = protobuf(&fg::drive(route, &self.trail.points, timestamp(time)));
         let sequence = u32::try_from(self.frames).unwrap_or(u32::MAX);
         let header = mcap::records::MessageHeader { channel_id: self.scene, sequence, log_time: time, publish_time: time };
         self.writer.write_to_known_channel(&header, &data).map_err(|e| self.err(e))?;

@@ -158,8 +158,13 @@ fn standard_mcap_readers_accept_the_file() {
     // complete at its end.
     let scenes: Vec<SceneUpdate> = messages.iter().filter(|m| m.channel.topic == "/scene").map(|m| SceneUpdate::decode(&m.data[..]).unwrap()).collect();
     assert_eq!(scenes[0].entities.iter().map(|e| e.id.as_str()).collect::<Vec<_>>(), ["town/roads", "town/solids"]);
-    let trails: Vec<usize> = scenes[1..].iter().map(|s| s.entities[0].lines[0].points.len()).collect();
-    assert_eq!(trails, [1, 10, 1, 10, 1, 4]);
+    let trail = |s: &SceneUpdate| s.entities.iter().find(|e| e.id == "trail").map(|e| e.lines[0].points.len());
+    assert_eq!(scenes[1..].iter().map(trail).collect::<Vec<_>>(), [1, 10, 1, 10, 1, 4].map(Some));
+    // Each with its segment's route, as town1 has it.
+    let town = sim::town::Town::from_spec("town1").unwrap();
+    let route = |s: &SceneUpdate| s.entities.iter().find(|e| e.id == "route").map(|e| e.lines[0].points.len());
+    let routes: Vec<_> = [0, 0, 1, 1, 2, 2].iter().map(|&i| Some(town.segments[i].route.len())).collect();
+    assert_eq!(scenes[1..].iter().map(route).collect::<Vec<_>>(), routes);
     assert_eq!(summary.stats.map(|s| s.message_count), Some(messages.len() as u64));
     // Real times: the recording's start plus the frames' simulated time.
     assert!(messages.iter().all(|m| m.log_time >= 1_766_000_000_000_000_000), "log times start at the recording's wall-clock start");

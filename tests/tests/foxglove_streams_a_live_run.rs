@@ -3,10 +3,13 @@
 //! `websockets`, speaking the protocol the Foxglove app speaks:
 //! examples/python/foxglove_client.py) sees the camera, pose and steering
 //! channels advertised (with the town's `/scene` and the camera's
-//! calibration), subscribes to the camera and receives a frame; every topic
-//! the shipped layout (examples/foxglove/qhebb-layout.json) opens is one of
-//! those advertised.
-//! Without the `websockets` package it says so and passes; CI installs it.
+//! calibration), subscribes to the camera and receives a frame, subscribes
+//! to the scene and decodes its `foxglove.SceneUpdate`s with the descriptor
+//! the server advertised: the town's roads and buildings, the segment's
+//! route and the car's trail. Every topic the shipped layout
+//! (examples/foxglove/qhebb-layout.json) opens is one of those advertised.
+//! Without the `websockets` and `protobuf` packages it says so and passes;
+//! CI installs them.
 
 use std::process::{Command, Stdio};
 
@@ -14,9 +17,9 @@ use e2e_tests::{bin_dir, RunReport};
 
 #[test]
 fn foxglove_streams_a_live_run() {
-    let has_client = Command::new("python3").args(["-c", "import websockets"]).stderr(Stdio::null()).status().is_ok_and(|s| s.success());
+    let has_client = Command::new("python3").args(["-c", "import websockets, google.protobuf"]).stderr(Stdio::null()).status().is_ok_and(|s| s.success());
     if !has_client {
-        eprintln!("SKIPPED foxglove_streams_a_live_run: python3 -m pip install websockets");
+        eprintln!("SKIPPED foxglove_streams_a_live_run: python3 -m pip install websockets protobuf");
         return;
     }
     let port = std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("a free port");
@@ -76,6 +79,16 @@ fn foxglove_streams_a_live_run() {
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no camera message in:\n{text}"));
     assert!((500 * 350 * 3..500 * 350 * 3 + 200).contains(&bytes), "camera message of {bytes} bytes");
+    // The town (roads as lines, junctions and buildings as cubes), then the
+    // segment's route and at least ten points of the trail.
+    let numbers = |prefix: &str| -> Vec<usize> {
+        let line = text.lines().find(|l| l.starts_with(prefix)).unwrap_or_else(|| panic!("no {prefix} in:\n{text}"));
+        line.split_whitespace().filter_map(|w| w.parse().ok()).collect()
+    };
+    let town = numbers("scene_town ");
+    assert!(town.len() == 2 && town.iter().all(|&n| n > 10), "{town:?}");
+    let drive = numbers("scene_drive ");
+    assert!(drive.len() == 2 && drive[0] > 10 && drive[1] >= 10, "{drive:?}");
     assert!(status.success(), "drive failed:\n{err}");
     let report: RunReport = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report.frames_accounted, 400);

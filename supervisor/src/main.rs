@@ -134,6 +134,11 @@ fn main() -> ExitCode {
     shm_schemas::node::private_files();
     shm_schemas::node::hangup_as_termination();
     QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
+    if cli.quiet && std::env::var_os("RUST_LOG").is_none() {
+        // The children (the stages, the Foxglove bridge, the window) inherit
+        // the environment: --quiet quiets them too. Set before any thread.
+        std::env::set_var("RUST_LOG", "warn");
+    }
     shm_schemas::logging::init(if cli.quiet { "warn" } else { "info" });
     lab::provenance::set_build(env!("QHEBB_COMMIT"), env!("QHEBB_RUSTC"));
     let done = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);

@@ -8,6 +8,7 @@
 //! the server advertised: the town's roads and buildings, the segment's
 //! route and the car's trail. Every topic the shipped layout
 //! (examples/foxglove/qhebb-layout.json) opens is one of those advertised.
+//! Under `--quiet` no child logs an INFO line.
 //! Without the `websockets` and `protobuf` packages it says so and passes;
 //! CI installs them.
 
@@ -90,6 +91,7 @@ fn foxglove_streams_a_live_run() {
     let drive = numbers("scene_drive ");
     assert!(drive.len() == 2 && drive[0] > 10 && drive[1] >= 10, "{drive:?}");
     assert!(status.success(), "drive failed:\n{err}");
+    assert!(!err.contains(" INFO "), "--quiet quiets the bridge too:\n{err}");
     let report: RunReport = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report.frames_accounted, 400);
 }

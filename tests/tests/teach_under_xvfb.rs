@@ -3,6 +3,9 @@
 //! (ImageMagick's `import`), as a person would use it (docs/teach.md):
 //! - paused on the first frame, the window's camera shows the frame
 //!   `sim-proc render` gives for the same pose;
+//! - F1 lays the key list over the camera panel only (the gap and the map
+//!   stay as they were), and closing it leaves the camera panel exactly as
+//!   before (no stray glyph);
 //! - holding Left turns the applied steering and grows the car's trail on the map;
 //! - Space hands the wheel to the model: trained frames rise while the
 //!   person drives and not while the model drives unaided;
@@ -81,6 +84,11 @@ impl Drop for Xvfb {
 
 fn crop(img: &image::RgbImage, (x, y, w, h): (u32, u32, u32, u32)) -> image::RgbImage {
     image::imageops::crop_imm(img, x, y, w, h).to_image()
+}
+
+/// Pixels of `a` and `b` inside `rect` that differ.
+fn differing(a: &image::RgbImage, b: &image::RgbImage, rect: (u32, u32, u32, u32)) -> usize {
+    crop(a, rect).pixels().zip(crop(b, rect).pixels()).filter(|(p, q)| p != q).count()
 }
 
 fn count(img: &image::RgbImage, c: [u8; 3]) -> usize {
@@ -168,8 +176,23 @@ fn teach_under_xvfb() {
     let close = diffs.iter().filter(|&&d| d <= 16).count() as f64 / diffs.len() as f64;
     assert!(mean < 2.0 && close > 0.98, "the window's camera differs from sim-proc render: mean {mean:.2}, within 16: {close:.3}");
 
-    // Resume; the person drives straight, then holds Left.
+    // Still paused: F1 opens the help over the camera and nowhere else,
+    // and F1 again closes it without a trace.
     x.xdotool(&["windowfocus", "--sync", &window]);
+    x.xdotool(&["key", "F1"]);
+    std::thread::sleep(Duration::from_millis(800));
+    let help = x.screenshot(&window, &dir.path().join("help.png"));
+    // The gap right of the camera and the map: what the help must not touch.
+    let beside = (CAMERA.0 + CAMERA.2, CAMERA.1, MAP.0 + MAP.2 - CAMERA.0 - CAMERA.2, CAMERA.3);
+    assert!(differing(&first, &help, CAMERA) > 50_000, "F1 showed no help over the camera");
+    assert_eq!(differing(&first, &help, beside), 0, "the help drew outside the camera panel");
+    x.xdotool(&["key", "F1"]);
+    std::thread::sleep(Duration::from_millis(800));
+    let closed = x.screenshot(&window, &dir.path().join("closed.png"));
+    assert_eq!(differing(&first, &closed, CAMERA), 0, "closing the help left pixels on the camera");
+    assert_eq!(differing(&first, &closed, beside), 0, "closing the help left pixels beside the camera");
+
+    // Resume; the person drives straight, then holds Left.
     x.xdotool(&["key", "F2"]);
     std::thread::sleep(Duration::from_millis(1500));
     let before = count(&crop(&x.screenshot(&window, &dir.path().join("before.png")), MAP), TRAIL);

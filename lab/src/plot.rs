@@ -56,15 +56,80 @@ pub struct Chart {
     /// Vertical lines at these x, each with its label at the top of the
     /// plot (segment boundaries, with the segment's number and outcome).
     pub marks: Vec<(f64, String)>,
+    /// A legend of the series (off where the title names the one series).
+    pub legend: bool,
 }
+
+/// What the bitmap backend fails with (plotters-bitmap's error, which
+/// plotters does not re-export).
+type BitmapError = <BitMapBackend<'static> as DrawingBackend>::ErrorType;
 
 /// Why a chart could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
-    #[error("drawing {path}: {detail}")]
-    Draw { path: PathBuf, detail: String },
+    #[error("drawing {path}: {source}")]
+    DrawPng { path: PathBuf, source: DrawingAreaErrorKind<BitmapError> },
+    #[error("drawing {path}: {source}")]
+    DrawSvg { path: PathBuf, source: DrawingAreaErrorKind<std::io::Error> },
     #[error("writing {path}: {source}")]
     Write { path: PathBuf, source: image::ImageError },
+    #[error("{path}: a grid of no charts")]
+    NoCharts { path: PathBuf },
+}
+
+/// A picture that draws on any plotters backend (the PNG's and the SVG's).
+trait Figure {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
+}
+
+/// Draws `figure` on a white `w` x `h` picture, written as PNG at `path`
+/// and as SVG beside it (`.svg`).
+fn save_with(path: &Path, (w, h): (u32, u32), figure: &impl Figure) -> Result<(), PlotError> {
+    register_font();
+    let mut rgb = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        figure.draw_on(&root).map_err(|source| PlotError::DrawPng { path: path.to_path_buf(), source })?;
+    }
+    image::save_buffer(path, &rgb, w, h, image::ExtendedColorType::Rgb8).map_err(|source| PlotError::Write { path: path.to_path_buf(), source })?;
+    let svg = path.with_extension("svg");
+    let root = SVGBackend::new(&svg, (w, h)).into_drawing_area();
+    figure.draw_on(&root).map_err(|source| PlotError::DrawSvg { path: svg.clone(), source })
+}
+
+impl Figure for Chart {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        self.paint(root)?;
+        root.present()
+    }
+}
+
+/// Charts in rows and columns.
+struct Grid<'a> {
+    charts: &'a [Chart],
+    rows: usize,
+    columns: usize,
+}
+
+impl Figure for Grid<'_> {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        root.fill(&WHITE)?;
+        for (chart, area) in self.charts.iter().zip(root.split_evenly((self.rows, self.columns))) {
+            chart.paint(&area)?;
+        }
+        root.present()
+    }
+}
+
+/// Writes `charts` side by side in one picture, `columns` to a row (small
+/// multiples: one figure to look at instead of a folder of files), each
+/// panel the size of the first chart; PNG at `path` and SVG beside it.
+pub fn save_grid(charts: &[Chart], columns: usize, path: &Path) -> Result<(), PlotError> {
+    let first = charts.first().ok_or_else(|| PlotError::NoCharts { path: path.to_path_buf() })?;
+    let columns = columns.clamp(1, charts.len());
+    let rows = charts.len().div_ceil(columns);
+    let size = (first.width * columns as u32, first.height * rows as u32);
+    save_with(path, size, &Grid { charts, rows, columns })
 }
 
 impl Chart {
@@ -82,6 +147,7 @@ impl Chart {
             log_y: false,
             x_names: Vec::new(),
             marks: Vec::new(),
+            legend: true,
         }
     }
 
@@ -159,21 +225,12 @@ impl Chart {
 
     /// Writes the chart as PNG at `path` and as SVG beside it (`.svg`).
     pub fn save(&self, path: &Path) -> Result<(), PlotError> {
-        register_font();
-        let (w, h) = (self.width, self.height);
-        let draw_err = |path: &Path, e: String| PlotError::Draw { path: path.to_path_buf(), detail: e };
-        let mut rgb = vec![255u8; w as usize * h as usize * 3];
-        {
-            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-            self.draw(&root).map_err(|e| draw_err(path, e.to_string()))?;
-        }
-        image::save_buffer(path, &rgb, w, h, image::ExtendedColorType::Rgb8).map_err(|source| PlotError::Write { path: path.to_path_buf(), source })?;
-        let svg = path.with_extension("svg");
-        let root = SVGBackend::new(&svg, (w, h)).into_drawing_area();
-        self.draw(&root).map_err(|e| draw_err(&svg, e.to_string()))
+        save_with(path, (self.width, self.height), self)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    /// Draws the chart on `root` (presenting is the caller's: an SVG is
+    /// written once, when the whole picture is drawn).
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         root.fill(&WHITE)?;
         let ((x0, x1), (y0, y1)) = self.data_range();
         let named = !self.x_names.is_empty();
@@ -245,7 +302,7 @@ impl Chart {
                     .map(|(xa, ya, xb, yb)| PathElement::new(vec![(xa, ya), (xb, yb)], BLACK.stroke_width(1)))
             }))?;
         }
-        if !self.series.is_empty() {
+        if self.legend && !self.series.is_empty() {
             cc.configure_series_labels()
                 .position(SeriesLabelPosition::UpperRight)
                 .label_font((FONT, 12))
@@ -253,7 +310,7 @@ impl Chart {
                 .border_style(RGBColor(190, 190, 190))
                 .draw()?;
         }
-        root.present()
+        Ok(())
     }
 
     /// Bars are 0.8 of the closest spacing of any two bars' x, so bar
@@ -291,15 +348,18 @@ fn rgb(c: Rgb) -> RGBColor {
 
 fn tick_label(t: f64) -> String {
     let a = t.abs();
-    // A value that prints as zero is zero (no "-0.00").
-    if a < 0.005 {
+    // Rounding noise around zero is zero (no "-0.00").
+    if a < 1e-9 {
         "0".into()
     } else if a >= 1000.0 || (t - t.round()).abs() < 1e-6 {
         format!("{t:.0}")
     } else if a >= 1.0 {
         format!("{t:.1}")
     } else {
-        format!("{t:.2}")
+        // Two significant digits however small (0.25, 0.005), no trailing zeros.
+        let decimals = ((-a.log10()).floor() as usize + 2).min(9);
+        let text = format!("{t:.decimals$}");
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
     }
 }
 
@@ -350,6 +410,26 @@ mod tests {
         chart.save(&png).unwrap();
         let svg = std::fs::read_to_string(png.with_extension("svg")).unwrap();
         assert!(svg.contains("siphon 0.05/0.40") && svg.contains("auto-pilot tau 0.01"), "the method names are written");
+    }
+
+    /// Small multiples: every chart in its cell, in the PNG and the SVG.
+    #[test]
+    fn a_grid_holds_every_chart() {
+        let charts: Vec<Chart> =
+            (0..5).map(|i| Chart::new(&format!("panel {i}"), "x", "y").with("a", vec![[0.0, 1.0], [1.0, i as f64]], Style::Line)).collect();
+        let dir = tempfile::tempdir().unwrap();
+        let png = dir.path().join("g.png");
+        save_grid(&charts, 2, &png).unwrap();
+        assert_eq!(image::open(&png).unwrap().to_rgb8().dimensions(), (2 * 900, 3 * 420));
+        let svg = std::fs::read_to_string(png.with_extension("svg")).unwrap();
+        assert!((0..5).all(|i| svg.contains(&format!("panel {i}"))), "every panel's title is in the SVG");
+        assert!(matches!(save_grid(&[], 2, &png), Err(PlotError::NoCharts { .. })));
+    }
+
+    #[test]
+    fn tick_labels_keep_two_significant_digits() {
+        let labels: Vec<String> = [0.0, -1e-17, 0.005, 0.0125, 0.25, 0.5, 1.5, 12.0, 2500.0].map(tick_label).to_vec();
+        assert_eq!(labels, ["0", "0", "0.005", "0.013", "0.25", "0.5", "1.5", "12", "2500"]);
     }
 
     #[test]

@@ -115,8 +115,10 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
     Ok(report)
 }
 
-/// Histograms of the sub-stages, hops and end to end, and latency over time.
+/// Histograms of the sub-stages, hops and end to end (one figure of small
+/// multiples, in the order of [`SPANS`]), and latency over time.
 fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), RuntimeError> {
+    let mut histograms = Vec::new();
     for (name, _, _) in SPANS {
         let Some(h) = book.histogram(name).filter(|h| !h.is_empty()) else { continue };
         // 40 bins up to the p99.9 (beyond: the last bin).
@@ -129,10 +131,15 @@ fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), Runti
         }
         // Milliseconds, the unit of the printed table.
         let pts = bins.iter().enumerate().map(|(i, &n)| [(i as f64 + 0.5) * width / 1e6, n as f64]).collect();
-        let mut chart = Chart::new(&format!("{name}: latency histogram"), "latency (ms)", "frames").with(name, pts, Style::Bars);
+        let mut chart = Chart::new(name, "latency (ms)", "frames").with(name, pts, Style::Bars);
         chart.log_y = true;
-        let path = out.join(format!("hist_{name}.png"));
-        chart.save(&path).map_err(|e| output::err(&path, e))?;
+        chart.legend = false;
+        (chart.width, chart.height) = (560, 300);
+        histograms.push(chart);
+    }
+    if !histograms.is_empty() {
+        let path = out.join("histograms.png");
+        crate::plot::save_grid(&histograms, 3, &path).map_err(|e| output::err(&path, e))?;
     }
     let t0 = stamped.first().map_or(0, |h| h.stamps[stamp::STEP_SENT]);
     let series = |from: usize, to: usize| -> Vec<[f64; 2]> {

@@ -19,7 +19,18 @@ use crate::procfs;
 use runtime::latency::{self, LatencyBook, SpanSummary, SPANS};
 use runtime::pipeline::{Flow, Outcome, Pipeline};
 use runtime::report::RunReport;
-use runtime::{Mode, RunSpec, RuntimeError};
+use runtime::{Mode, RunSpec, StartError, SuperviseError};
+
+/// Why a profile did not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum ProfileError {
+    #[error("starting the pipeline: {0}")]
+    Start(#[from] StartError),
+    #[error("driving: {0}")]
+    Drive(#[from] SuperviseError),
+    #[error(transparent)]
+    Output(#[from] output::OutputError),
+}
 
 /// CPU use of one stage's process over the profile.
 #[derive(Debug, Clone, Serialize)]
@@ -49,9 +60,9 @@ pub struct ProfileReport {
 }
 
 /// Runs the pipeline in real time for `seconds` and writes the profile to `out`.
-pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileReport, RuntimeError> {
+pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileReport, ProfileError> {
     spec.mode = Mode::Realtime;
-    std::fs::create_dir_all(out).map_err(|source| RuntimeError::Io { path: out.to_path_buf(), source })?;
+    output::create_dir(out)?;
     let period = spec.period;
     let frames = (seconds / period.as_secs_f64()).ceil().max(1.0) as u64;
     let mut pipeline = Pipeline::start(spec)?;
@@ -106,18 +117,18 @@ pub fn profile(mut spec: RunSpec, seconds: f64, out: &Path) -> Result<ProfileRep
         run,
     };
     let json_path = out.join("profile.json");
-    let text = crate::provenance::stamped_json(&report).map_err(|e| output::err(&json_path, e))?;
+    let text = crate::provenance::stamped_json(&report).map_err(output::json(&json_path))?;
     output::write(&json_path, text)?;
     plots(&book, &stamped, out)?;
     let trace_path = out.join("trace.json");
     let trace = trace(&stamped, &missed, &late, &pids);
-    output::write(&trace_path, serde_json::to_string(&trace).map_err(|e| output::err(&trace_path, e))?)?;
+    output::write(&trace_path, serde_json::to_string(&trace).map_err(output::json(&trace_path))?)?;
     Ok(report)
 }
 
 /// Histograms of the sub-stages, hops and end to end (one figure of small
 /// multiples, in the order of [`SPANS`]), and latency over time.
-fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), RuntimeError> {
+fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), output::OutputError> {
     let mut histograms = Vec::new();
     for (name, _, _) in SPANS {
         let Some(h) = book.histogram(name).filter(|h| !h.is_empty()) else { continue };
@@ -139,7 +150,7 @@ fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), Runti
     }
     if !histograms.is_empty() {
         let path = out.join("histograms.png");
-        crate::plot::save_grid(&histograms, 3, &path).map_err(|e| output::err(&path, e))?;
+        crate::plot::save_grid(&histograms, 3, &path)?;
     }
     let t0 = stamped.first().map_or(0, |h| h.stamps[stamp::STEP_SENT]);
     let series = |from: usize, to: usize| -> Vec<[f64; 2]> {
@@ -156,7 +167,7 @@ fn plots(book: &LatencyBook, stamped: &[Header], out: &Path) -> Result<(), Runti
         chart = chart.with(name, series(*from, *to), Style::Line);
     }
     let path = out.join("latency_over_time.png");
-    chart.save(&path).map_err(|e| output::err(&path, e))
+    Ok(chart.save(&path)?)
 }
 
 /// The trace (Chrome trace event format): one process per stage, one

@@ -18,7 +18,7 @@ use crate::plot::{Chart, Style};
 use crate::procfs;
 pub use crate::soak_report::{Fault, FaultKind, Growth, Impostor, RecoverySummary, Sample, SoakReport};
 use runtime::pipeline::{Flow, FrameRecord, Outcome, PidBoard, Pipeline};
-use runtime::{Mode, RunSpec, RuntimeError};
+use runtime::{Mode, RunSpec, StartError, SuperviseError};
 
 /// What to soak and how hard.
 #[derive(Debug, Clone)]
@@ -53,8 +53,12 @@ pub struct SoakOptions {
 pub enum SoakError {
     /// Not transparent: the supervisor finds the runtime's cause in the
     /// chain (an interrupt is exit code 130).
-    #[error("pipeline")]
-    Runtime(#[from] RuntimeError),
+    #[error("starting the pipeline")]
+    Start(#[from] StartError),
+    #[error("driving")]
+    Drive(#[from] SuperviseError),
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     #[error(transparent)]
     OutDir(#[from] crate::out_dir::OutDirError),
     #[error(transparent)]
@@ -370,9 +374,9 @@ fn end_impostor(impostor: &mut Option<(std::process::Child, usize)>, shared: &Sh
     }
 }
 
-fn write(r: &SoakReport, out: &Path) -> Result<(), RuntimeError> {
+fn write(r: &SoakReport, out: &Path) -> Result<(), crate::output::OutputError> {
     let json = out.join("soak.json");
-    let text = crate::provenance::stamped_json(r).map_err(|e| crate::output::err(&json, e))?;
+    let text = crate::provenance::stamped_json(r).map_err(crate::output::json(&json))?;
     crate::output::write(&json, text)?;
     crate::output::write(&out.join("soak.txt"), r.summary())?;
     let mut chart = Chart::new("resident memory and shm files", "time (s)", "RSS (MiB) / shm files");
@@ -384,7 +388,7 @@ fn write(r: &SoakReport, out: &Path) -> Result<(), RuntimeError> {
     chart = chart.with("shm files", r.samples.iter().map(|s| [s.t_s, s.shm_files as f64]).collect(), Style::Points);
     chart.spans = r.faults.iter().map(|f| (f.at_s, f.at_s + f.recovery_ms.unwrap_or(0.0) / 1e3)).collect();
     let png = out.join("soak_resources.png");
-    chart.save(&png).map_err(|e| crate::output::err(&png, e))
+    Ok(chart.save(&png)?)
 }
 
 #[cfg(test)]

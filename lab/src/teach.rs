@@ -9,7 +9,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use runtime::{Flow, FrameRecord, Mode, Outcome, Pipeline, RunSpec, RuntimeError, ViewerSpec};
+use runtime::{Flow, FrameRecord, Mode, Outcome, Pipeline, RunSpec, SaveError, StartError, SuperviseError, ViewerSpec};
 use shm_schemas::{action, Stage, Wheel};
 
 use crate::dataset::teach_record::{TeachRecorder, TeachRecording};
@@ -67,15 +67,15 @@ pub enum TeachError {
     #[error(transparent)]
     OutDir(#[from] OutDirError),
     #[error("starting the pipeline: {0}")]
-    Start(#[source] RuntimeError),
+    Start(#[source] StartError),
     #[error("{0}")]
-    Drive(#[source] RuntimeError),
+    Drive(#[source] SuperviseError),
     #[error("writing {path}: {source}")]
     Write { path: PathBuf, source: std::io::Error },
     #[error("the recording: {0}")]
     Record(#[from] DatasetError),
     #[error("saving the model to {path}: {source}")]
-    Save { path: PathBuf, source: RuntimeError },
+    Save { path: PathBuf, source: SaveError },
     #[error("writing the run report: {0}")]
     Report(#[from] serde_json::Error),
 }
@@ -196,7 +196,7 @@ pub fn teach(a: &TeachSpec) -> Result<Taught, TeachError> {
     flushed?;
     let interrupted = match outcome {
         Ok(()) => false,
-        Err(TeachError::Drive(RuntimeError::Interrupted)) => true,
+        Err(TeachError::Drive(SuperviseError::Interrupted)) => true,
         Err(e) => return Err(e),
     };
     Ok(Taught { report, model, recorded, interrupted })

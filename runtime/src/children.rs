@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use shm_schemas::{RunIdentity, Stage};
 
-use crate::error::RuntimeError;
+use crate::error::{SpawnError, StartError};
 
 /// Exit code of a child that refused a peer's schema version.
 pub const EXIT_SCHEMA_MISMATCH: i32 = 3;
@@ -25,10 +25,10 @@ pub struct ChildSpec {
 
 impl ChildSpec {
     /// `<bin_dir>/<binary> serve <args>`; fails early when the binary is missing.
-    pub fn locate(stage: Stage, bin_dir: &Path, binary: &str, args: Vec<String>) -> Result<Self, RuntimeError> {
+    pub fn locate(stage: Stage, bin_dir: &Path, binary: &str, args: Vec<String>) -> Result<Self, StartError> {
         let program = bin_dir.join(binary);
         if !program.is_file() {
-            return Err(RuntimeError::MissingBinary { stage, path: program });
+            return Err(StartError::MissingBinary { stage, path: program });
         }
         Ok(Self { stage, program, args })
     }
@@ -43,10 +43,10 @@ pub struct ChildProc {
 }
 
 impl ChildProc {
-    pub fn spawn(spec: &ChildSpec, run: &RunIdentity) -> Result<Self, RuntimeError> {
+    pub fn spawn(spec: &ChildSpec, run: &RunIdentity) -> Result<Self, SpawnError> {
         let mut cmd = Command::new(&spec.program);
         cmd.arg("serve").args(&spec.args).stdin(Stdio::null()).process_group(0);
-        let _key = run.hand_down(&mut cmd)?;
+        let _key = run.hand_down(&mut cmd).map_err(|source| SpawnError::Key { stage: spec.stage, source })?;
         // SAFETY: prctl is async-signal-safe; nothing else runs between fork and exec.
         unsafe {
             cmd.pre_exec(|| {
@@ -56,7 +56,7 @@ impl ChildProc {
                 Ok(())
             });
         }
-        let child = cmd.spawn().map_err(|source| RuntimeError::Spawn { stage: spec.stage, path: spec.program.clone(), source })?;
+        let child = cmd.spawn().map_err(|source| SpawnError::Exec { stage: spec.stage, path: spec.program.clone(), source })?;
         tracing::info!(stage = %spec.stage, pid = child.id(), "started");
         Ok(Self { stage: spec.stage, child, started: Instant::now() })
     }

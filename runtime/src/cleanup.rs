@@ -8,7 +8,7 @@ use std::time::Duration;
 use iceoryx2::prelude::*;
 use shm_schemas::RunIdentity;
 
-use crate::error::RuntimeError;
+use crate::error::StartError;
 use crate::report::CleanupReport;
 
 /// Where POSIX shared memory lives on Linux.
@@ -100,9 +100,9 @@ const OWNER: &str = "supervisor.pid";
 
 /// Creates `run`'s root 0700 (the umask cannot narrow what iceoryx2
 /// chmods itself).
-pub fn make_private_root(run: &RunIdentity) -> Result<(), RuntimeError> {
+pub fn make_private_root(run: &RunIdentity) -> Result<(), StartError> {
     use std::os::unix::fs::DirBuilderExt;
-    std::fs::DirBuilder::new().mode(0o700).recursive(false).create(&run.root).map_err(|source| RuntimeError::Io { path: run.root.clone(), source })
+    std::fs::DirBuilder::new().mode(0o700).recursive(false).create(&run.root).map_err(|source| StartError::RunFolder { path: run.root.clone(), source })
 }
 
 /// Marks `run` as this process's (see [`sweep_stale_runs`]) and narrows

@@ -109,11 +109,11 @@ impl Default for RunSpec {
 
 impl RunSpec {
     /// Directory holding the child binaries.
-    pub fn resolve_bin_dir(&self) -> Result<PathBuf, crate::RuntimeError> {
+    pub fn resolve_bin_dir(&self) -> Result<PathBuf, crate::error::StartError> {
         if let Some(d) = &self.bin_dir {
             return Ok(d.clone());
         }
-        let exe = std::env::current_exe().map_err(|source| crate::RuntimeError::Io { path: "/proc/self/exe".into(), source })?;
+        let exe = std::env::current_exe().map_err(crate::error::StartError::BinDir)?;
         let dir = exe.parent().map(PathBuf::from).unwrap_or_default();
         // Test and bench executables live one level down, in deps/.
         if dir.ends_with("deps") {

@@ -18,7 +18,7 @@ pub mod restart;
 pub mod viewer;
 
 pub use config::{Mode, RunSpec};
-pub use error::RuntimeError;
+pub use error::{RuntimeError, SaveError, SpawnError, StartError, SuperviseError};
 pub use pipeline::{Flow, FrameRecord, Outcome, PidBoard, Pipeline};
 pub use report::RunReport;
 pub use restart::RestartPolicy;

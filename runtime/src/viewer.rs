@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 use shm_schemas::RunIdentity;
 
-use crate::error::RuntimeError;
+use crate::error::{StartError, SuperviseError};
 
 /// The binaries, beside the stages'.
 pub const VIEWER_BINARY: &str = "viewer-proc";
@@ -38,7 +38,7 @@ pub struct ObserverProc {
 }
 
 impl ObserverProc {
-    pub(crate) fn spawn(bin_dir: &Path, town: &str, spec: &ViewerSpec, run: &RunIdentity) -> Result<Self, RuntimeError> {
+    pub(crate) fn spawn(bin_dir: &Path, town: &str, spec: &ViewerSpec, run: &RunIdentity) -> Result<Self, StartError> {
         let mut args = vec!["--town".to_string(), town.to_string(), "--driver".into(), spec.driver.clone()];
         if spec.paused {
             args.push("--paused".into());
@@ -47,11 +47,11 @@ impl ObserverProc {
     }
 
     /// The Foxglove bridge, serving on `addr` (HOST:PORT).
-    pub(crate) fn spawn_bridge(bin_dir: &Path, addr: &str, town: &str, run: &RunIdentity) -> Result<Self, RuntimeError> {
+    pub(crate) fn spawn_bridge(bin_dir: &Path, addr: &str, town: &str, run: &RunIdentity) -> Result<Self, StartError> {
         Self::spawn_observer(&bin_dir.join(BRIDGE_BINARY), &["--addr".to_string(), addr.to_string(), "--town".into(), town.to_string()], run)
     }
 
-    fn spawn_observer(path: &Path, args: &[String], run: &RunIdentity) -> Result<Self, RuntimeError> {
+    fn spawn_observer(path: &Path, args: &[String], run: &RunIdentity) -> Result<Self, StartError> {
         let path = path.to_path_buf();
         let mut cmd = Command::new(&path);
         cmd.args(args);
@@ -72,7 +72,7 @@ impl ObserverProc {
                 Ok(())
             });
         }
-        let child = cmd.spawn().map_err(|source| RuntimeError::ObserverSpawn { path, source })?;
+        let child = cmd.spawn().map_err(|source| StartError::ObserverSpawn { path, source })?;
         Ok(Self { child, exited: None })
     }
 
@@ -90,14 +90,14 @@ impl ObserverProc {
 
     /// Waits until `hello` is true (its first wheel sample is in), or fails
     /// when the viewer exits first or says nothing within a minute.
-    pub(crate) fn wait_hello(&mut self, mut hello: impl FnMut() -> Result<bool, RuntimeError>) -> Result<(), RuntimeError> {
+    pub(crate) fn wait_hello(&mut self, mut hello: impl FnMut() -> Result<bool, SuperviseError>) -> Result<(), StartError> {
         let deadline = Instant::now() + Duration::from_secs(60);
         while !hello()? {
             if let Some(status) = self.exited() {
-                return Err(RuntimeError::ViewerExited { status: status.to_string() });
+                return Err(StartError::ViewerExited { status });
             }
             if Instant::now() > deadline {
-                return Err(RuntimeError::ViewerSilent { waited_s: 60 });
+                return Err(StartError::ViewerSilent { waited_s: 60 });
             }
             std::thread::sleep(Duration::from_millis(20));
         }

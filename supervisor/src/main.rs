@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use runtime::{Flow, Mode, Pipeline, RunSpec, RuntimeError};
+use runtime::{Flow, Mode, Pipeline, RunSpec, SuperviseError};
 use shm_schemas::Stage;
 
 mod dataset_cli;
@@ -121,10 +121,14 @@ fn parse_child_arg(s: &str) -> Result<(Stage, String), String> {
 /// 130 interrupted (SIGINT, SIGTERM), 3 schema mismatch, 1 anything else.
 fn fail(e: &anyhow::Error) -> ExitCode {
     eprintln!("supervisor: error: {}", shm_schemas::logging::chain(e.as_ref()));
-    let runtime = e.chain().find_map(|c| c.downcast_ref::<RuntimeError>());
-    match runtime {
-        Some(RuntimeError::Interrupted) => ExitCode::from(130),
-        Some(RuntimeError::SchemaMismatch { .. }) => ExitCode::from(3),
+    exit_code(runtime::error::fault_of(e.as_ref()))
+}
+
+/// docs/runtime.md's exit code of a run's fault (`None`: no fault, an ordinary error).
+fn exit_code(fault: Option<&SuperviseError>) -> ExitCode {
+    match fault {
+        Some(SuperviseError::Interrupted) => ExitCode::from(130),
+        Some(SuperviseError::SchemaMismatch { .. }) => ExitCode::from(3),
         _ => ExitCode::from(1),
     }
 }
@@ -202,12 +206,12 @@ fn drive(a: DriveArgs) -> anyhow::Result<ExitCode> {
     });
     let code = match &outcome {
         Ok(()) => ExitCode::SUCCESS,
-        Err(RuntimeError::Interrupted) => {
-            pipeline.set_interrupted();
-            ExitCode::from(130)
+        Err(e) => {
+            if matches!(e, SuperviseError::Interrupted) {
+                pipeline.set_interrupted();
+            }
+            exit_code(Some(e))
         }
-        Err(RuntimeError::SchemaMismatch { .. }) => ExitCode::from(3),
-        Err(_) => ExitCode::from(1),
     };
     if let Err(e) = &outcome {
         eprintln!("supervisor: {e}");

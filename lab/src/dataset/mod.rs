@@ -33,8 +33,12 @@ pub enum DatasetError {
     Recording(#[from] recording::RecordingError),
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
-    #[error("pipeline: {0}")]
-    Pipeline(#[from] runtime::RuntimeError),
+    #[error("starting the pipeline: {0}")]
+    Start(#[from] runtime::StartError),
+    #[error("driving: {0}")]
+    Drive(#[from] runtime::SuperviseError),
+    #[error("the recorder's subscriptions: {0}")]
+    Tap(#[from] shm_schemas::TransportError),
     #[error("the model to score: {0}")]
     Model(#[source] qhebb::persist::PersistError),
     #[error("--hz {hz}: the pipeline runs at {SIM_HZ} Hz simulated; use a rate that divides it (20, 10, 5, 4, 2, 1)")]

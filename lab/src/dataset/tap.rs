@@ -15,18 +15,14 @@ pub struct Tap {
 
 impl Tap {
     pub fn open(run: &RunIdentity) -> Result<Self, DatasetError> {
-        let endpoint = Endpoint::new(run, "supervisor-tap", shm_schemas::SCHEMA_VERSION).map_err(runtime::RuntimeError::from)?;
-        Ok(Self {
-            frames: endpoint.receiver(&Services::FRAME).map_err(runtime::RuntimeError::from)?,
-            features: endpoint.receiver(&Services::FEATURES).map_err(runtime::RuntimeError::from)?,
-            _endpoint: endpoint,
-        })
+        let endpoint = Endpoint::new(run, "supervisor-tap", shm_schemas::SCHEMA_VERSION)?;
+        Ok(Self { frames: endpoint.receiver(&Services::FRAME)?, features: endpoint.receiver(&Services::FEATURES)?, _endpoint: endpoint })
     }
 
     /// Frame `id`'s pixels, simulated time and GIST features, dropping older ones.
     /// In lockstep both were published before the control that reports the frame.
     pub fn take(&self, id: u64) -> Result<Option<(CameraFrameCopy, Vec<f32>)>, DatasetError> {
-        let rt = |e: shm_schemas::TransportError| DatasetError::Pipeline(e.into());
+        let rt = DatasetError::Tap;
         let mut frame = None;
         while let Some(r) = self.frames.receive().map_err(rt)? {
             if let Ok(f) = r {

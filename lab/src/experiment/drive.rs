@@ -7,7 +7,7 @@ use shm_schemas::{event, FrameInfo};
 use crate::metrics::{Outcome, Point, SegmentTrace};
 use runtime::pipeline::{Flow, FrameRecord, Outcome as FrameOutcome, Pipeline};
 use runtime::report::RunReport;
-use runtime::RuntimeError;
+use runtime::SuperviseError;
 
 /// One frame of a driven segment.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -110,7 +110,7 @@ pub fn drive_segments(
     passes: u32,
     max_frames_per_segment: u64,
     on_frame: &mut dyn FnMut(&Sample),
-) -> Result<Vec<SegmentDrive>, RuntimeError> {
+) -> Result<Vec<SegmentDrive>, SuperviseError> {
     let order: Vec<usize> = (0..passes).flat_map(|_| segments.iter().copied()).collect();
     let mut done: Vec<SegmentDrive> = Vec::with_capacity(order.len());
     let Some(&first) = order.first() else { return Ok(done) };

@@ -20,7 +20,7 @@ use config::ExperimentConfig;
 use drive::{drive_segments, Sample, TownDrive};
 use runtime::config::{Mode, RunSpec};
 use runtime::pipeline::Pipeline;
-use runtime::RuntimeError;
+use runtime::{SaveError, StartError, SuperviseError};
 
 /// Frames a segment may take before the experiment gives up on it (the sim's
 /// own time-out normally ends it first).
@@ -31,8 +31,12 @@ pub const MAX_FRAMES_PER_SEGMENT: u64 = 4000;
 pub enum ExperimentError {
     #[error(transparent)]
     Config(#[from] config::ConfigError),
-    #[error("pipeline: {0}")]
-    Runtime(#[from] RuntimeError),
+    #[error("starting the pipeline: {0}")]
+    Start(#[from] StartError),
+    #[error("driving: {0}")]
+    Drive(#[from] SuperviseError),
+    #[error("saving the model: {0}")]
+    Save(#[from] SaveError),
     #[error("{what} {path}: {source}")]
     Io { what: &'static str, path: String, source: std::io::Error },
     #[error("model file {path}: {message}")]

@@ -339,7 +339,7 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
             }
             // Ctrl-C or SIGTERM stops the suite, not just this experiment
             // (which is rerun by the next resume; nothing marks it failed).
-            Err(err @ ExperimentError::Runtime(runtime::RuntimeError::Interrupted)) => {
+            Err(err) if runtime::error::interrupted(&err) => {
                 if task_only {
                     // A cancelled task of an array: the collect step lists it as failed.
                     let _ = std::fs::write(dir.join("failed.txt"), "interrupted by a termination signal (a cancelled task); submit it again");

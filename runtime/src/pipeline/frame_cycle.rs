@@ -9,7 +9,7 @@ use shm_schemas::{event, source, stamp, Command, CommandKind, Control, Stage, Wh
 
 use super::{wait, Carry, Core, Flow, FrameRecord, Outcome, Pending, Pipeline, Ports, HOUSEKEEPING};
 use crate::config::Mode;
-use crate::error::RuntimeError;
+use crate::error::SuperviseError;
 use crate::report::MissEvent;
 
 /// Miss events kept in the report.
@@ -18,18 +18,18 @@ const MAX_MISS_EVENTS: usize = 10_000;
 impl Pipeline {
     /// Runs `frames` frames (segments cycle through the town unless the
     /// observer picks them), calling `observer` with every frame's outcome.
-    pub fn drive(&mut self, frames: u64, observer: &mut dyn FnMut(&FrameRecord) -> Flow) -> Result<(), RuntimeError> {
+    pub fn drive(&mut self, frames: u64, observer: &mut dyn FnMut(&FrameRecord) -> Flow) -> Result<(), SuperviseError> {
         self.core.carry = None;
         self.drive_on(frames, observer)
     }
 
     /// As [`Pipeline::drive`], but goes on where the last drive stopped (the
     /// same segment, the car where it was) instead of starting segment 0.
-    pub fn drive_on(&mut self, frames: u64, observer: &mut dyn FnMut(&FrameRecord) -> Flow) -> Result<(), RuntimeError> {
+    pub fn drive_on(&mut self, frames: u64, observer: &mut dyn FnMut(&FrameRecord) -> Flow) -> Result<(), SuperviseError> {
         let ports = self.ports.as_ref().expect("ports live until finish");
         let core = &mut self.core;
         let ws = ports.endpoint.waitset()?;
-        let attach = |l| ws.attach_notification(l).map_err(RuntimeError::WaitSet);
+        let attach = |l| ws.attach_notification(l).map_err(SuperviseError::WaitSet);
         let _g = [attach(ports.status.listener())?, attach(ports.frames.listener())?, attach(ports.features.listener())?, attach(ports.controls.listener())?];
         let mode = core.spec.mode;
         let period = core.spec.period;
@@ -44,7 +44,7 @@ impl Pipeline {
         let mut next_tick = Instant::now();
         // The loop's errors (interruption, a dead child) still count the time
         // it ran: a failed run's report says how long it lasted.
-        let mut run = || -> Result<(), RuntimeError> {
+        let mut run = || -> Result<(), SuperviseError> {
             let mut stop = false;
             loop {
                 let now = Instant::now();
@@ -127,7 +127,7 @@ impl Pipeline {
 
 impl Core {
     /// Drains every topic; returns the controls, stamped on arrival.
-    pub(super) fn intake(&mut self, ports: &Ports, now: Instant) -> Result<Vec<Control>, RuntimeError> {
+    pub(super) fn intake(&mut self, ports: &Ports, now: Instant) -> Result<Vec<Control>, SuperviseError> {
         ports.status.drain_events();
         ports.frames.drain_events();
         ports.features.drain_events();
@@ -207,7 +207,7 @@ impl Core {
     }
 
     /// Keeps the viewer's latest wheel.
-    pub(super) fn take_wheel(&mut self, ports: &Ports) -> Result<(), RuntimeError> {
+    pub(super) fn take_wheel(&mut self, ports: &Ports) -> Result<(), SuperviseError> {
         let Some(wheel) = &ports.wheel else { return Ok(()) };
         while let Some(w) = wheel.receive()? {
             match w {
@@ -221,7 +221,7 @@ impl Core {
     /// After a restarted learner's ready: the latest features again, if they
     /// were published before it (its subscriber may have missed them) and
     /// their control never came.
-    pub(super) fn redeliver(&mut self, ports: &Ports) -> Result<(), RuntimeError> {
+    pub(super) fn redeliver(&mut self, ports: &Ports) -> Result<(), SuperviseError> {
         let Some(ready_ns) = self.redelivery.ready_seen_ns.take() else { return Ok(()) };
         let r = &mut self.redelivery;
         let Some(f) = r.last_features.as_deref() else { return Ok(()) };
@@ -240,7 +240,7 @@ impl Core {
         Ok(())
     }
 
-    pub(super) fn send_step(&mut self, ports: &Ports, frame_id: u64, carry: &Carry) -> Result<u64, RuntimeError> {
+    pub(super) fn send_step(&mut self, ports: &Ports, frame_id: u64, carry: &Carry) -> Result<u64, SuperviseError> {
         let mut loan = ports.commands.loan()?;
         let c = loan.msg();
         *c = Command::new(self.version, self.run.run_id, CommandKind::Step, Stage::Sim.bit());

@@ -21,7 +21,7 @@ use shm_schemas::{
 use crate::children::{describe, ChildProc, ChildSpec};
 use crate::cleanup;
 use crate::config::RunSpec;
-use crate::error::RuntimeError;
+use crate::error::{SaveError, SpawnError, StartError, SuperviseError};
 use crate::latency::LatencyBook;
 use crate::report::{CleanupReport, RunReport};
 use crate::restart::RestartTracker;
@@ -128,7 +128,7 @@ struct Slot {
 impl Slot {
     /// Starts the stage's process and remembers its pid among the slot's
     /// incarnations (whose controls are trusted).
-    fn start(&mut self, run: &RunIdentity) -> Result<(), RuntimeError> {
+    fn start(&mut self, run: &RunIdentity) -> Result<(), SpawnError> {
         let child = ChildProc::spawn(&self.spec, run)?;
         self.pids.push(child.pid());
         self.proc = Some(child);
@@ -199,12 +199,12 @@ pub struct Pipeline {
 impl Pipeline {
     /// Cleans stale runs, creates this run's node and ports, starts the
     /// children and waits until each reports ready.
-    pub fn start(spec: RunSpec) -> Result<Self, RuntimeError> {
+    pub fn start(spec: RunSpec) -> Result<Self, StartError> {
         Self::start_with_version(spec, shm_schemas::SCHEMA_VERSION)
     }
 
     /// As [`Pipeline::start`], speaking schema `version`.
-    pub fn start_with_version(spec: RunSpec, version: u32) -> Result<Self, RuntimeError> {
+    pub fn start_with_version(spec: RunSpec, version: u32) -> Result<Self, StartError> {
         let swept = cleanup::sweep_stale_runs();
         if swept > 0 {
             tracing::info!(swept, "removed resources of stale runs");
@@ -352,18 +352,18 @@ impl Pipeline {
         self.ports.as_ref().expect("ports live until finish")
     }
 
-    fn wait_ready(&mut self) -> Result<(), RuntimeError> {
+    fn wait_ready(&mut self) -> Result<(), StartError> {
         let ports = self.ports.as_ref().expect("ports live until finish");
         let core = &mut self.core;
         let ws = ports.endpoint.waitset()?;
-        let _g = ws.attach_notification(ports.status.listener())?;
+        let _g = ws.attach_notification(ports.status.listener()).map_err(SuperviseError::WaitSet)?;
         let t0 = Instant::now();
         while !core.slots.iter().all(|s| s.ready) {
             core.intake(ports, Instant::now())?;
             core.housekeeping(Instant::now(), false)?;
             if let Some(s) = core.slots.iter().find(|s| !s.ready) {
                 if t0.elapsed() > core.spec.ready_timeout {
-                    return Err(RuntimeError::NotReady { stage: s.spec.stage, waited_ms: t0.elapsed().as_millis() as u64 });
+                    return Err(StartError::NotReady { stage: s.spec.stage, waited_ms: t0.elapsed().as_millis() as u64 });
                 }
             }
             wait(&ws, HOUSEKEEPING)?;
@@ -374,7 +374,7 @@ impl Pipeline {
 
     /// The viewer's latest wheel, read now (between drives; `None` before the
     /// first sample or without a person at the wheel).
-    pub fn poll_wheel(&mut self) -> Result<Option<Wheel>, RuntimeError> {
+    pub fn poll_wheel(&mut self) -> Result<Option<Wheel>, SuperviseError> {
         let ports = self.ports.as_ref().expect("ports live until finish");
         self.core.take_wheel(ports)?;
         Ok(self.core.wheel)
@@ -384,8 +384,8 @@ impl Pipeline {
     /// the supervisor's folder) and waits until the file is there: the
     /// learner writes a temporary file and renames it. A learner that
     /// cannot write says why, and the error carries its cause.
-    pub fn save_model(&mut self, path: &Path, limit: Duration) -> Result<(), RuntimeError> {
-        let path = std::path::absolute(path).map_err(|source| RuntimeError::Io { path: path.to_path_buf(), source })?;
+    pub fn save_model(&mut self, path: &Path, limit: Duration) -> Result<(), SaveError> {
+        let path = std::path::absolute(path).map_err(|source| SaveError::Path { path: path.to_path_buf(), source })?;
         let _ = std::fs::remove_file(&path);
         self.core.slot(Stage::Learner).save_error = None;
         self.command(CommandKind::SaveModel, Stage::Learner.bit(), 0, &path.display().to_string())?;
@@ -396,10 +396,10 @@ impl Pipeline {
             core.intake(ports, Instant::now())?;
             core.housekeeping(Instant::now(), true)?;
             if let Some(cause) = core.slot(Stage::Learner).save_error.take() {
-                return Err(RuntimeError::ModelNotSaved { path, cause });
+                return Err(SaveError::Refused { path, cause });
             }
             if t0.elapsed() > limit {
-                return Err(RuntimeError::ModelNotSaved { path, cause: format!("no file and no answer within {} s", limit.as_secs()) });
+                return Err(SaveError::TimedOut { path, waited_s: limit.as_secs() });
             }
             std::thread::sleep(Duration::from_millis(10));
         }
@@ -407,7 +407,7 @@ impl Pipeline {
     }
 
     /// Sends a command to the children in `target` (bits of [`Stage::bit`]).
-    pub fn command(&self, kind: CommandKind, target: u32, value: u32, text: &str) -> Result<(), RuntimeError> {
+    pub fn command(&self, kind: CommandKind, target: u32, value: u32, text: &str) -> Result<(), shm_schemas::TransportError> {
         let mut c = Command::new(self.core.version, self.core.run.run_id, kind, target);
         c.value = value;
         shm_schemas::set_text(&mut c.text, text);
@@ -507,9 +507,9 @@ impl Drop for Pipeline {
 /// One wait of the cycle: a termination signal stops the run; anything else,
 /// an EINTR included (SIGCONT, a profiler's signal), is a wake-up
 /// (`shm_schemas::node::wait`).
-fn wait(ws: &WaitSet<ipc::Service>, timeout: Duration) -> Result<(), RuntimeError> {
+fn wait(ws: &WaitSet<ipc::Service>, timeout: Duration) -> Result<(), SuperviseError> {
     match shm_schemas::node::wait(ws, timeout)? {
-        shm_schemas::node::Wake::Terminate => Err(RuntimeError::Interrupted),
+        shm_schemas::node::Wake::Terminate => Err(SuperviseError::Interrupted),
         shm_schemas::node::Wake::Work => Ok(()),
     }
 }

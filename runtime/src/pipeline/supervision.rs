@@ -10,7 +10,7 @@ use shm_schemas::{Message, Rejections, SchemaError, Stage, StageState, Status};
 use super::{Core, Progress, Slot};
 use crate::children::{describe, EXIT_SCHEMA_MISMATCH};
 use crate::cleanup;
-use crate::error::RuntimeError;
+use crate::error::SuperviseError;
 
 /// A gap between two housekeeping passes longer than this is time the
 /// supervisor itself did not run (SIGSTOP, Ctrl-Z, a starved machine): the
@@ -26,9 +26,9 @@ impl Core {
 
     /// A message the supervisor refused on `topic`: a foreign schema
     /// version is fatal, the rest is counted by topic.
-    pub(super) fn refuse<T: Message>(&mut self, topic: &str, from: &str, r: Refused<T>) -> Result<(), RuntimeError> {
+    pub(super) fn refuse<T: Message>(&mut self, topic: &str, from: &str, r: Refused<T>) -> Result<(), SuperviseError> {
         if let SchemaError::VersionMismatch { .. } = r.error {
-            return Err(RuntimeError::SchemaMismatch { who: from.to_string(), error: r.error });
+            return Err(SuperviseError::SchemaMismatch { who: from.to_string(), error: r.error });
         }
         let tally = self.report.refused.entry(topic.to_string()).or_default();
         tally.count(&r.error);
@@ -80,7 +80,7 @@ impl Core {
     }
 
     /// Exits, hangs, respawns and dead nodes.
-    pub(super) fn housekeeping(&mut self, now: Instant, running: bool) -> Result<(), RuntimeError> {
+    pub(super) fn housekeeping(&mut self, now: Instant, running: bool) -> Result<(), SuperviseError> {
         let policy = self.spec.restart;
         let hang = self.spec.hang_timeout;
         let mut need_cleanup = false;
@@ -101,13 +101,13 @@ impl Core {
                     slot.proc = None;
                     slot.ready = false;
                     if status.code() == Some(EXIT_SCHEMA_MISMATCH) {
-                        return Err(RuntimeError::ChildFailed { stage, reason: format!("{what}: it refused a peer's schema version (see its log)") });
+                        return Err(SuperviseError::RefusedPeer { stage, status });
                     }
                     if !running {
-                        return Err(RuntimeError::ChildFailed { stage, reason: format!("{what} before it was ready") });
+                        return Err(SuperviseError::DiedBeforeReady { stage, status });
                     }
                     tracing::warn!(%stage, "died ({what}); restarting");
-                    let delay = slot.restarts.admit(&policy, now).map_err(|b| RuntimeError::RestartBudget {
+                    let delay = slot.restarts.admit(&policy, now).map_err(|b| SuperviseError::RestartBudget {
                         stage,
                         restarts: b.restarts,
                         window_s: policy.window.as_secs(),

@@ -1,6 +1,7 @@
 //! The lab above the runtime: the thesis' experiments and their metrics,
-//! reports and figures, recorded datasets and offline tuning, soak and
-//! latency-profile drivers, and cluster grids (docs/experiments.md).
+//! reports and figures, recording and replay drives, soak, latency-profile
+//! and teach drivers (docs/experiments.md). Grids of experiments (the
+//! suite, offline tuning, Slurm arrays) are the `grids` crate above it.
 //!
 //! It drives the pipeline through the `runtime` crate and uses the process
 //! libraries (`sim`, `vision`, `qhebb`) in-process for what is not a run:
@@ -18,8 +19,6 @@ pub mod procfs;
 pub mod profile;
 pub mod progress;
 pub mod provenance;
-pub mod slurm;
 pub mod soak;
 pub mod soak_report;
 pub mod teach;
-pub mod tune;

@@ -4,11 +4,11 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
+use grids::tune::grid::{Grid, GridSize, OrderKind};
+use grids::tune::{self, Phase, TuneJob, TuneSpec, Tuned};
 use lab::dataset::record::{record as record_drive, RecordSpec};
 use lab::dataset::replay::{self, ReplaySpec};
 use lab::out_dir::{self, RunKind};
-use lab::tune::grid::{Grid, GridSize, OrderKind};
-use lab::tune::{self, Phase, TuneJob, TuneSpec, Tuned};
 use qhebb::learner::LearnerConfig;
 use qhebb::params::PredictionRule;
 use qhebb::strategy::StrategyConfig;
@@ -234,7 +234,7 @@ pub struct TuneArgs {
     /// write its results to OUT/shards/K-of-N.json; `--collect N` then
     /// writes the report. One task of a job array.
     #[arg(long, conflicts_with = "collect")]
-    shard: Option<lab::tune::Shard>,
+    shard: Option<grids::tune::Shard>,
     /// Train nothing: merge the N shards' results in OUT/shards and write the
     /// report (and the range) as a whole run does.
     #[arg(long)]
@@ -299,7 +299,7 @@ pub fn tune(a: &TuneArgs) -> anyhow::Result<()> {
         if pending.is_empty() {
             println!("tune: every shard of {} has its results; collecting here", a.out.display());
         } else {
-            let task = format!("{}/{count}", lab::slurm::TASK);
+            let task = format!("{}/{count}", grids::slurm::TASK);
             return a.slurm.submit("qhebb-tune", &a.out.join("slurm"), pending, &["--shards"], &["--shard", &task], &["--collect", &count]);
         }
     }

@@ -4,9 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use grids::suite;
 use lab::experiment::config::{ExperimentConfig, TrainingSet};
 use lab::experiment::protocol::Split;
-use lab::experiment::{self, report::Report, suite, Launch};
+use lab::experiment::{self, report::Report, Launch};
 use qhebb::strategy::StrategyConfig;
 
 /// Options every experiment command takes.
@@ -386,7 +387,7 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
         let c = results.counts();
         anyhow::ensure!(c.running == 0, "{} experiments of {} are running; submit once they end", c.running, root.display());
         let name = format!("qhebb-suite-{}", a.split);
-        return a.slurm.submit(&name, &root.join("slurm"), results.unfinished(), &[], &["--task", lab::slurm::TASK], &["--status"]);
+        return a.slurm.submit(&name, &root.join("slurm"), results.unfinished(), &[], &["--task", grids::slurm::TASK], &["--status"]);
     }
     let results = suite::run_suite(&cfg, &root, &a.common.launch(), &opts).context("running the suite")?;
     if let Some(t) = a.task {

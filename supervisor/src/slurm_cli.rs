@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use lab::slurm::{self, ArrayJob, Resources};
+use grids::slurm::{self, ArrayJob, Resources};
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct SlurmArgs {

@@ -18,7 +18,7 @@ fn runtime_links_only_the_runtime() {
     assert!(out.status.success(), "cargo tree failed: {}", String::from_utf8_lossy(&out.stderr));
     assert!(tree.lines().any(|l| l.starts_with("iceoryx2 ")), "the tree lacks iceoryx2, so it is not the runtime's:\n{tree}");
     let crates: Vec<&str> = tree.lines().filter_map(|l| l.split_whitespace().next()).collect();
-    for banned in ["wgpu", "naga", "rapier3d", "parry3d", "faer", "mcap", "zstd", "zstd-sys", "sim", "vision", "qhebb", "recording", "lab", "viewer"] {
+    for banned in ["wgpu", "naga", "rapier3d", "parry3d", "faer", "mcap", "zstd", "zstd-sys", "sim", "vision", "qhebb", "recording", "lab", "grids", "viewer"] {
         assert!(!crates.contains(&banned), "the runtime links {banned}:\n{tree}");
     }
 }

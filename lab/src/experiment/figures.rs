@@ -22,7 +22,7 @@ use crate::plot::{Chart, Style};
 const AUTOPILOT_ROUTE: [u8; 3] = [40, 90, 230];
 const MODEL_ROUTE: [u8; 3] = [230, 40, 40];
 
-pub(super) fn fig_err(path: &Path, e: impl std::error::Error + Send + Sync + 'static) -> ExperimentError {
+pub fn fig_err(path: &Path, e: impl std::error::Error + Send + Sync + 'static) -> ExperimentError {
     ExperimentError::Figure { path: path.display().to_string(), source: Box::new(e) }
 }
 

@@ -6,8 +6,8 @@ pub mod config;
 pub mod drive;
 pub mod figures;
 pub mod protocol;
+pub mod reference;
 pub mod report;
-pub mod suite;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -63,7 +63,7 @@ pub enum ExperimentError {
     Figure { path: String, source: Box<dyn std::error::Error + Send + Sync> },
 }
 
-fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> ExperimentError + 'a {
+pub fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> ExperimentError + 'a {
     move |source| ExperimentError::Io { what, path: path.display().to_string(), source }
 }
 

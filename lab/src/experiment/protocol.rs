@@ -121,7 +121,7 @@ mod tests {
     #[test]
     fn every_protocol_town_builds_and_the_autopilot_completes_it() {
         for t in VALIDATION_TOWNS.iter().chain(&TEST_TOWNS) {
-            let row = crate::experiment::suite::autopilot_reference(t, None, sim::world::Autopilot::Tuned).unwrap_or_else(|e| panic!("{t}: {e}"));
+            let row = crate::experiment::reference::autopilot_reference(t, None, sim::world::Autopilot::Tuned).unwrap_or_else(|e| panic!("{t}: {e}"));
             assert!(row.segments >= 8, "{t}");
             assert_eq!(row.completed, row.segments, "{t}");
         }

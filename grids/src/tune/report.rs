@@ -12,7 +12,7 @@ use serde::Serialize;
 use super::grid::{rule_name, Grid, OrderKind};
 use super::range::{RangeChoice, RangeComparison};
 use super::{ranked, TuneError, TuneResult};
-use crate::plot::{Chart, Style};
+use lab::plot::{Chart, Style};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct TuneReport {
@@ -126,7 +126,7 @@ impl TuneReport {
             let _ = writeln!(md, "| {} | {} | {} | {} | {} | {} |", c.label, c.range, f(e.mae), f(e.mae_left), f(e.mae_right), f(e.mae_straight));
         }
         if let Some(p) = &self.range_written {
-            let _ = writeln!(md, "\nThe shared range was written to `{p}` (online runs default to `{}`).", crate::feature_range::REPO_PATH);
+            let _ = writeln!(md, "\nThe shared range was written to `{p}` (online runs default to `{}`).", lab::feature_range::REPO_PATH);
         }
         if !self.plots.is_empty() {
             md.push_str("\n## Predicted against auto-pilot steering (thesis fig. 5.1)\n\n");

@@ -24,7 +24,7 @@ pub const K_IN: usize = 7;
 #[derive(Debug, thiserror::Error)]
 pub enum TuneError {
     #[error(transparent)]
-    Dataset(#[from] crate::dataset::DatasetError),
+    Dataset(#[from] lab::dataset::DatasetError),
     #[error("model parameters: {0}")]
     Params(#[from] ParamError),
     #[error("input coding: {0}")]
@@ -32,7 +32,7 @@ pub enum TuneError {
     #[error("evaluation: {0}")]
     Learn(#[from] LearnError),
     #[error("feature range: {0}")]
-    Range(#[from] crate::feature_range::FeatureRangeError),
+    Range(#[from] lab::feature_range::FeatureRangeError),
     #[error("train fraction {0} must be in (0, 1)")]
     TrainFraction(f64),
     #[error("{name}: {frames} frames, need at least 2 to split")]
@@ -52,11 +52,11 @@ pub enum TuneError {
     #[error("writing JSON: {0}")]
     Json(#[from] serde_json::Error),
     #[error(transparent)]
-    Write(#[from] crate::experiment::ExperimentError),
+    Write(#[from] lab::experiment::ExperimentError),
     #[error("figure: {0}")]
-    Figure(#[from] crate::plot::PlotError),
+    Figure(#[from] lab::plot::PlotError),
     #[error("{path}: {source}")]
-    Protocol { path: String, source: crate::experiment::protocol::ProtocolError },
+    Protocol { path: String, source: lab::experiment::protocol::ProtocolError },
     #[error("{shard} of {count} shards have no results in {dir} (failed or not run: {missing:?}); run those shards again")]
     MissingShards { dir: String, shard: usize, count: usize, missing: Vec<usize> },
     #[error("{path}: a shard of another grid ({why}); every shard must run the collect step's arguments")]
@@ -282,7 +282,7 @@ fn run_groups(spec: &TuneSpec, split: &Split) -> Result<Vec<(usize, Vec<TuneResu
     let slots: Mutex<Vec<Slot>> = Mutex::new((0..groups.len()).map(|_| None).collect());
     let threads = spec.threads.clamp(1, groups.len().max(1));
     let running = AtomicUsize::new(threads);
-    let mut bar = crate::progress::Progress::new("tune", groups.len(), spec.progress);
+    let mut bar = lab::progress::Progress::new("tune", groups.len(), spec.progress);
     crossbeam::scope(|s| {
         for _ in 0..threads {
             s.spawn(|_| {
@@ -392,16 +392,16 @@ fn load(paths: &[std::path::PathBuf]) -> Result<(Vec<Sample>, Vec<String>), Tune
     let mut samples = Vec::new();
     let mut names = Vec::new();
     for p in paths {
-        let rec = crate::dataset::read(p, false).map_err(crate::dataset::DatasetError::from)?;
+        let rec = lab::dataset::read(p, false).map_err(lab::dataset::DatasetError::from)?;
         // Tuning is a choice: it never sees a test town (docs/protocol.md).
-        crate::experiment::protocol::refuse_test_towns("tune", [rec.meta.town.as_str()])
+        lab::experiment::protocol::refuse_test_towns("tune", [rec.meta.town.as_str()])
             .map_err(|source| TuneError::Protocol { path: p.display().to_string(), source })?;
         let mut name = format!("{} ({} frames of {}, {} Hz, {})", p.display(), rec.frames.len(), rec.meta.town, rec.meta.hz(), rec.meta.weathers.join("+"));
         if let Some(d) = &rec.damage {
             name.push_str(&format!("; damaged: {d}"));
         }
         names.push(name);
-        samples.extend(crate::dataset::samples(&rec));
+        samples.extend(lab::dataset::samples(&rec));
     }
     Ok((samples, names))
 }
@@ -444,7 +444,7 @@ pub fn tune(job: &TuneJob) -> Result<Tuned, TuneError> {
             let io = |what, source| TuneError::Io { what, path: path.display().to_string(), source };
             std::fs::create_dir_all(path.parent().unwrap_or(&job.out)).map_err(|e| io("creating the folder of", e))?;
             let text = serde_json::to_string(&file)?;
-            crate::experiment::write_atomic(&path, text.as_bytes())?;
+            lab::experiment::write_atomic(&path, text.as_bytes())?;
             return Ok(Tuned::Shard(path));
         }
         Phase::Collect { shards } => collect_shards(&job.out, shards, &spec, &split)?,
@@ -460,12 +460,12 @@ pub fn tune(job: &TuneJob) -> Result<Tuned, TuneError> {
         let candidates = vec![
             ("shared (pooled 1st..99th percentile)".to_string(), FeatureRange::Shared(choice.shared)),
             ("per feature (1st..99th percentile of each)".to_string(), FeatureRange::PerFeature(choice.per_feature.clone())),
-            ("current default (config/feature-range.toml)".to_string(), crate::feature_range::default_range()),
+            ("current default (config/feature-range.toml)".to_string(), lab::feature_range::default_range()),
         ];
         range_comparison = range::compare(&best.group, best.epochs, &split, &candidates, &spec)?;
         if let Some(path) = &job.range_file {
             let mae = range_comparison.first().and_then(|c| c.errors.mae).map_or("-".into(), |m| format!("{m:.4}"));
-            let file = crate::feature_range::FeatureRangeFile {
+            let file = lab::feature_range::FeatureRangeFile {
                 feature_range: FeatureRange::Shared(choice.shared),
                 source: format!(
                     "supervisor tune: pooled 1st..99th percentile of the GIST features of {} training frames ({}); test MAE {mae} with the best configuration",

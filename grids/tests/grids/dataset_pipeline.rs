@@ -4,11 +4,11 @@
 
 use std::path::PathBuf;
 
+use grids::tune::grid::{Grid, GridSize, OrderKind};
+use grids::tune::{ranked, tune, Phase, Shard, TuneError, TuneJob, TuneSpec, Tuned};
 use lab::dataset::record::{record, RecordSpec};
 use lab::dataset::replay::{replay, ReplaySpec};
 use lab::dataset::{read, SIM_HZ};
-use lab::tune::grid::{Grid, GridSize, OrderKind};
-use lab::tune::{ranked, tune, Phase, Shard, TuneError, TuneJob, TuneSpec, Tuned};
 use qhebb::learner::LearnerConfig;
 
 /// Simulated frames of the drive (segment 0, cut short).
@@ -106,7 +106,7 @@ fn record_replay_and_tune_a_short_drive() {
     assert!(md.contains("thesis table 5.3") && md.contains("thesis table 5.4"), "{md}");
     // Same seed, same grid: the same results, whatever the thread scheduling.
     let again = whole(tune(&TuneJob { out: dir.path().join("tune2"), range_file: None, ..job.clone() }).unwrap());
-    let maes = |r: &lab::tune::report::TuneReport| r.results.iter().map(|x| x.errors.mae).collect::<Vec<_>>();
+    let maes = |r: &grids::tune::report::TuneReport| r.results.iter().map(|x| x.errors.mae).collect::<Vec<_>>();
     assert_eq!(maes(&report), maes(&again));
 
     // The grid in 3 shards (as 3 tasks of a job array would run it), then
@@ -135,7 +135,7 @@ fn record_replay_and_tune_a_short_drive() {
     assert_eq!(tables(&out), tables(&sharded.out));
 }
 
-fn whole(t: Tuned) -> lab::tune::report::TuneReport {
+fn whole(t: Tuned) -> grids::tune::report::TuneReport {
     match t {
         Tuned::Report(r) => *r,
         Tuned::Shard(p) => panic!("a whole run wrote only a shard: {}", p.display()),

@@ -5,17 +5,17 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::Arc;
 
 use qhebb::strategy::{NoiseKind, SiphonLearning, StrategyConfig};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-use super::config::{ExperimentConfig, TrainingSet};
-use super::protocol::{refuse_test_towns, Split};
-use super::report::Summary;
-use super::{run, ExperimentError, Launch};
-use crate::plot::{Chart, Style};
-use crate::progress::Progress;
+use lab::experiment::config::{ExperimentConfig, TrainingSet};
+use lab::experiment::protocol::{refuse_test_towns, Split};
+use lab::experiment::reference::{autopilot_reference, AutopilotRow};
+use lab::experiment::report::Summary;
+use lab::experiment::{run, ExperimentError, Launch};
+use lab::plot::{Chart, Style};
+use lab::progress::Progress;
 
 /// A strategy of the grid with its training threshold.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -143,8 +143,8 @@ pub struct Entry {
 /// The default folder of a split's suite: runs/suite, runs/suite-validation.
 pub fn suite_dir(split: Split) -> std::path::PathBuf {
     match split {
-        Split::Test => crate::out_dir::default_dir("suite"),
-        _ => crate::out_dir::default_dir(&format!("suite-{split}")),
+        Split::Test => lab::out_dir::default_dir("suite"),
+        _ => lab::out_dir::default_dir(&format!("suite-{split}")),
     }
 }
 
@@ -233,40 +233,6 @@ impl SuiteResults {
     }
 }
 
-/// The auto-pilot driving a test town itself (physics only): the reference
-/// for completion and steering jumps.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct AutopilotRow {
-    pub town: String,
-    pub completed: usize,
-    pub segments: usize,
-    pub jumps_per_100: Option<f64>,
-    pub frames: usize,
-}
-
-/// Drives every segment of `town` (the first `limit`, if given) with the
-/// auto-pilot (in-process physics).
-pub fn autopilot_reference(town: &str, limit: Option<usize>, autopilot: sim::world::Autopilot) -> Result<AutopilotRow, ExperimentError> {
-    let t = Arc::new(sim::town::Town::from_spec(town).map_err(|e| super::config::ConfigError::Town { spec: town.into(), message: e.to_string() })?);
-    let config = autopilot.world();
-    let (mut completed, mut steering) = (0, Vec::new());
-    let count = limit.map_or(t.segments.len(), |n| n.min(t.segments.len()));
-    for i in 0..count {
-        let mut seg = Vec::new();
-        let r = sim::drive::drive_segment(Arc::clone(&t), i, &config, |o| seg.push(o.state.steer))
-            .map_err(|source| ExperimentError::Autopilot { town: town.to_string(), source })?;
-        completed += usize::from(r.completed());
-        steering.push(seg);
-    }
-    Ok(AutopilotRow {
-        town: town.into(),
-        completed,
-        segments: count,
-        jumps_per_100: crate::metrics::jumps_per_100(steering.iter().map(Vec::as_slice)),
-        frames: steering.iter().map(Vec::len).sum(),
-    })
-}
-
 /// Everything a suite writes to `suite.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SuiteResults {
@@ -274,7 +240,7 @@ pub struct SuiteResults {
     pub towns: Vec<String>,
     /// The model every row shares (output coding, learning rate, decoder).
     pub model: String,
-    pub provenance: crate::provenance::Provenance,
+    pub provenance: lab::provenance::Provenance,
     pub autopilot: Vec<AutopilotRow>,
     pub rows: Vec<SuiteRow>,
 }
@@ -288,7 +254,7 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
     if let Some(t) = opts.task.filter(|&t| t >= grid.len()) {
         return Err(ExperimentError::TaskOutOfRange { task: t, len: grid.len() });
     }
-    std::fs::create_dir_all(root).map_err(super::io("creating", root))?;
+    std::fs::create_dir_all(root).map_err(lab::experiment::io("creating", root))?;
     let towns: Vec<String> = opts.split.towns().iter().map(|t| t.to_string()).collect();
     // One task of an array runs its experiment only; the collect step
     // (`--status`) writes the tables.
@@ -299,22 +265,22 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
     let earlier = std::fs::read_to_string(root.join("suite.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| serde_json::from_value::<crate::provenance::Provenance>(v["provenance"].clone()).ok());
+        .and_then(|v| serde_json::from_value::<lab::provenance::Provenance>(v["provenance"].clone()).ok());
     let provenance = match earlier {
         Some(p) if opts.status_only => p,
-        _ => crate::provenance::Provenance::current(),
+        _ => lab::provenance::Provenance::current(),
     };
     let model = model_line(base);
     let mut results = SuiteResults { split: opts.split, towns, model, provenance, autopilot, rows: Vec::new() };
     let mut progress = Progress::new("suite", grid.len(), launch.progress);
     // Every row as it stands (finished or not yet), in grid order.
     let load = |e: &Entry| {
-        let dir = super::run_dir(&e.config, root);
+        let dir = lab::experiment::run_dir(&e.config, root);
         let summary = Summary::load(&dir.join("summary.json")).ok();
         let error = summary.is_none().then(|| std::fs::read_to_string(dir.join("failed.txt")).ok()).flatten();
         // Another process (a task of an array, a second suite) holds its lock.
         let running =
-            summary.is_none() && dir.is_dir() && matches!(crate::folder_lock::FolderLock::acquire(&dir), Err(crate::folder_lock::LockError::InUse { .. }));
+            summary.is_none() && dir.is_dir() && matches!(lab::folder_lock::FolderLock::acquire(&dir), Err(lab::folder_lock::LockError::InUse { .. }));
         SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary, error, running }
     };
     results.rows = grid.iter().map(load).collect();
@@ -330,7 +296,7 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
             continue;
         }
         progress.log(i, &format!("{} on {} (variation {})", e.method.label, e.config.train.set, e.variation));
-        let dir = super::run_dir(&e.config, root);
+        let dir = lab::experiment::run_dir(&e.config, root);
         // The suite reruns only what has no summary: a failed or interrupted experiment's folder.
         match run(&e.config, &dir, &Launch { replace: true, ..launch.clone() }) {
             Ok(report) => {
@@ -391,11 +357,11 @@ fn model_line(base: &ExperimentConfig) -> String {
 
 /// `suite.md`, `suite.json` and `suite-completed.png` from `results`.
 pub fn write_outputs(results: &SuiteResults, root: &Path) -> Result<(), ExperimentError> {
-    super::write_atomic(&root.join("suite.md"), markdown(results).as_bytes())?;
+    lab::experiment::write_atomic(&root.join("suite.md"), markdown(results).as_bytes())?;
     let json = serde_json::to_string_pretty(results)?;
-    super::write_atomic(&root.join("suite.json"), json.as_bytes())?;
+    lab::experiment::write_atomic(&root.join("suite.json"), json.as_bytes())?;
     let p = root.join("suite-completed.png");
-    completed_chart(results).save(&p).map_err(|e| super::figures::fig_err(&p, e))
+    completed_chart(results).save(&p).map_err(|e| lab::experiment::figures::fig_err(&p, e))
 }
 
 fn f3(v: Option<f64>) -> String {
@@ -436,7 +402,7 @@ pub fn markdown(r: &SuiteResults) -> String {
         r.provenance.date,
         r.provenance.machine(),
         r.towns.join(", "),
-        crate::metrics::JUMP
+        lab::metrics::JUMP
     );
     let _ = writeln!(md, "Model: {}.\n", r.model);
     let done = r.rows.iter().filter(|row| row.summary.is_some()).count();
@@ -585,7 +551,7 @@ pub fn completed_chart(r: &SuiteResults) -> Chart {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::report::TownRow;
+    use lab::experiment::report::TownRow;
     use std::collections::HashSet;
 
     #[test]
@@ -635,7 +601,7 @@ mod tests {
         let grid = grid(&ExperimentConfig::default(), &SuiteOptions { split: Split::Validation, ..SuiteOptions::default() }).unwrap();
         for e in &grid {
             for t in &e.config.test.towns {
-                assert_eq!(super::super::protocol::split_of(t), Some(Split::Validation), "{t}");
+                assert_eq!(lab::experiment::protocol::split_of(t), Some(Split::Validation), "{t}");
             }
         }
     }
@@ -681,7 +647,7 @@ mod tests {
         let opts = SuiteOptions { split: Split::Test, variations: 2, ..SuiteOptions::default() };
         let grid = grid(&base, &opts).unwrap();
         for (i, e) in grid.iter().enumerate() {
-            let dir = crate::experiment::run_dir(&e.config, root.path());
+            let dir = lab::experiment::run_dir(&e.config, root.path());
             std::fs::create_dir_all(&dir).unwrap();
             let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), i % 11, Split::Test.towns());
             std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
@@ -713,7 +679,7 @@ mod tests {
         let grid = grid(&base, &opts).unwrap();
         // All but the first have finished.
         for e in &grid[1..] {
-            let dir = crate::experiment::run_dir(&e.config, root.path());
+            let dir = lab::experiment::run_dir(&e.config, root.path());
             std::fs::create_dir_all(&dir).unwrap();
             let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), 3, Split::Test.towns());
             std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
@@ -721,7 +687,7 @@ mod tests {
         let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
         let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
         assert!(results.rows[0].summary.is_none() && results.rows[0].error.is_some());
-        let first = crate::experiment::run_dir(&grid[0].config, root.path());
+        let first = lab::experiment::run_dir(&grid[0].config, root.path());
         assert!(first.join("failed.txt").exists() && !first.join("summary.json").exists());
         let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
         assert!(md.contains(&format!("{} of {} experiments finished", grid.len() - 1, grid.len())), "{md}");

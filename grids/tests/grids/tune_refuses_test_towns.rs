@@ -4,10 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
+use grids::tune::grid::{Grid, GridSize};
+use grids::tune::{tune, Phase, TuneError, TuneJob, TuneSpec, Tuned};
 use lab::dataset::schema::{StateMsg, SteeringMsg};
 use lab::dataset::{RecordedFrame, RecordingMeta, RecordingWriter};
-use lab::tune::grid::{Grid, GridSize};
-use lab::tune::{tune, Phase, TuneError, TuneJob, TuneSpec, Tuned};
 
 /// A small recording that claims to come from `town` (GIST and steering
 /// only: tuning reads nothing else).

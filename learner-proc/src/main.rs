@@ -1,6 +1,7 @@
 //! learner-proc: the learner node and a model inspector, a thin command
 //! line over the `qhebb` library.
 
+mod die_at;
 mod node;
 
 use std::path::{Path, PathBuf};

@@ -9,7 +9,8 @@ use shm_schemas::clock::monotonic_ns;
 use shm_schemas::node::{NodeError, NodeLink};
 use shm_schemas::{driver, stamp, text, Command, CommandKind, Control, Features, MessageKind, Services, Stage, StageState};
 
-use qhebb::durability::{DieAt, Durable, Kind, Point, Record, Seen};
+use crate::die_at::{DieAt, Point};
+use qhebb::durability::{Durable, Kind, Record, Seen};
 use qhebb::learner::{FrameOutput, Learner, LearnerConfig};
 use qhebb::model::QHebbModel;
 use qhebb::strategy::{Driver, Person, StrategyConfig};

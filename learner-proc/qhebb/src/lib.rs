@@ -6,6 +6,7 @@
 
 /// Channel coding of the features and the steering (docs/learning-impl.md).
 pub mod channel;
+#[cfg(feature = "baselines")]
 pub mod dense_reference;
 /// Write-ahead log and checkpoints: a killed learner loses no acknowledged update.
 pub mod durability;

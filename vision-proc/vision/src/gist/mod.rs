@@ -12,6 +12,7 @@ pub mod reference;
 mod simd;
 pub(crate) mod spec;
 mod split;
+#[cfg(feature = "baselines")]
 pub mod straightforward;
 mod workers;
 

@@ -15,6 +15,10 @@ use sim::render::{Renderer, VehiclePose, Weather};
 use sim::town::Town;
 use sim::world::{Event, World, WorldConfig};
 
+// The renderer's frame (the library's default, the thesis' size) is the
+// bus's frame: two constants in two crates that must not drift apart.
+const _: () = assert!(sim::render::FRAME_WIDTH as usize == FRAME_WIDTH && sim::render::FRAME_HEIGHT as usize == FRAME_HEIGHT);
+
 /// `sim-proc serve`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServeArgs {

@@ -263,13 +263,8 @@ pub fn signal(pid: i32, sig: i32) {
     assert_eq!(r, 0, "kill({pid}, {sig}): {}", std::io::Error::last_os_error());
 }
 
-/// CLOCK_MONOTONIC in ns: the clock of the report's timestamps.
-pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: valid out pointer.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
-}
+/// CLOCK_MONOTONIC in ns: the clock of the report's timestamps (the bus's own).
+pub use shm_schemas::clock::monotonic_ns;
 
 /// Whether process `pid` runs (a zombie waiting for its reaper does not).
 pub fn alive(pid: i32) -> bool {

@@ -1,5 +1,6 @@
 //! `supervisor replay`: a recording fed back through the real vision and
-//! learner processes. The `replay-source` binary takes sim-proc's place in
+//! learner processes. The `replay-source` node (its own crate,
+//! `replay-source/`, over the recording library) takes sim-proc's place in
 //! the pipeline (`RunSpec::binaries`): on each step command it publishes the
 //! next recorded camera frame with its recorded state and auto-pilot
 //! steering. The supervisor drives as many frames as the recording holds,
@@ -12,83 +13,15 @@ use std::time::Instant;
 use qhebb::learner::LearnerConfig;
 use qhebb::offline::{score, ErrorStats, EvalOptions};
 use serde::Serialize;
-use shm_schemas::clock::monotonic_ns;
-use shm_schemas::node::{NodeError, NodeLink};
-use shm_schemas::{stamp, CameraFrame, Command, CommandKind, MessageKind, Services, Stage, StageState};
+use shm_schemas::Stage;
 
-use super::reader::FrameStream;
 use super::tap::Tap;
-use super::{read, DatasetError, RecordedFrame};
+use super::{read, DatasetError};
 use runtime::config::{Mode, RunSpec};
 use runtime::pipeline::{Flow, FrameRecord, Outcome, Pipeline};
 
-/// The binary that stands in for sim-proc.
+/// The node that stands in for sim-proc.
 pub const SOURCE_BINARY: &str = "replay-source";
-
-/// `replay-source serve`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct SourceArgs {
-    /// The recording to publish.
-    #[arg(long)]
-    pub data: PathBuf,
-    /// Town of the run (the pipeline passes it; the recording's own is used).
-    #[arg(long)]
-    pub town: Option<String>,
-    /// Speak this schema version instead of the built one.
-    #[arg(long, hide = true)]
-    pub schema_version: Option<u32>,
-}
-
-fn node_err(e: impl std::error::Error + Send + Sync + 'static) -> NodeError {
-    NodeError::stage(Stage::Sim, e)
-}
-
-/// Runs the replay source until a stop command or SIGINT/SIGTERM. Past the
-/// recording's end (or its damage) the last frame is repeated.
-pub fn serve_source(args: &SourceArgs) -> Result<(), NodeError> {
-    let mut stream = FrameStream::open(&args.data, true).map_err(node_err)?;
-    let mut link = NodeLink::join(Stage::Sim, args.schema_version)?;
-    let frames = link.endpoint.sender::<CameraFrame>(&Services::FRAME)?;
-    // A replay is one sequence: segment requests are not followed.
-    link.segments = 1;
-    let ws = link.endpoint.waitset()?;
-    let _guard = link.attach(&ws, link.commands.listener())?;
-    link.report(StageState::Ready, "")?;
-    let mut last: Option<RecordedFrame> = None;
-    let mut step = |cmd: &Command| -> Result<(), NodeError> {
-        if cmd.kind != CommandKind::Step as u32 {
-            return Ok(());
-        }
-        let received = monotonic_ns();
-        match stream.next() {
-            Some(Ok(f)) => last = Some(f),
-            Some(Err(d)) => tracing::warn!("{}: {d}; repeating the last frame", args.data.display()),
-            None => {}
-        }
-        let Some(f) = &last else {
-            return Err(node_err(std::io::Error::other("the recording has no complete frame")));
-        };
-        let mut loan = frames.loan()?;
-        let msg = loan.msg();
-        let mut header = link.header_after(MessageKind::Frame, &cmd.header);
-        header.sim_time_ns = f.state.sim_time_ns;
-        header.stamps[stamp::SIM_RECEIVED] = received;
-        msg.header = header;
-        msg.info = f.info(f.weather().parse::<sim::render::Weather>().map_or(0, |w| w as u32));
-        msg.width = shm_schemas::FRAME_WIDTH as u32;
-        msg.height = shm_schemas::FRAME_HEIGHT as u32;
-        if let Some(px) = &f.image {
-            msg.pixels.copy_from_slice(px);
-        }
-        msg.header.stamps[stamp::FRAME_PUBLISHED] = monotonic_ns();
-        loan.send()?;
-        link.count_processed();
-        Ok(())
-    };
-    while link.next_turn(&ws, &mut step)? {}
-    let _ = link.report(StageState::Stopping, "");
-    Ok(())
-}
 
 /// How the learner is set up for a replay.
 #[derive(Debug, Clone)]

@@ -42,9 +42,10 @@ pub struct SoakOptions {
     pub out: PathBuf,
     /// Replace an earlier soak in `out` (`--force`); without it such a folder is refused.
     pub replace: bool,
-    /// With every fault, start an impostor node (docs/runtime.md, "Trust"):
+    /// With faults, start an impostor node (docs/runtime.md, "Trust"):
     /// sim-proc, vision-proc or learner-proc with the run's id and root, a
-    /// key of its own or none; each is killed at the next fault.
+    /// key of its own or none. One at a time, each given [`IMPOSTOR_LIFE`]
+    /// to announce itself: it is replaced at the first fault after that.
     pub impostors: bool,
 }
 
@@ -246,7 +247,7 @@ fn judge(r: &mut SoakReport, alive: usize) {
 
 /// The sampler and, with a seed, the fault injector (one thread).
 fn watch(board: &PidBoard, run: &RunIdentity, bin_dir: &Path, shared: &Shared, samples: &Mutex<Vec<Sample>>, opts: &SoakOptions, t0: Instant) {
-    let mut impostor: Option<(std::process::Child, usize)> = None;
+    let mut impostor: Option<(std::process::Child, usize, Instant)> = None;
     let mut rng = opts.chaos.map(Rng);
     let mut next_fault = rng.as_mut().map(|r| t0 + Duration::from_secs_f64(r.uniform(opts.interval_s)));
     let mut stopped: Option<(u32, Instant)> = None;
@@ -309,7 +310,12 @@ fn watch(board: &PidBoard, run: &RunIdentity, bin_dir: &Path, shared: &Shared, s
                 if let Ok(mut f) = shared.faults.lock() {
                     f.push(fault);
                 }
-                if opts.impostors {
+                // A keyed impostor needs the time to start (a sim-proc its
+                // renderer) and announce itself, which a loaded machine
+                // stretches past a fault interval: the one running stays
+                // until it has had its time.
+                let young = impostor.as_ref().is_some_and(|(_, _, born)| born.elapsed() < IMPOSTOR_LIFE);
+                if opts.impostors && !young {
                     end_impostor(&mut impostor, shared);
                     let (stage, keyed) = (Stage::ALL[(rng.next() % 3) as usize], rng.next() % 3 != 0);
                     match start_impostor(bin_dir, run, stage, keyed) {
@@ -318,7 +324,7 @@ fn watch(board: &PidBoard, run: &RunIdentity, bin_dir: &Path, shared: &Shared, s
                             tracing::warn!(%stage, pid = i.pid, keyed, "chaos: an impostor");
                             if let Ok(mut all) = shared.impostors.lock() {
                                 all.push(i);
-                                impostor = Some((child, all.len() - 1));
+                                impostor = Some((child, all.len() - 1, Instant::now()));
                             }
                         }
                         Err(e) => tracing::error!("cannot start an impostor {stage}: {e}"),
@@ -339,6 +345,9 @@ fn watch(board: &PidBoard, run: &RunIdentity, bin_dir: &Path, shared: &Shared, s
     }
 }
 
+/// How long an impostor runs at least: time to start and announce itself.
+const IMPOSTOR_LIFE: Duration = Duration::from_secs(4);
+
 /// `BIN serve` of `stage` with `run`'s id and root and, when `keyed`, a
 /// key of its own (not the run's) on descriptor 3.
 fn start_impostor(bin_dir: &Path, run: &RunIdentity, stage: Stage, keyed: bool) -> Result<std::process::Child, Box<dyn std::error::Error>> {
@@ -358,8 +367,8 @@ fn start_impostor(bin_dir: &Path, run: &RunIdentity, stage: Stage, keyed: bool) 
 }
 
 /// Kills the running impostor (a keyless one has exited already) and notes how it ended.
-fn end_impostor(impostor: &mut Option<(std::process::Child, usize)>, shared: &Shared) {
-    let Some((mut child, i)) = impostor.take() else { return };
+fn end_impostor(impostor: &mut Option<(std::process::Child, usize, Instant)>, shared: &Shared) {
+    let Some((mut child, i, _)) = impostor.take() else { return };
     let status = match child.try_wait() {
         Ok(Some(s)) => Some(s),
         _ => {

@@ -463,8 +463,14 @@ impl Pipeline {
             let exited: Vec<(usize, std::process::ExitStatus)> =
                 core.slots.iter_mut().enumerate().filter_map(|(i, s)| s.proc.as_mut().and_then(ChildProc::exited).map(|st| (i, st))).collect();
             while let Ok(Some(s)) = ports.status.receive() {
-                if let Ok(s) = s {
-                    core.on_status(s.payload());
+                match s {
+                    Ok(s) => core.on_status(s.payload()),
+                    // Refused to the last: an impostor's late status counts
+                    // (a version mismatch no longer stops anything).
+                    Err(r) => {
+                        let who = format!("pid {}", r.sample.pid);
+                        let _ = core.refuse("status", &who, r);
+                    }
                 }
             }
             let mut alive = 0;

@@ -219,3 +219,44 @@ fn fill_rotated_rect(c: &mut Canvas, view: &View, center: [f32; 2], w: f32, d: f
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The caption band holds real text (anti-aliased: greys between the
+    /// ink and the white, which a bitmap font never draws), the legend's
+    /// swatches and a scale bar of a round length; nothing of it is drawn
+    /// over the town.
+    #[test]
+    fn a_map_has_its_caption_legend_and_scale_bar_below_the_town() {
+        let town = Town::from_spec("town1").unwrap();
+        let (base, view) = base_map(&town);
+        let mut c = with_caption_band(&base);
+        assert_eq!((c.width(), c.height()), (base.width(), base.height() + CAPTION_BAND));
+        let swatch = [230, 40, 40];
+        caption(&mut c, &mut Text::new(), &view, "town1: a caption", &[("the model's drive", swatch)]);
+        let band: Vec<Rgb> =
+            (base.height()..c.height()).flat_map(|y| (0..c.width()).map(move |x| (x, y))).filter_map(|(x, y)| c.get(x.into(), y.into())).collect();
+        let grey = band.iter().filter(|p| p[0] == p[1] && p[1] == p[2] && p[0] > 40 && p[0] < 215).count();
+        assert!(grey > 100, "{grey} anti-aliased text pixels in the caption band");
+        assert!(band.iter().filter(|p| **p == swatch).count() >= 22 * 6, "the legend's swatch");
+        // The scale bar: the longest run of ink in a row of the band is a
+        // round number of metres at the map's scale.
+        let run = (base.height()..c.height())
+            .map(|y| {
+                let (mut best, mut cur) = (0, 0);
+                for x in 0..c.width() {
+                    cur = if c.get(x.into(), y.into()) == Some([20, 20, 20]) { cur + 1 } else { 0 };
+                    best = best.max(cur);
+                }
+                best
+            })
+            .max()
+            .unwrap();
+        let metres = run as f32 / view.scale;
+        assert!([10.0f32, 20.0, 50.0, 100.0, 200.0, 500.0].iter().any(|m| (m - metres).abs() <= 2.0 / view.scale + 0.5), "a scale bar of {metres} m");
+        // Above the band the map is untouched.
+        assert!((0..base.height()).all(|y| (0..base.width()).all(|x| c.get(x.into(), y.into()) == base.get(x.into(), y.into()))));
+    }
+}

@@ -11,6 +11,8 @@ use clap::Parser;
 use foxglove::messages::{CameraCalibration, FrameTransform, RawImage, SceneUpdate, Timestamp};
 use foxglove::{Channel, ChannelBuilder, Schema, WebSocketServer};
 use recording::foxglove as scene;
+// The topics a recording has: live and recorded panels open the same ones.
+use recording::schema;
 use shm_schemas::node::{wait, Wake};
 use shm_schemas::{CameraFrame, Control, Endpoint, RunIdentity, Services};
 
@@ -50,14 +52,14 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let controls = endpoint.receiver::<Control>(&Services::CONTROL)?;
     let server = WebSocketServer::new().name("qhebb").bind(host, port).start_blocking().context("starting the WebSocket server")?;
     tracing::info!("foxglove: ws://{}:{port} (Foxglove: Open connection, Foxglove WebSocket)", host);
-    let camera = Channel::<RawImage>::new("/camera/image");
-    let calibration = Channel::<CameraCalibration>::new("/camera/calibration");
-    let pose = Channel::<FrameTransform>::new("/tf");
-    let scene = Channel::<SceneUpdate>::new("/scene");
+    let camera = Channel::<RawImage>::new(schema::IMAGE.topic);
+    let calibration = Channel::<CameraCalibration>::new(schema::CALIBRATION.topic);
+    let pose = Channel::<FrameTransform>::new(schema::POSE.topic);
+    let scene = Channel::<SceneUpdate>::new(schema::SCENE.topic);
     let town = args.town.as_deref().map(sim::town::Town::from_spec).transpose()?;
     let town_scene = town.as_ref().map(|t| scene::town(t, Timestamp::now()));
     let mut trail: Vec<[f32; 2]> = Vec::new();
-    let mut segment = None::<usize>;
+    let mut segment = 0u32;
     // A client that connects later gets the town and the trail within a
     // second or two: they are sent again on a timer (WebSocket has no latching).
     let (mut town_sent, mut trail_sent) = (None::<Instant>, Instant::now());
@@ -88,8 +90,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
             town_sent = Some(now);
         }
         if now - trail_sent > Duration::from_millis(500) && !trail.is_empty() {
-            let route = town.as_ref().zip(segment).and_then(|(t, s)| t.segments.get(s)).map(|s| s.route.as_slice());
-            scene.log(&scene::drive(route, &trail, Timestamp::now()));
+            scene.log(&scene::drive(town.as_ref(), segment, &trail, Timestamp::now()));
             trail_sent = now;
         }
         if let Some(f) = latest {
@@ -110,7 +111,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
             if i.events & shm_schemas::event::SEGMENT_START != 0 {
                 trail.clear();
             }
-            segment = Some(i.segment as usize);
+            segment = i.segment;
             if trail.len() < 20_000 {
                 trail.push([i.state.x, i.state.y]);
             }

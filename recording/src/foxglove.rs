@@ -85,12 +85,12 @@ pub fn town(t: &Town, time: Timestamp) -> SceneUpdate {
     SceneUpdate { deletions: Vec::new(), entities: vec![roads, solids] }
 }
 
-/// The segment being driven: its route (the lane centre it asks for, blue,
-/// when known) and the car's trail so far (the model's or the auto-pilot's
-/// drive, red, above it).
-pub fn drive(route: Option<&[[f32; 2]]>, trail: &[[f32; 2]], time: Timestamp) -> SceneUpdate {
+/// Segment `segment` of `town` being driven: its route (the lane centre it
+/// asks for, blue, when the town is known) and the car's trail so far (the
+/// model's or the auto-pilot's drive, red, above it).
+pub fn drive(town: Option<&Town>, segment: u32, trail: &[[f32; 2]], time: Timestamp) -> SceneUpdate {
     let mut entities = Vec::new();
-    if let Some(route) = route {
+    if let Some(route) = town.and_then(|t| t.segments.get(segment as usize)).map(|s| s.route.as_slice()) {
         let mut e = entity("route", time);
         e.lines.push(line(route, 0.04, 0.25, color(0.2, 0.45, 0.95)));
         entities.push(e);

@@ -31,6 +31,8 @@ pub struct RecordingWriter {
     person: Option<u16>,
     /// The [`schema::SCENE`] channel.
     scene: u16,
+    /// The recording's town, whose segments' routes the scene shows.
+    town: sim::town::Town,
     trail: Trail,
     meta: RecordingMeta,
     path: PathBuf,
@@ -59,8 +61,6 @@ struct Trail {
     points: Vec<[f32; 2]>,
     /// (pass, segment) of the points.
     segment: Option<(u32, u32)>,
-    /// The town's segments' routes.
-    routes: Vec<Vec<[f32; 2]>>,
     /// Log time of the last frame added and of the last trail written.
     last: u64,
     sent: u64,
@@ -120,14 +120,13 @@ impl RecordingWriter {
         let camera = fg::calibration(FRAME_WIDTH as u32, FRAME_HEIGHT as u32, timestamp(start));
         writer.write_to_known_channel(&header(calibration), &protobuf(&camera)).map_err(wr)?;
         writer.write_to_known_channel(&header(scene), &protobuf(&fg::town(&town, timestamp(start)))).map_err(wr)?;
-        let trail = Trail { routes: town.segments.iter().map(|s| s.route.clone()).collect(), ..Trail::default() };
-        Ok(Self { writer, channels, person: None, scene, trail, meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
+        Ok(Self { writer, channels, person: None, scene, town, trail: Trail::default(), meta: meta.clone(), path: path.to_path_buf(), frames: 0 })
     }
 
     /// Writes the trail as it is now, at log time `time`.
     fn send_trail(&mut self, time: u64) -> Result<(), RecordingError> {
-        let route = self.trail.segment.and_then(|(_, s)| self.trail.routes.get(s as usize)).map(Vec::as_slice);
-        let data = protobuf(&fg::drive(route, &self.trail.points, timestamp(time)));
+        let segment = self.trail.segment.map_or(0, |(_, s)| s);
+        let data = protobuf(&fg::drive(Some(&self.town), segment, &self.trail.points, timestamp(time)));
         let sequence = u32::try_from(self.frames).unwrap_or(u32::MAX);
         let header = mcap::records::MessageHeader { channel_id: self.scene, sequence, log_time: time, publish_time: time };
         self.writer.write_to_known_channel(&header, &data).map_err(|e| self.err(e))?;

@@ -135,15 +135,7 @@ impl Core {
         while let Some(s) = ports.status.receive()? {
             match s {
                 Ok(s) => self.on_status(&s),
-                Err(r) => {
-                    let pid = r.sample.pid;
-                    let who = self
-                        .slots
-                        .iter()
-                        .find(|s| s.proc.as_ref().is_some_and(|p| p.pid() == pid))
-                        .map_or(format!("pid {pid}"), |s| format!("{} (pid {pid})", s.spec.stage.binary()));
-                    self.refuse("status", &who, r)?;
-                }
+                Err(r) => self.refuse_status(r)?,
             }
         }
         while let Some(f) = ports.frames.receive()? {

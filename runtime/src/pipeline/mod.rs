@@ -468,8 +468,7 @@ impl Pipeline {
                     // Refused to the last: an impostor's late status counts
                     // (a version mismatch no longer stops anything).
                     Err(r) => {
-                        let who = format!("pid {}", r.sample.pid);
-                        let _ = core.refuse("status", &who, r);
+                        let _ = core.refuse_status(r);
                     }
                 }
             }

@@ -40,6 +40,18 @@ impl Core {
         Ok(())
     }
 
+    /// A refused status, named by the stage whose process has the pid the
+    /// status gives, if one does (in the cycle and at shutdown alike).
+    pub(super) fn refuse_status(&mut self, r: Refused<Status>) -> Result<(), SuperviseError> {
+        let pid = r.sample.pid;
+        let who = self
+            .slots
+            .iter()
+            .find(|s| s.proc.as_ref().is_some_and(|p| p.pid() == pid))
+            .map_or(format!("pid {pid}"), |s| format!("{} (pid {pid})", s.spec.stage.binary()));
+        self.refuse("status", &who, r)
+    }
+
     /// Shares the current pids with [`Pipeline::pid_board`].
     pub(super) fn post_pids(&self) {
         let pids = self.slots.iter().filter_map(|s| s.proc.as_ref().map(|p| (s.spec.stage, p.pid()))).collect();

@@ -12,8 +12,8 @@ use std::time::Duration;
 use runtime::{Flow, FrameRecord, Mode, Outcome, Pipeline, RunSpec, SaveError, StartError, SuperviseError, ViewerSpec};
 use shm_schemas::{action, Stage, Wheel};
 
-use crate::dataset::teach_record::{TeachRecorder, TeachRecording};
-use crate::dataset::{DatasetError, RECORDING};
+use crate::dataset::node::NodeRecording;
+use crate::dataset::{DatasetError, RecordingMeta, RECORDING};
 use crate::out_dir::{self, OutDirError, RunKind};
 
 /// Who drives first in a teach run.
@@ -42,6 +42,15 @@ pub struct TeachSpec {
     pub bin_dir: Option<PathBuf>,
     /// Stream the run live to Foxglove on this address.
     pub foxglove: Option<String>,
+}
+
+/// What a finished recording of a taught run holds.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TeachRecording {
+    pub path: std::path::PathBuf,
+    pub frames: u64,
+    /// Frames left out: no features in time, or the writer behind.
+    pub dropped: u64,
 }
 
 /// What a teach run did.
@@ -170,6 +179,21 @@ pub fn teach(a: &TeachSpec) -> Result<Taught, TeachError> {
     if let Some(m) = &a.model {
         learner.push(format!("--model={}", m.display()));
     }
+    // The run's record node: every controlled frame, with the person at the
+    // wheel; a frame its writer cannot take in time is dropped and counted.
+    let recorder = a.record.then(|| NodeRecording {
+        out: a.out.join(RECORDING),
+        town: a.town.clone(),
+        weathers: vec![a.weather.clone()],
+        pass: 0,
+        first_index: 0,
+        stride: 1,
+        first_segment: None,
+        person: true,
+        start_unix_ns: RecordingMeta::now_unix_ns(),
+        zstd: false,
+    });
+    spec.recorder = recorder.as_ref().map(NodeRecording::spec);
     let mut pipeline = Pipeline::start(spec).map_err(TeachError::Start)?;
     let run = pipeline.run();
     eprintln!("supervisor: teach run {:x}; iox2: {}", run.run_id, run.iox2_command());
@@ -178,16 +202,15 @@ pub fn teach(a: &TeachSpec) -> Result<Taught, TeachError> {
     let write_err = |source| TeachError::Write { path: journal_path.clone(), source };
     let mut journal = std::io::BufWriter::new(std::fs::File::create(&journal_path).map_err(write_err)?);
     writeln!(journal, "{JOURNAL_HEADER}").map_err(write_err)?;
-    let mut recorder = if a.record { Some(TeachRecorder::start(pipeline.run(), &a.town, &a.weather, &a.out.join(RECORDING))?) } else { None };
-    let outcome = teach_loop(&mut pipeline, a, &model, &mut journal, recorder.as_mut(), &journal_path);
+    let outcome = teach_loop(&mut pipeline, a, &model, &mut journal, &journal_path);
     let flushed = journal.flush().map_err(write_err);
     if let Err(e) = &outcome {
         eprintln!("supervisor: {}", shm_schemas::logging::chain(e));
     }
     let saved = pipeline.save_model(&model, Duration::from_secs(10));
-    // The recording's tap leaves the run before the run's resources are removed.
-    let recorded = recorder.map(TeachRecorder::finish);
+    // Finishing the run finishes the record node's file.
     let report = pipeline.finish();
+    let recorded = recorder.map(|r| r.report().map(|n| TeachRecording { path: r.out.clone(), frames: n.frames, dropped: n.skipped + n.dropped }));
     let report_path = a.out.join("report.json");
     let text = crate::provenance::stamped_json(&report)?;
     std::fs::write(&report_path, text).map_err(|source| TeachError::Write { path: report_path.clone(), source })?;
@@ -203,14 +226,7 @@ pub fn teach(a: &TeachSpec) -> Result<Taught, TeachError> {
 }
 
 /// Drives until the person quits (or `--frames`), pausing, saving and moving between segments as asked.
-fn teach_loop(
-    pipeline: &mut Pipeline,
-    a: &TeachSpec,
-    model: &Path,
-    journal: &mut impl Write,
-    mut recorder: Option<&mut TeachRecorder>,
-    journal_path: &Path,
-) -> Result<(), TeachError> {
+fn teach_loop(pipeline: &mut Pipeline, a: &TeachSpec, model: &Path, journal: &mut impl Write, journal_path: &Path) -> Result<(), TeachError> {
     let mut presses = Presses::default();
     let mut paused = a.paused;
     let limit = a.frames.unwrap_or(u64::MAX / 4);
@@ -246,7 +262,6 @@ fn teach_loop(
             continue;
         }
         let mut journal_error = None;
-        let mut record_error = None;
         let frames = if first { 1 } else { limit - done };
         first = false;
         pipeline
@@ -255,11 +270,6 @@ fn teach_loop(
                 if let Some(row) = journal_row(r) {
                     if let Err(e) = writeln!(journal, "{row}") {
                         journal_error.get_or_insert(e);
-                    }
-                }
-                if let (Some(rec), Outcome::Controlled(c)) = (recorder.as_deref_mut(), &r.outcome) {
-                    if let Err(e) = rec.frame(c) {
-                        record_error.get_or_insert(e);
                     }
                 }
                 // The window is gone: nobody is at the wheel.
@@ -277,9 +287,6 @@ fn teach_loop(
             .map_err(TeachError::Drive)?;
         if let Some(source) = journal_error {
             return Err(TeachError::Write { path: journal_path.to_path_buf(), source });
-        }
-        if let Some(e) = record_error {
-            return Err(e.into());
         }
     }
 }

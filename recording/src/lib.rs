@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use shm_schemas::{FrameInfo, VehicleState};
 
 pub use reader::{read, Damage, FrameStream, Recording};
-pub use writer::RecordingWriter;
+pub use writer::{concatenate, RecordingWriter};
 
 use schema::{StateMsg, SteeringMsg};
 
@@ -149,6 +149,19 @@ impl RecordedFrame {
     }
 }
 
+/// What the record node wrote (its `--summary`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct NodeReport {
+    /// Frames in the file.
+    pub frames: u64,
+    /// Frames due that had no features (or, taught, no frame) in time.
+    pub skipped: u64,
+    /// Frames the writer could not take in time (`--lossy`).
+    pub dropped: u64,
+    /// The recorded index a next pass starts at.
+    pub next_index: u64,
+}
+
 /// Why a recording cannot be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
@@ -160,6 +173,8 @@ pub enum RecordingError {
     NoMetadata { path: PathBuf },
     #[error("{path}: {damage}; nothing usable before it")]
     Unusable { path: PathBuf, damage: Damage },
+    #[error("{path}: {damage}")]
+    Damaged { path: PathBuf, damage: Damage },
     #[error("{path}: no complete frame")]
     Empty { path: PathBuf },
     #[error("writing {path}: {source}")]

@@ -221,3 +221,19 @@ impl RecordingWriter {
         Ok(self.frames)
     }
 }
+
+/// Writes the frames of `parts` (recordings of one pass each, in pass
+/// order) into one recording at `out` with `meta`: the messages are those a
+/// single writer gives the same frames (a multi-weather recording is driven
+/// one pass per pipeline). A damaged part is an error: nothing is lost
+/// silently.
+pub fn concatenate(parts: &[PathBuf], out: &Path, meta: &RecordingMeta, zstd: bool) -> Result<u64, RecordingError> {
+    let mut writer = RecordingWriter::with_options(out, meta, CHUNK_BYTES, zstd)?;
+    for part in parts {
+        for frame in crate::reader::FrameStream::open(part, true)? {
+            let frame = frame.map_err(|damage| RecordingError::Damaged { path: part.clone(), damage })?;
+            writer.write(&frame, None)?;
+        }
+    }
+    writer.finish()
+}

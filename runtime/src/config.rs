@@ -83,6 +83,8 @@ pub struct RunSpec {
     pub viewer: Option<crate::viewer::ViewerSpec>,
     /// Stream the run live to Foxglove from this address (HOST:PORT; `foxglove-bridge`).
     pub foxglove: Option<String>,
+    /// Record the run with the record node (`record-node`, docs/datasets.md).
+    pub recorder: Option<crate::recorder::RecorderSpec>,
 }
 
 impl Default for RunSpec {
@@ -103,6 +105,7 @@ impl Default for RunSpec {
             binaries: BTreeMap::new(),
             viewer: None,
             foxglove: None,
+            recorder: None,
         }
     }
 }

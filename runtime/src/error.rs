@@ -42,6 +42,10 @@ pub enum SuperviseError {
     Restart(#[from] SpawnError),
     #[error("interrupted by a termination signal")]
     Interrupted,
+    #[error("record-node failed: {}; the recording is incomplete (its error is above)", describe(status))]
+    RecorderExited { status: ExitStatus },
+    #[error("record-node was not done with frame {frame_id} within {waited_s} s")]
+    RecorderStalled { frame_id: u64, waited_s: u64 },
 }
 
 /// Why a pipeline did not start.
@@ -63,6 +67,10 @@ pub enum StartError {
     ViewerExited { status: ExitStatus },
     #[error("viewer-proc sent nothing within {waited_s} s")]
     ViewerSilent { waited_s: u64 },
+    #[error("record-node exited before it subscribed ({}); its error is above", describe(status))]
+    RecorderExited { status: ExitStatus },
+    #[error("record-node said nothing within {waited_s} s")]
+    RecorderSilent { waited_s: u64 },
     #[error("{0}")]
     Supervise(#[from] SuperviseError),
 }

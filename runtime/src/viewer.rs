@@ -1,8 +1,10 @@
-//! Observers of the run: the teach window (`viewer-proc`, docs/teach.md)
-//! and the live Foxglove bridge (`foxglove-bridge`, docs/datasets.md),
+//! Observers of the run: the teach window (`viewer-proc`, docs/teach.md),
+//! the live Foxglove bridge (`foxglove-bridge`, docs/datasets.md) and the
+//! record node ([`crate::recorder`]),
 //! started after the stages are ready, with the run's environment. They are
 //! not stages: nothing waits for them (the window once it has said hello),
-//! they are not restarted, and the pipeline only reads the window's wheel.
+//! they are not restarted, and the pipeline only reads the window's wheel
+//! (and, in lockstep, waits for the recorder).
 
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus};
@@ -51,7 +53,17 @@ impl ObserverProc {
         Self::spawn_observer(&bin_dir.join(BRIDGE_BINARY), &["--addr".to_string(), addr.to_string(), "--town".into(), town.to_string()], run)
     }
 
+    /// The record node, with `args`. Unlike the window and the bridge it
+    /// runs at the stages' priority: a lockstep run waits for it.
+    pub(crate) fn spawn_recorder(bin_dir: &Path, args: &[String], run: &RunIdentity) -> Result<Self, StartError> {
+        Self::spawn_with(&bin_dir.join(crate::recorder::RECORD_BINARY), args, run, false)
+    }
+
     fn spawn_observer(path: &Path, args: &[String], run: &RunIdentity) -> Result<Self, StartError> {
+        Self::spawn_with(path, args, run, true)
+    }
+
+    fn spawn_with(path: &Path, args: &[String], run: &RunIdentity, yields: bool) -> Result<Self, StartError> {
         let path = path.to_path_buf();
         let mut cmd = Command::new(&path);
         cmd.args(args);
@@ -63,10 +75,12 @@ impl ObserverProc {
         // async-signal-safe system calls on the child alone, between fork
         // and exec; `param` lives through the call.
         unsafe {
-            std::os::unix::process::CommandExt::pre_exec(&mut cmd, || {
-                let param = libc::sched_param { sched_priority: 0 };
-                libc::sched_setscheduler(0, libc::SCHED_IDLE, &param);
-                libc::setpriority(libc::PRIO_PROCESS, 0, OBSERVER_NICE);
+            std::os::unix::process::CommandExt::pre_exec(&mut cmd, move || {
+                if yields {
+                    let param = libc::sched_param { sched_priority: 0 };
+                    libc::sched_setscheduler(0, libc::SCHED_IDLE, &param);
+                    libc::setpriority(libc::PRIO_PROCESS, 0, OBSERVER_NICE);
+                }
                 // An observer never outlives a supervisor killed by SIGKILL.
                 libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
                 Ok(())
@@ -105,17 +119,27 @@ impl ObserverProc {
     }
 
     /// SIGTERM, then SIGKILL after 5 s.
-    pub(crate) fn stop(mut self) {
-        if self.exited().is_some() {
-            return;
+    pub(crate) fn stop(self) {
+        self.stop_within(Duration::from_secs(5));
+    }
+
+    /// SIGTERM, then SIGKILL after `grace`; the exit status, unless it had
+    /// to be killed.
+    pub(crate) fn stop_within(mut self, grace: Duration) -> Option<ExitStatus> {
+        if let Some(status) = self.exited() {
+            return Some(status);
         }
         // SAFETY: kill only sends a signal to our own child.
         unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
-        let deadline = Instant::now() + Duration::from_secs(5);
+        let deadline = Instant::now() + grace;
         while self.exited().is_none() && Instant::now() < deadline {
             std::thread::sleep(Duration::from_millis(20));
         }
+        if self.exited.is_some() {
+            return self.exited;
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
+        None
     }
 }

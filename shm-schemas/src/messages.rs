@@ -38,6 +38,7 @@ pub enum MessageKind {
     Command = 4,
     Status = 5,
     Wheel = 6,
+    Recorded = 7,
 }
 
 /// A pipeline stage (a child process of the supervisor).
@@ -612,6 +613,42 @@ impl Message for Wheel {
                 value: self.hands.steer.to_bits() as u64,
             });
         }
+        Ok(())
+    }
+}
+
+/// record-node -> supervisor: every frame up to `header.frame_id` is done
+/// with (copied out of shared memory, or not due for the recording). In
+/// lockstep the supervisor sends the next step only after the recorder is
+/// done with the last one, so that a recording holds every frame it is due
+/// (docs/datasets.md, "The record node").
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, AnyBitPattern)]
+#[type_name("qhebb::Recorded")]
+#[repr(C)]
+pub struct Recorded {
+    /// `frame_id`: the frame done with; [`Recorded::HELLO`] once the
+    /// recorder is subscribed, before any frame.
+    pub header: Header,
+}
+
+impl Recorded {
+    /// The frame id of the recorder's hello.
+    pub const HELLO: u64 = u64::MAX;
+
+    pub fn new(version: u32, run_id: u64, frame_id: u64) -> Self {
+        Self { header: Header::new(version, MessageKind::Recorded, run_id, frame_id) }
+    }
+}
+
+impl Message for Recorded {
+    const KIND: MessageKind = MessageKind::Recorded;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+    fn header_mut(&mut self) -> &mut Header {
+        &mut self.header
+    }
+    fn check_values(&self) -> Result<(), SchemaError> {
         Ok(())
     }
 }

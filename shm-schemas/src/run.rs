@@ -43,6 +43,8 @@ impl Services {
     pub const STATUS: Topic = Topic { data: "qhebb/status", event: "qhebb/status/ev", buffer: 32, publishers: 10 };
     /// The viewer's wheel and keys (`supervisor teach`); read by the supervisor.
     pub const WHEEL: Topic = Topic { data: "qhebb/viewer/wheel", event: "qhebb/viewer/wheel/ev", buffer: 8, publishers: 2 };
+    /// The record node's acknowledgements ([`crate::Recorded`]); read by the supervisor.
+    pub const RECORDED: Topic = Topic { data: "qhebb/record/done", event: "qhebb/record/done/ev", buffer: 16, publishers: 2 };
     /// Subscribers per topic (the consumer, the supervisor, a restarted consumer's leftover).
     pub const MAX_SUBSCRIBERS: usize = 4;
     /// Nodes per service.

@@ -13,7 +13,8 @@ pub const SCHEMA_VERSION: u32 = match option_env!("QHEBB_SCHEMA_VERSION") {
     // 3: Features carries the GIST only (no channel coding).
     // 4: a person's hands in steps and frames; the viewer's Wheel message.
     // 5: every header carries the run key's tag; Status counts foreign messages.
-    None => 5,
+    // 6: the record node's Recorded acknowledgement.
+    None => 6,
 };
 
 /// `const` decimal parser for the build-time override (a bad value fails the build).

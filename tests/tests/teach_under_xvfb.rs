@@ -143,7 +143,7 @@ fn teach_under_xvfb() {
         // 10 Hz: a blocked pipeline misses every deadline at any rate, while the
         // spare time keeps the X server, xdotool and the screenshots (none of
         // which a person's desktop runs at 20 Hz) from costing one on 2 cores.
-        .args(["teach", "--town", "town1", "--paused", "--period-ms", "100", "--out"])
+        .args(["teach", "--town", "town1", "--paused", "--period-ms", "100", "--record", "--out"])
         .arg(&out)
         .stdout(log.try_clone().unwrap())
         .stderr(log)
@@ -258,6 +258,24 @@ fn teach_under_xvfb() {
     let blocked = late.iter().filter(|(_, stage)| *stage != "vision").count();
     assert!(blocked == 0 && report.misses <= 2, "deadline misses (frame, late stage) {late:?} of {} frames:\n{}", rows.len(), log_text());
     assert!(rows.iter().filter(|r| r.missed).count() as u64 <= report.misses);
+
+    // The record node recorded the run: every controlled frame it could take,
+    // each with the person at the wheel, the held Left among them.
+    let bytes = std::fs::read(out.join("recording.mcap")).expect("teach --record writes recording.mcap");
+    let mut by_topic = std::collections::BTreeMap::<String, Vec<serde_json::Value>>::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let json = if m.channel.message_encoding == "json" { serde_json::from_slice(&m.data).unwrap() } else { serde_json::Value::Null };
+        by_topic.entry(m.channel.topic.clone()).or_default().push(json);
+    }
+    let (frames, persons) =
+        (by_topic.get(lab::dataset::schema::STATE.topic).map_or(0, Vec::len), by_topic.get(lab::dataset::schema::PERSON.topic).cloned().unwrap_or_default());
+    let said = format!("recorded {frames} frames (");
+    assert!(log_text().contains(&said), "no {said:?} in:\n{}", log_text());
+    assert!(frames + 5 >= rows.len() - rows.iter().filter(|r| r.missed).count(), "{frames} frames recorded of {} rows", rows.len());
+    assert_eq!(persons.len(), frames, "one person message per recorded frame");
+    let touched = persons.iter().filter(|p| p["touched"] == true).count();
+    assert!(touched + 5 >= held.len(), "{touched} recorded frames with the wheel touched, {} in the journal", held.len());
 
     let inspect = Command::new(bin_dir().join("learner-proc")).arg("inspect").arg(out.join("model.qhebb")).output().unwrap();
     assert!(inspect.status.success(), "learner-proc inspect: {}", String::from_utf8_lossy(&inspect.stderr));

@@ -17,7 +17,7 @@ const SIMULATED: u64 = 48;
 fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable");
     let dir = exe.parent().and_then(|d| d.parent()).expect("target dir").to_path_buf();
-    for b in ["sim-proc", "vision-proc", "learner-proc", "replay-source"] {
+    for b in ["sim-proc", "vision-proc", "learner-proc", "replay-source", "record-node"] {
         assert!(dir.join(b).is_file(), "{} missing: run `cargo build --workspace --bins` first", dir.join(b).display());
     }
     dir

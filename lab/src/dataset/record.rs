@@ -1,14 +1,15 @@
 //! `supervisor record`: drives the auto-pilot through the real pipeline in
 //! lockstep, once per weather, and writes every n-th frame to a recording.
-//! The frames and features are taken from shared memory by [`Tap`].
+//! The run's record node (`record-node`) takes the frames and features
+//! from shared memory and writes them ([`super::node`]).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use shm_schemas::Stage;
 
-use super::tap::Tap;
-use super::{DatasetError, RecordedFrame, RecordingMeta, RecordingWriter, SIM_HZ};
+use super::node::{part_path, NodeRecording};
+use super::{DatasetError, RecordingMeta, SIM_HZ};
 use crate::experiment::drive::{drive_segments, Sample};
 use crate::experiment::MAX_FRAMES_PER_SEGMENT;
 use runtime::config::{Mode, RunSpec};
@@ -78,7 +79,8 @@ pub struct RecordSummary {
     pub wall_s: f64,
 }
 
-/// Records `spec` into `spec.out`.
+/// Records `spec` into `spec.out`: one pipeline per weather, each with a
+/// record node; several passes are written apart and joined.
 pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
     let stride = spec.stride()?;
     if spec.weathers.is_empty() {
@@ -96,86 +98,73 @@ pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
         start_unix_ns: RecordingMeta::now_unix_ns(),
     };
     let t0 = Instant::now();
-    let writer = RecordingWriter::with_options(&spec.out, &meta, super::writer::CHUNK_BYTES, spec.zstd)?;
-    // PNG encoding and writing run beside the pipeline.
-    let (tx, rx) = crossbeam::channel::bounded::<RecordedFrame>(8);
-    let (passes, written) = std::thread::scope(|scope| {
-        let handle = scope.spawn(move || -> Result<u64, DatasetError> {
-            let mut writer = writer;
-            for f in rx {
-                writer.write(&f, None)?;
-            }
-            Ok(writer.finish()?)
-        });
-        let passes = drive_passes(spec, stride, &tx);
-        drop(tx);
-        let written = handle.join().unwrap_or(Err(DatasetError::WriterPanicked));
-        (passes, written)
-    });
+    let parts: Vec<PathBuf> =
+        if spec.weathers.len() == 1 { vec![spec.out.clone()] } else { (0..spec.weathers.len()).map(|p| part_path(&spec.out, p)).collect() };
+    let passes = drive_passes(spec, &meta, &parts);
+    let joined = if parts.len() > 1 {
+        let joined = passes.is_ok().then(|| super::concatenate(&parts, &spec.out, &meta, spec.zstd));
+        for part in &parts {
+            let _ = std::fs::remove_file(part);
+        }
+        joined
+    } else {
+        None
+    };
     let passes = passes?;
-    let frames = written?;
+    let frames = match joined {
+        Some(frames) => frames?,
+        None => passes.iter().map(|p| p.recorded_frames).sum(),
+    };
     let bytes = std::fs::metadata(&spec.out).map(|m| m.len()).unwrap_or(0);
     Ok(RecordSummary { path: spec.out.clone(), passes, frames, bytes, wall_s: t0.elapsed().as_secs_f64() })
 }
 
-fn drive_passes(spec: &RecordSpec, stride: u32, tx: &crossbeam::channel::Sender<RecordedFrame>) -> Result<Vec<PassSummary>, DatasetError> {
+fn drive_passes(spec: &RecordSpec, meta: &RecordingMeta, parts: &[PathBuf]) -> Result<Vec<PassSummary>, DatasetError> {
     let mut passes = Vec::new();
     let mut index = 0u64;
-    for (pass, weather) in spec.weathers.iter().enumerate() {
+    for ((pass, weather), part) in spec.weathers.iter().enumerate().zip(parts) {
         let t0 = Instant::now();
         let mut run =
             RunSpec { mode: Mode::Lockstep, town: spec.town.clone(), strategy: "autopilot".into(), bin_dir: spec.bin_dir.clone(), ..RunSpec::default() };
         run.child_args.insert(Stage::Sim, vec![format!("--weather={weather}")]);
+        let segments = match &spec.segments {
+            Some(s) => s.clone(),
+            None => (0..sim::town::Town::from_spec(&spec.town)?.segments.len()).collect(),
+        };
+        let node = NodeRecording {
+            out: part.clone(),
+            town: spec.town.clone(),
+            weathers: meta.weathers.clone(),
+            pass: pass as u32,
+            first_index: index,
+            stride: meta.stride,
+            first_segment: segments.first().map(|&s| s as u32),
+            person: false,
+            start_unix_ns: meta.start_unix_ns,
+            zstd: spec.zstd,
+        };
+        run.recorder = Some(node.spec());
         let mut pipeline = Pipeline::start(run)?;
-        let tap = Tap::open(pipeline.run())?;
-        let segments = spec.segments.clone().unwrap_or_else(|| (0..pipeline.segments() as usize).collect());
         if spec.progress {
-            eprintln!("recording {} in {weather} weather ({} segments, every {stride}. frame)", spec.town, segments.len());
+            eprintln!("recording {} in {weather} weather ({} segments, every {}. frame)", spec.town, segments.len(), meta.stride);
         }
-        let (mut simulated, mut recorded, mut skipped) = (0u64, 0u64, 0u64);
-        let mut failure: Option<DatasetError> = None;
-        let mut on_frame = |s: &Sample| {
-            let n = simulated;
+        let mut simulated = 0u64;
+        let mut on_frame = |_: &Sample| {
             simulated += 1;
-            let taken = match tap.take(s.frame_id) {
-                Ok(t) => t,
-                Err(e) => {
-                    failure.get_or_insert(e);
-                    None
-                }
-            };
-            if n % u64::from(stride) != 0 || failure.is_some() {
-                return;
-            }
-            let Some((frame, gist)) = taken else {
-                // A missed deadline (or a restarting stage): the frame has no
-                // features in time, so it is left out of the recording.
-                tracing::warn!("frame {} has no features (deadline missed): not recorded", s.frame_id);
-                skipped += 1;
-                return;
-            };
-            let f = super::from_tap(index, pass as u32, weather, frame, gist);
-            if tx.send(f).is_err() {
-                failure.get_or_insert(DatasetError::WriterStopped);
-                return;
-            }
-            index += 1;
-            recorded += 1;
-            if spec.progress && recorded % 200 == 0 {
-                eprintln!("  {weather}: {recorded} frames recorded ({simulated} simulated)");
+            if spec.progress && simulated.is_multiple_of(1000) {
+                eprintln!("  {weather}: {simulated} frames simulated");
             }
         };
-        drive_segments(&mut pipeline, &spec.town, &segments, 1, spec.max_frames_per_segment, &mut on_frame)?;
-        drop(tap);
+        let driven = drive_segments(&mut pipeline, &spec.town, &segments, 1, spec.max_frames_per_segment, &mut on_frame);
         pipeline.finish();
-        if let Some(e) = failure {
-            return Err(e);
-        }
+        driven?;
+        let written = node.report()?;
+        index = written.next_index;
         passes.push(PassSummary {
             weather: weather.clone(),
             simulated_frames: simulated,
-            recorded_frames: recorded,
-            skipped_frames: skipped,
+            recorded_frames: written.frames,
+            skipped_frames: written.skipped,
             wall_s: t0.elapsed().as_secs_f64(),
         });
     }

@@ -4,8 +4,9 @@
 //! the pipeline (`RunSpec::binaries`): on each step command it publishes the
 //! next recorded camera frame with its recorded state and auto-pilot
 //! steering. The supervisor drives as many frames as the recording holds,
-//! scores the learner's predictions against the auto-pilot's steering and
-//! compares vision's GIST features with the recorded ones.
+//! scores the learner's predictions against the auto-pilot's steering, and
+//! a record node records the replay (`replayed.mcap` in its folder), whose
+//! GIST features are compared with the recorded ones.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -15,13 +16,16 @@ use qhebb::offline::{score, ErrorStats, EvalOptions};
 use serde::Serialize;
 use shm_schemas::Stage;
 
-use super::tap::Tap;
-use super::{read, DatasetError};
+use super::node::NodeRecording;
+use super::{read, DatasetError, RecordedFrame, RecordingMeta};
 use runtime::config::{Mode, RunSpec};
 use runtime::pipeline::{Flow, FrameRecord, Outcome, Pipeline};
 
 /// The node that stands in for sim-proc.
 pub const SOURCE_BINARY: &str = "replay-source";
+
+/// The replay's own recording, in its folder.
+pub const REPLAYED: &str = "replayed.mcap";
 
 /// How the learner is set up for a replay.
 #[derive(Debug, Clone)]
@@ -81,40 +85,36 @@ pub fn replay(spec: &ReplaySpec) -> Result<ReplayResult, DatasetError> {
     if let Some(m) = &spec.model {
         run.child_args.insert(Stage::Learner, vec![format!("--model={}", m.display()), "--frozen".into()]);
     }
+    let node = NodeRecording {
+        out: spec.out.join(REPLAYED),
+        town: rec.meta.town.clone(),
+        weathers: rec.meta.weathers.clone(),
+        pass: 0,
+        first_index: 0,
+        stride: 1,
+        first_segment: None,
+        person: false,
+        start_unix_ns: RecordingMeta::now_unix_ns(),
+        zstd: false,
+    };
+    run.recorder = Some(node.spec());
     let t0 = Instant::now();
     let mut pipeline = Pipeline::start(run)?;
-    let tap = Tap::open(pipeline.run())?;
     let n = rec.frames.len();
     let (mut predictions, mut labels) = (Vec::with_capacity(n), Vec::with_capacity(n));
-    let (mut compared, mut max_diff) = (0u64, 0.0f64);
-    let mut tap_error = None;
     let mut observer = |r: &FrameRecord| -> Flow {
         if let Outcome::Controlled(c) = r.outcome {
             predictions.push((c.has_prediction != 0).then_some(c.predicted));
             labels.push(c.label);
         }
-        match tap.take(r.frame_id) {
-            Ok(Some((_, gist))) => {
-                if let Some(f) = rec.frames.get(r.frame_id as usize) {
-                    compared += 1;
-                    let d = gist.iter().zip(&f.gist).map(|(a, b)| f64::from((a - b).abs())).fold(0.0, f64::max);
-                    max_diff = max_diff.max(d);
-                }
-            }
-            Ok(None) => {}
-            Err(e) => {
-                tap_error.get_or_insert(e);
-            }
-        }
         Flow::Continue
     };
-    pipeline.drive(n as u64, &mut observer)?;
-    drop(tap);
+    let driven = pipeline.drive(n as u64, &mut observer);
     let report = pipeline.finish();
-    if let Some(e) = tap_error {
-        return Err(e);
-    }
+    driven?;
+    node.report()?;
     let wall_s = t0.elapsed().as_secs_f64();
+    let (compared, max_diff) = gist_difference(&rec.frames, &read(&node.out, false)?.frames);
     Ok(ReplayResult {
         frames: n as u64,
         controlled: report.controlled,
@@ -127,6 +127,25 @@ pub fn replay(spec: &ReplaySpec) -> Result<ReplayResult, DatasetError> {
         frames_per_s: report.frames_per_s,
         damage: rec.damage.map(|d| d.to_string()),
     })
+}
+
+/// Frames compared, and the largest absolute difference between the
+/// replayed frames' features and the recorded ones. A replayed frame is
+/// the next recorded one with its segment, time and position (a frame the
+/// replay's recorder skipped is not compared).
+fn gist_difference(recorded: &[RecordedFrame], replayed: &[RecordedFrame]) -> (u64, f64) {
+    let (mut compared, mut max_diff, mut cursor) = (0u64, 0.0f64, 0usize);
+    for f in replayed {
+        let (a, rest) = (&f.state, &recorded[cursor..]);
+        let Some(at) = rest.iter().position(|r| (r.state.segment, r.state.sim_time_ns, r.state.x, r.state.y) == (a.segment, a.sim_time_ns, a.x, a.y)) else {
+            continue;
+        };
+        let d = f.gist.iter().zip(&rest[at].gist).map(|(a, b)| f64::from((a - b).abs())).fold(0.0, f64::max);
+        max_diff = max_diff.max(d);
+        compared += 1;
+        cursor += at + 1;
+    }
+    (compared, max_diff)
 }
 
 /// The default folder of a replay of `data` (a recording, or the run

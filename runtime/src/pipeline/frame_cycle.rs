@@ -31,6 +31,7 @@ impl Pipeline {
         let ws = ports.endpoint.waitset()?;
         let attach = |l| ws.attach_notification(l).map_err(SuperviseError::WaitSet);
         let _g = [attach(ports.status.listener())?, attach(ports.frames.listener())?, attach(ports.features.listener())?, attach(ports.controls.listener())?];
+        let _r = ports.recorded.as_ref().map(|r| attach(r.listener())).transpose()?;
         let mode = core.spec.mode;
         let period = core.spec.period;
         let first = core.report.frames_requested;
@@ -72,11 +73,16 @@ impl Pipeline {
                         stop |= core.apply_flow(flow, &mut carry);
                     }
                 }
-                if pending.is_none() && (next >= end || stop) {
+                // Lockstep waits for the recorder to be done with the last frame.
+                let recording = match &mut core.recorder {
+                    Some(r) => r.holds(now)?,
+                    None => false,
+                };
+                if pending.is_none() && !recording && (next >= end || stop) {
                     break;
                 }
                 // Send the next step.
-                let held = core.redelivery.hold.is_some_and(|(_, until)| now < until);
+                let held = recording || core.redelivery.hold.is_some_and(|(_, until)| now < until);
                 let send_now = match mode {
                     Mode::Lockstep => pending.is_none() && !held && core.slots.iter().all(|s| s.ready),
                     Mode::Realtime => now >= next_tick,
@@ -184,6 +190,7 @@ impl Core {
             }
         }
         self.take_wheel(ports)?;
+        self.take_recorded(ports)?;
         self.redeliver(ports)?;
         Ok(out)
     }
@@ -205,6 +212,22 @@ impl Core {
             match w {
                 Ok(w) => self.wheel = Some(*w.payload()),
                 Err(r) => self.refuse("wheel", "viewer-proc", r)?,
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes the record node's acknowledgements.
+    pub(super) fn take_recorded(&mut self, ports: &Ports) -> Result<(), SuperviseError> {
+        let Some(acks) = &ports.recorded else { return Ok(()) };
+        while let Some(a) = acks.receive()? {
+            match a {
+                Ok(a) => {
+                    if let Some(r) = &mut self.recorder {
+                        r.ack(a.header.frame_id);
+                    }
+                }
+                Err(r) => self.refuse("recorded", "record-node", r)?,
             }
         }
         Ok(())
@@ -268,6 +291,11 @@ impl Core {
         self.report.controlled += 1;
         self.report.trained_frames += c.trained as u64;
         self.record_outcome(c.header.frame_id, 'c');
+        if self.spec.mode == Mode::Lockstep {
+            if let Some(r) = &mut self.recorder {
+                r.await_frame(c.header.frame_id);
+            }
+        }
         carry.control = c.applied;
         carry.source = source::LEARNER;
         let flow = observer(&FrameRecord {

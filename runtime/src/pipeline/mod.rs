@@ -15,7 +15,8 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use shm_schemas::{
-    CameraFrame, Command, CommandKind, Control, Endpoint, Features, FrameInfo, Receiver, Rejections, RunIdentity, Sender, Services, Stage, Status, Wheel,
+    CameraFrame, Command, CommandKind, Control, Endpoint, Features, FrameInfo, Receiver, Recorded, Rejections, RunIdentity, Sender, Services, Stage, Status,
+    Wheel,
 };
 
 use crate::children::{describe, ChildProc, ChildSpec};
@@ -23,6 +24,7 @@ use crate::cleanup;
 use crate::config::RunSpec;
 use crate::error::{SaveError, SpawnError, StartError, SuperviseError};
 use crate::latency::LatencyBook;
+use crate::recorder::Recorder;
 use crate::report::{CleanupReport, RunReport};
 use crate::restart::RestartTracker;
 use crate::viewer::ObserverProc;
@@ -77,6 +79,8 @@ struct Ports {
     status: Receiver<Status>,
     /// The viewer's wheel, when a person is at the wheel.
     wheel: Option<Receiver<Wheel>>,
+    /// The record node's acknowledgements, when recording.
+    recorded: Option<Receiver<Recorded>>,
     // Last: the ports above must go before their node.
     endpoint: Endpoint,
 }
@@ -173,6 +177,8 @@ struct Core {
     viewer: Option<ObserverProc>,
     /// The Foxglove bridge, when streaming.
     bridge: Option<ObserverProc>,
+    /// The record node, when recording.
+    recorder: Option<Recorder>,
 }
 
 /// A learner killed between its features and its control must not lose
@@ -256,6 +262,7 @@ impl Pipeline {
             status: endpoint.receiver(&Services::STATUS)?,
             features_out: endpoint.sender(&Services::FEATURES)?,
             wheel: if spec.viewer.is_some() { Some(endpoint.receiver(&Services::WHEEL)?) } else { None },
+            recorded: if spec.recorder.is_some() { Some(endpoint.receiver(&Services::RECORDED)?) } else { None },
             endpoint,
         };
         let report = RunReport {
@@ -302,6 +309,7 @@ impl Pipeline {
             carry: None,
             viewer: None,
             bridge: None,
+            recorder: None,
         };
         let mut p = Self { ports: Some(ports), core };
         for slot in &mut p.core.slots {
@@ -309,6 +317,10 @@ impl Pipeline {
         }
         p.core.post_pids();
         p.wait_ready()?;
+        if let Some(r) = p.core.spec.recorder.clone() {
+            p.core.recorder = Some(Recorder::new(ObserverProc::spawn_recorder(&bin_dir, &r.args, &p.core.run)?));
+            p.wait_recorder()?;
+        }
         if let Some(addr) = p.core.spec.foxglove.clone() {
             p.core.bridge = Some(ObserverProc::spawn_bridge(&bin_dir, &addr, &p.core.spec.town, &p.core.run)?);
         }
@@ -320,6 +332,20 @@ impl Pipeline {
             waited?;
         }
         Ok(p)
+    }
+
+    /// Waits until the recorder is subscribed: from then on it sees every frame.
+    fn wait_recorder(&mut self) -> Result<(), StartError> {
+        let ports = self.ports.as_ref().expect("ports live until finish");
+        let t0 = Instant::now();
+        loop {
+            self.core.take_recorded(ports)?;
+            let Some(r) = &mut self.core.recorder else { return Ok(()) };
+            if r.ready(t0)? {
+                return Ok(());
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
     }
 
     /// The viewer's pid, while it runs.
@@ -451,6 +477,15 @@ impl Pipeline {
         let core = &mut self.core;
         for observer in [core.viewer.take(), core.bridge.take()].into_iter().flatten() {
             observer.stop();
+        }
+        // The recorder has every frame it is due (the cycle waited for it):
+        // it finishes its file before the run's resources go.
+        if let Some(recorder) = core.recorder.take() {
+            match recorder.finish() {
+                Some(status) if status.success() => {}
+                Some(status) => tracing::error!("record-node failed: {}", describe(&status)),
+                None => tracing::error!("record-node did not finish its recording in time: killed"),
+            }
         }
         let stop = Command::new(core.version, core.run.run_id, CommandKind::Stop, Stage::ALL.iter().map(|s| s.bit()).sum());
         if let Err(e) = ports.commands.send_value(stop) {

@@ -51,6 +51,10 @@ impl Recorder {
         Self { proc, hello: false, done: None, awaiting: None }
     }
 
+    pub(crate) fn pid(&self) -> u32 {
+        self.proc.pid()
+    }
+
     /// One acknowledgement: the recorder is done with `frame_id`.
     pub(crate) fn ack(&mut self, frame_id: u64) {
         if frame_id == Recorded::HELLO {

@@ -100,8 +100,9 @@ pub struct ReplayArgs {
     /// Score this saved model, frozen, instead of training online.
     #[arg(long)]
     model: Option<PathBuf>,
-    /// The folder of this replay: learner.toml and replay.json, the result
-    /// (default runs/replay-NAME, NAME the recording's). Its layout: docs/outputs.md.
+    /// The folder of this replay: learner.toml, replay.json (the result) and
+    /// replayed.mcap (the replay, recorded); default runs/replay-NAME, NAME
+    /// the recording's. Its layout: docs/outputs.md.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Replace an earlier replay in --out.

@@ -348,6 +348,11 @@ impl Pipeline {
         }
     }
 
+    /// The record node's pid, when the run records (for tests and tools).
+    pub fn recorder_pid(&self) -> Option<u32> {
+        self.core.recorder.as_ref().map(Recorder::pid)
+    }
+
     /// The viewer's pid, while it runs.
     pub fn viewer_pid(&mut self) -> Option<u32> {
         let v = self.core.viewer.as_mut()?;

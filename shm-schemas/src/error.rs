@@ -27,8 +27,18 @@ pub enum SchemaError {
 pub enum TransportError {
     #[error("iceoryx2: {what}: {detail}")]
     Iceoryx { what: String, detail: String },
-    #[error("invalid run configuration: {0}")]
-    Config(String),
+    #[error("run {run_id:x} has no key: a process of it could neither tag nor verify a message, nor hand the key down")]
+    NoKey { run_id: u64 },
+    #[error("{var} is not set (start me through the supervisor)")]
+    NotInRun { var: &'static str },
+    #[error("{var}={value:?} is not a hex run id: {source}")]
+    BadRunId { var: &'static str, value: String, source: std::num::ParseIntError },
+    #[error("the run's iceoryx2 {what} {value:?} is refused by iceoryx2")]
+    BadName { what: &'static str, value: String },
+    #[error("the run's iceoryx2 configuration as TOML: {0}")]
+    ConfigToml(#[from] toml::ser::Error),
+    #[error("cannot write {path}: {source}")]
+    WriteConfig { path: std::path::PathBuf, source: std::io::Error },
     #[error(transparent)]
     Key(#[from] crate::key::KeyError),
 }

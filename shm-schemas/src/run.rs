@@ -89,7 +89,7 @@ impl RunIdentity {
     /// the environment). Keep the returned descriptor until `cmd` has been
     /// spawned.
     pub fn hand_down(&self, cmd: &mut std::process::Command) -> Result<std::os::fd::OwnedFd, TransportError> {
-        let key = self.key.as_ref().ok_or_else(|| TransportError::Config(format!("run {:x} has no key to hand down", self.run_id)))?;
+        let key = self.key.as_ref().ok_or(TransportError::NoKey { run_id: self.run_id })?;
         let read = key.pipe()?;
         let fd = std::os::fd::AsRawFd::as_raw_fd(&read);
         cmd.envs(self.to_env()).env(ENV_KEY_FD, KEY_FD.to_string());
@@ -114,8 +114,8 @@ impl RunIdentity {
 
     /// The identity handed down by the supervisor through the environment.
     pub fn from_env() -> Result<Self, TransportError> {
-        let id = std::env::var(ENV_RUN_ID).map_err(|_| TransportError::Config(format!("{ENV_RUN_ID} is not set (start me through the supervisor)")))?;
-        let run_id = u64::from_str_radix(&id, 16).map_err(|e| TransportError::Config(format!("{ENV_RUN_ID}={id:?} is not a hex run id: {e}")))?;
+        let id = std::env::var(ENV_RUN_ID).map_err(|_| TransportError::NotInRun { var: ENV_RUN_ID })?;
+        let run_id = u64::from_str_radix(&id, 16).map_err(|source| TransportError::BadRunId { var: ENV_RUN_ID, value: id.clone(), source })?;
         let mut run = Self { key: Some(RunKey::handed_down()?), ..Self::with_id(run_id) };
         if let Ok(root) = std::env::var(ENV_IOX_ROOT) {
             run.root = PathBuf::from(root);
@@ -128,12 +128,12 @@ impl RunIdentity {
     pub fn iceoryx_config(&self) -> Result<Config, TransportError> {
         let mut config = Config::default();
         let prefix = self.prefix();
-        config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| TransportError::Config(format!("prefix {prefix:?}: {e:?}")))?;
+        config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|_| TransportError::BadName { what: "prefix", value: prefix.clone() })?;
         let mut root = self.root.display().to_string();
         if !root.ends_with('/') {
             root.push('/');
         }
-        let path = Path::new(root.as_bytes()).map_err(|e| TransportError::Config(format!("root {root:?}: {e:?}")))?;
+        let path = Path::new(root.as_bytes()).map_err(|_| TransportError::BadName { what: "root path", value: root.clone() })?;
         config.global.set_root_path(&path);
         Ok(config)
     }
@@ -143,12 +143,12 @@ impl RunIdentity {
     /// under their working directory), so that `cd ROOT && iox2 service
     /// list` lists this run's services. Returns the file.
     pub fn write_iceoryx_config(&self) -> Result<PathBuf, TransportError> {
-        let text = toml::to_string(&self.iceoryx_config()?).map_err(|e| TransportError::Config(format!("iceoryx2 config as TOML: {e}")))?;
+        let text = toml::to_string(&self.iceoryx_config()?)?;
         let dir = self.root.join("config");
         let path = dir.join("iceoryx2.toml");
         std::fs::create_dir_all(&dir)
             .and_then(|()| std::fs::write(&path, text))
-            .map_err(|e| TransportError::Config(format!("cannot write {}: {e}", path.display())))?;
+            .map_err(|source| TransportError::WriteConfig { path: path.clone(), source })?;
         Ok(path)
     }
 

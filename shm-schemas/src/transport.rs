@@ -42,8 +42,7 @@ impl Endpoint {
     pub fn new(run: &RunIdentity, name: &str, version: u32) -> Result<Self, TransportError> {
         crate::node::hangup_as_termination();
         crate::node::private_files();
-        let key =
-            run.key.clone().ok_or_else(|| TransportError::Config(format!("run {:x} without its key: an endpoint could neither tag nor verify", run.run_id)))?;
+        let key = run.key.clone().ok_or(TransportError::NoKey { run_id: run.run_id })?;
         let config = run.iceoryx_config()?;
         let node_name = NodeName::new(name).map_err(|e| TransportError::iox(format!("node name {name}"), e))?;
         let node = NodeBuilder::new()

@@ -70,13 +70,25 @@ pub struct Shard {
     pub count: usize,
 }
 
+/// Why a shard spec (`K/N`) is refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    #[error("expected K/N, e.g. 0/8")]
+    Form,
+    #[error("{part:?}: {source}")]
+    Number { part: String, source: std::num::ParseIntError },
+    #[error("need 0 <= K < N, got {index}/{count}")]
+    Range { index: usize, count: usize },
+}
+
 impl std::str::FromStr for Shard {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 0/8")?;
-        let (index, count): (usize, usize) = (k.trim().parse().map_err(|e| format!("{k}: {e}"))?, n.trim().parse().map_err(|e| format!("{n}: {e}"))?);
+    type Err = ShardError;
+    fn from_str(s: &str) -> Result<Self, ShardError> {
+        let (k, n) = s.split_once('/').ok_or(ShardError::Form)?;
+        let number = |part: &str| part.trim().parse::<usize>().map_err(|source| ShardError::Number { part: part.to_string(), source });
+        let (index, count) = (number(k)?, number(n)?);
         if count == 0 || index >= count {
-            return Err(format!("need 0 <= K < N, got {index}/{count}"));
+            return Err(ShardError::Range { index, count });
         }
         Ok(Self { index, count })
     }

@@ -51,13 +51,20 @@ impl fmt::Display for Split {
     }
 }
 
+/// A split name that is neither `validation` nor `test`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown split {name:?}: validation or test")]
+pub struct UnknownSplit {
+    pub name: String,
+}
+
 impl std::str::FromStr for Split {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownSplit;
+    fn from_str(s: &str) -> Result<Self, UnknownSplit> {
         match s.trim().to_ascii_lowercase().as_str() {
             "validation" => Ok(Split::Validation),
             "test" => Ok(Split::Test),
-            other => Err(format!("unknown split {other:?}: validation or test")),
+            other => Err(UnknownSplit { name: other.to_string() }),
         }
     }
 }

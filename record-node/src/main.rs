@@ -150,6 +150,8 @@ fn run(args: &Args) -> anyhow::Result<()> {
                         break;
                     }
                 }
+                // Done with the frame either way (a lockstep run would wait for it).
+                ack(c.header.frame_id)?;
             }
         }
     }

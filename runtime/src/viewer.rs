@@ -53,10 +53,12 @@ impl ObserverProc {
         Self::spawn_observer(&bin_dir.join(BRIDGE_BINARY), &["--addr".to_string(), addr.to_string(), "--town".into(), town.to_string()], run)
     }
 
-    /// The record node, with `args`. Unlike the window and the bridge it
-    /// runs at the stages' priority: a lockstep run waits for it.
-    pub(crate) fn spawn_recorder(bin_dir: &Path, args: &[String], run: &RunIdentity) -> Result<Self, StartError> {
-        Self::spawn_with(&bin_dir.join(crate::recorder::RECORD_BINARY), args, run, false)
+    /// The record node, with `args`. In lockstep it runs at the stages'
+    /// priority, because the cycle waits for it; in real time (`yields`)
+    /// nothing waits for it, and it yields the CPU as the window and the
+    /// bridge do (it drops the frames it cannot take).
+    pub(crate) fn spawn_recorder(bin_dir: &Path, args: &[String], run: &RunIdentity, yields: bool) -> Result<Self, StartError> {
+        Self::spawn_with(&bin_dir.join(crate::recorder::RECORD_BINARY), args, run, yields)
     }
 
     fn spawn_observer(path: &Path, args: &[String], run: &RunIdentity) -> Result<Self, StartError> {

@@ -4,6 +4,8 @@
 //! (as the runtime's own report type: a renamed or missing field fails)
 //! and check what a run must leave behind (nothing).
 
+pub mod xvfb;
+
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read};
 use std::path::PathBuf;

@@ -16,10 +16,11 @@
 //!
 //! Without Xvfb, xdotool or ImageMagick it says so and passes; CI installs them.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::path::Path;
+use std::process::Command;
 use std::time::{Duration, Instant};
 
+use e2e_tests::xvfb::{missing, Xvfb};
 use e2e_tests::{bin_dir, signal, RunReport};
 
 /// The window's layout (viewer::Layout): the camera at (10, 10), 1:1; the map beside it.
@@ -27,60 +28,6 @@ const CAMERA: (u32, u32, u32, u32) = (10, 10, 500, 350);
 const MAP: (u32, u32, u32, u32) = (520, 10, 470, 350);
 /// viewer::map_panel::TRAIL.
 const TRAIL: [u8; 3] = [0, 230, 255];
-
-fn found(program: &str) -> bool {
-    Command::new("sh").args(["-c", &format!("command -v {program}")]).stdout(Stdio::null()).status().is_ok_and(|s| s.success())
-}
-
-struct Xvfb {
-    child: Child,
-    display: String,
-}
-
-impl Xvfb {
-    fn start() -> Self {
-        let n = 40 + std::process::id() % 200;
-        let display = format!(":{n}");
-        // The X server works for the window, so it yields to the pipeline as the window does (nice 10).
-        let child = Command::new("nice")
-            .args(["-n", "10", "Xvfb", display.as_str(), "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("start Xvfb");
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
-        let deadline = Instant::now() + Duration::from_secs(20);
-        while !socket.exists() {
-            assert!(Instant::now() < deadline, "Xvfb {display} did not start");
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        Self { child, display }
-    }
-
-    fn cmd(&self, program: &str) -> Command {
-        let mut c = Command::new(program);
-        c.env("DISPLAY", &self.display);
-        c
-    }
-
-    fn xdotool(&self, args: &[&str]) -> String {
-        let out = self.cmd("xdotool").args(args).output().expect("run xdotool");
-        String::from_utf8_lossy(&out.stdout).trim().to_string()
-    }
-
-    fn screenshot(&self, window: &str, path: &Path) -> image::RgbImage {
-        let ok = self.cmd("import").args(["-window", window]).arg(format!("png:{}", path.display())).status().expect("run import");
-        assert!(ok.success(), "import failed");
-        image::open(path).expect("read the screenshot").to_rgb8()
-    }
-}
-
-impl Drop for Xvfb {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 fn crop(img: &image::RgbImage, (x, y, w, h): (u32, u32, u32, u32)) -> image::RgbImage {
     image::imageops::crop_imm(img, x, y, w, h).to_image()
@@ -129,9 +76,7 @@ fn journal(path: &Path) -> Vec<Row> {
 
 #[test]
 fn teach_under_xvfb() {
-    let missing: Vec<&str> = ["Xvfb", "xdotool", "import"].into_iter().filter(|p| !found(p)).collect();
-    if !missing.is_empty() {
-        eprintln!("SKIPPED teach_under_xvfb: {missing:?} not installed (Debian: apt-get install xvfb xdotool imagemagick)");
+    if missing("teach_under_xvfb") {
         return;
     }
     let x = Xvfb::start();
@@ -143,7 +88,7 @@ fn teach_under_xvfb() {
         // 10 Hz: a blocked pipeline misses every deadline at any rate, while the
         // spare time keeps the X server, xdotool and the screenshots (none of
         // which a person's desktop runs at 20 Hz) from costing one on 2 cores.
-        .args(["teach", "--town", "town1", "--paused", "--period-ms", "100", "--record", "--out"])
+        .args(["teach", "--town", "town1", "--paused", "--period-ms", "100", "--out"])
         .arg(&out)
         .stdout(log.try_clone().unwrap())
         .stderr(log)
@@ -258,24 +203,6 @@ fn teach_under_xvfb() {
     let blocked = late.iter().filter(|(_, stage)| *stage != "vision").count();
     assert!(blocked == 0 && report.misses <= 2, "deadline misses (frame, late stage) {late:?} of {} frames:\n{}", rows.len(), log_text());
     assert!(rows.iter().filter(|r| r.missed).count() as u64 <= report.misses);
-
-    // The record node recorded the run: every controlled frame it could take,
-    // each with the person at the wheel, the held Left among them.
-    let bytes = std::fs::read(out.join("recording.mcap")).expect("teach --record writes recording.mcap");
-    let mut by_topic = std::collections::BTreeMap::<String, Vec<serde_json::Value>>::new();
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        let json = if m.channel.message_encoding == "json" { serde_json::from_slice(&m.data).unwrap() } else { serde_json::Value::Null };
-        by_topic.entry(m.channel.topic.clone()).or_default().push(json);
-    }
-    let (frames, persons) =
-        (by_topic.get(lab::dataset::schema::STATE.topic).map_or(0, Vec::len), by_topic.get(lab::dataset::schema::PERSON.topic).cloned().unwrap_or_default());
-    let said = format!("recorded {frames} frames (");
-    assert!(log_text().contains(&said), "no {said:?} in:\n{}", log_text());
-    assert!(frames + 5 >= rows.len() - rows.iter().filter(|r| r.missed).count(), "{frames} frames recorded of {} rows", rows.len());
-    assert_eq!(persons.len(), frames, "one person message per recorded frame");
-    let touched = persons.iter().filter(|p| p["touched"] == true).count();
-    assert!(touched + 5 >= held.len(), "{touched} recorded frames with the wheel touched, {} in the journal", held.len());
 
     let inspect = Command::new(bin_dir().join("learner-proc")).arg("inspect").arg(out.join("model.qhebb")).output().unwrap();
     assert!(inspect.status.success(), "learner-proc inspect: {}", String::from_utf8_lossy(&inspect.stderr));

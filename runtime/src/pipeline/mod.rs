@@ -318,7 +318,8 @@ impl Pipeline {
         p.core.post_pids();
         p.wait_ready()?;
         if let Some(r) = p.core.spec.recorder.clone() {
-            p.core.recorder = Some(Recorder::new(ObserverProc::spawn_recorder(&bin_dir, &r.args, &p.core.run)?));
+            let yields = p.core.spec.mode == crate::config::Mode::Realtime;
+            p.core.recorder = Some(Recorder::new(ObserverProc::spawn_recorder(&bin_dir, &r.args, &p.core.run, yields)?));
             p.wait_recorder()?;
         }
         if let Some(addr) = p.core.spec.foxglove.clone() {

@@ -64,6 +64,9 @@ struct Args {
 /// Frames queued for the writer.
 const QUEUE: usize = 64;
 
+/// The writer thread has stopped (on an error its join gives).
+struct WriterStopped;
+
 fn main() -> std::process::ExitCode {
     let args = Args::parse();
     shm_schemas::logging::init("info");
@@ -107,15 +110,14 @@ fn run(args: &Args) -> anyhow::Result<()> {
     }
     ack(Recorded::HELLO)?;
     let mut dropped = 0u64;
-    let queue = move |item, dropped: &mut u64| -> anyhow::Result<()> {
+    // Hands a frame to the writer: true when queued, false when dropped
+    // (--lossy, the writer behind); an error when the writer stopped (on an
+    // error that joining it below reports).
+    let queue = move |item| -> Result<bool, WriterStopped> {
         if args.lossy {
-            if tx.try_send(item).is_err() {
-                *dropped += 1;
-            }
-            Ok(())
+            Ok(tx.try_send(item).is_ok())
         } else {
-            // The writer stopped on an error: joining it below reports it.
-            tx.send(item).map_err(|_| anyhow::anyhow!("the recording's writer stopped"))
+            tx.send(item).map(|()| true).map_err(|_| WriterStopped)
         }
     };
     let mut stopped = false;
@@ -133,9 +135,16 @@ fn run(args: &Args) -> anyhow::Result<()> {
             let Ok(g) = g else { continue };
             let id = g.header.frame_id;
             if let Some(r) = selector.features(id, &g.gist) {
-                if queue((r, None), &mut dropped).is_err() {
-                    stopped = true;
-                    break;
+                match queue((r, None)) {
+                    Ok(true) => {}
+                    Ok(false) => {
+                        selector.unrecord();
+                        dropped += 1;
+                    }
+                    Err(WriterStopped) => {
+                        stopped = true;
+                        break;
+                    }
                 }
                 ack(id)?;
             }
@@ -145,9 +154,16 @@ fn run(args: &Args) -> anyhow::Result<()> {
             while let Some(c) = controls.receive()? {
                 let Ok(c) = c else { continue };
                 if let Some((r, p)) = selector.control(&c) {
-                    if queue((r, Some(p)), &mut dropped).is_err() {
-                        stopped = true;
-                        break;
+                    match queue((r, Some(p))) {
+                        Ok(true) => {}
+                        Ok(false) => {
+                            selector.unrecord();
+                            dropped += 1;
+                        }
+                        Err(WriterStopped) => {
+                            stopped = true;
+                            break;
+                        }
                     }
                 }
                 // Done with the frame either way (a lockstep run would wait for it).

@@ -134,6 +134,12 @@ impl Selector {
         Some((recorded, person))
     }
 
+    /// The frame last recorded was not written after all (dropped): its
+    /// index goes to the next one, so that indices stay consecutive.
+    pub fn unrecord(&mut self) {
+        self.index = self.index.saturating_sub(1);
+    }
+
     /// The recorded index the next frame gets.
     pub fn next_index(&self) -> u64 {
         self.index
@@ -172,6 +178,8 @@ mod tests {
         }
         assert_eq!(recorded, vec![(10, 1, 1.0), (11, 1, 3.0), (12, 1, 5.0)]);
         assert_eq!(s.next_index(), 13);
+        s.unrecord();
+        assert_eq!(s.next_index(), 12, "a dropped frame gives its index back");
         assert_eq!(s.skipped, 0);
     }
 

@@ -57,6 +57,7 @@ impl NodeRecording {
         if self.zstd {
             args.push("--zstd".into());
         }
+        // An earlier run's report must not stand for this run's.
         let _ = std::fs::remove_file(self.summary_path());
         RecorderSpec { args }
     }

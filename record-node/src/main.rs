@@ -64,8 +64,35 @@ struct Args {
 /// Frames queued for the writer.
 const QUEUE: usize = 64;
 
+/// A frame for the writer, with the person at the wheel (taught runs).
+type Item = (RecordedFrame, Option<PersonMsg>);
+
 /// The writer thread has stopped (on an error its join gives).
 struct WriterStopped;
+
+/// The writer thread's queue, and the frames it could not take.
+struct Queue {
+    tx: crossbeam::channel::Sender<Item>,
+    /// Drop a frame the writer cannot take instead of waiting (real time).
+    lossy: bool,
+    dropped: u64,
+}
+
+impl Queue {
+    /// Hands `item`, the frame `selector` recorded last, to the writer. A
+    /// frame dropped (lossy, the writer behind) gives its index back, so
+    /// that the recorded indices stay consecutive.
+    fn hand(&mut self, item: Item, selector: &mut Selector) -> Result<(), WriterStopped> {
+        if !self.lossy {
+            return self.tx.send(item).map_err(|_| WriterStopped);
+        }
+        if self.tx.try_send(item).is_err() {
+            selector.unrecord();
+            self.dropped += 1;
+        }
+        Ok(())
+    }
+}
 
 fn main() -> std::process::ExitCode {
     let args = Args::parse();
@@ -91,7 +118,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let ack = |id| acks.send_value(Recorded::new(shm_schemas::SCHEMA_VERSION, run.run_id, id));
     let choice = if args.person { Choice::Person } else { Choice::Drive { stride: args.stride.into(), first_segment: args.first_segment } };
     let mut selector = Selector::new(choice, args.pass, args.first_index);
-    let (tx, rx) = crossbeam::channel::bounded::<(RecordedFrame, Option<PersonMsg>)>(QUEUE);
+    let (tx, rx) = crossbeam::channel::bounded::<Item>(QUEUE);
     let writing = std::thread::Builder::new().name("record-writer".into()).spawn(move || -> Result<u64, recording::RecordingError> {
         let mut writer = writer;
         for (frame, person) in rx {
@@ -109,17 +136,10 @@ fn run(args: &Args) -> anyhow::Result<()> {
         guards.push(attach(c.listener())?);
     }
     ack(Recorded::HELLO)?;
-    let mut dropped = 0u64;
-    // Hands a frame to the writer: true when queued, false when dropped
-    // (--lossy, the writer behind); an error when the writer stopped (on an
-    // error that joining it below reports).
-    let queue = move |item| -> Result<bool, WriterStopped> {
-        if args.lossy {
-            Ok(tx.try_send(item).is_ok())
-        } else {
-            tx.send(item).map(|()| true).map_err(|_| WriterStopped)
-        }
-    };
+    let mut queue = Queue { tx, lossy: args.lossy, dropped: 0 };
+    // Only a lockstep run waits for the acknowledgements: a real-time one
+    // (--lossy) gets none but the hello.
+    let done = |id| if args.lossy { Ok(()) } else { ack(id) };
     let mut stopped = false;
     while !stopped && wait(&ws, Duration::from_secs(1))? == Wake::Work {
         frames.drain_events();
@@ -128,25 +148,18 @@ fn run(args: &Args) -> anyhow::Result<()> {
             let Ok(f) = f else { continue };
             let copy = FrameCopy { id: f.header.frame_id, sim_time_ns: f.header.sim_time_ns, info: f.info, pixels: f.pixels.to_vec() };
             for id in selector.frame(copy) {
-                ack(id)?;
+                done(id)?;
             }
         }
         while let Some(g) = features.receive()? {
             let Ok(g) = g else { continue };
             let id = g.header.frame_id;
             if let Some(r) = selector.features(id, &g.gist) {
-                match queue((r, None)) {
-                    Ok(true) => {}
-                    Ok(false) => {
-                        selector.unrecord();
-                        dropped += 1;
-                    }
-                    Err(WriterStopped) => {
-                        stopped = true;
-                        break;
-                    }
+                if queue.hand((r, None), &mut selector).is_err() {
+                    stopped = true;
+                    break;
                 }
-                ack(id)?;
+                done(id)?;
             }
         }
         if let Some(controls) = &controls {
@@ -154,24 +167,19 @@ fn run(args: &Args) -> anyhow::Result<()> {
             while let Some(c) = controls.receive()? {
                 let Ok(c) = c else { continue };
                 if let Some((r, p)) = selector.control(&c) {
-                    match queue((r, Some(p))) {
-                        Ok(true) => {}
-                        Ok(false) => {
-                            selector.unrecord();
-                            dropped += 1;
-                        }
-                        Err(WriterStopped) => {
-                            stopped = true;
-                            break;
-                        }
+                    if queue.hand((r, Some(p)), &mut selector).is_err() {
+                        stopped = true;
+                        break;
                     }
                 }
-                // Done with the frame either way (a lockstep run would wait for it).
-                ack(c.header.frame_id)?;
+                // Done with the frame, recorded or not.
+                done(c.header.frame_id)?;
             }
         }
     }
     drop(guards);
+    let dropped = queue.dropped;
+    // The writer ends with the queue's sender.
     drop(queue);
     let frames_written =
         writing.join().map_err(|_| anyhow::anyhow!("the recording's writer panicked"))?.with_context(|| format!("writing {}", args.out.display()))?;

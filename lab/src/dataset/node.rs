@@ -32,8 +32,7 @@ pub struct NodeRecording {
 impl NodeRecording {
     /// Where the node writes its report, beside the recording.
     pub fn summary_path(&self) -> PathBuf {
-        let name = self.out.file_name().map_or("recording".into(), |n| n.to_string_lossy().into_owned());
-        self.out.with_file_name(format!(".{name}.node.json"))
+        hidden_beside(&self.out, "node.json")
     }
 
     /// The run's [`runtime::RunSpec::recorder`].
@@ -75,6 +74,11 @@ impl NodeRecording {
 
 /// A recording path beside `out` for pass `pass` of several.
 pub fn part_path(out: &Path, pass: usize) -> PathBuf {
+    hidden_beside(out, &format!("pass{pass}"))
+}
+
+/// `.NAME.SUFFIX` in `out`'s folder, NAME `out`'s file name.
+fn hidden_beside(out: &Path, suffix: &str) -> PathBuf {
     let name = out.file_name().map_or("recording".into(), |n| n.to_string_lossy().into_owned());
-    out.with_file_name(format!(".{name}.pass{pass}"))
+    out.with_file_name(format!(".{name}.{suffix}"))
 }

@@ -89,7 +89,8 @@ pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
     for w in &spec.weathers {
         w.parse::<sim::render::Weather>()?;
     }
-    sim::town::Town::from_spec(&spec.town)?;
+    let town = sim::town::Town::from_spec(&spec.town)?;
+    let segments = spec.segments.clone().unwrap_or_else(|| (0..town.segments.len()).collect());
     let meta = RecordingMeta {
         town: spec.town.clone(),
         weathers: spec.weathers.clone(),
@@ -100,7 +101,7 @@ pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
     let t0 = Instant::now();
     let parts: Vec<PathBuf> =
         if spec.weathers.len() == 1 { vec![spec.out.clone()] } else { (0..spec.weathers.len()).map(|p| part_path(&spec.out, p)).collect() };
-    let passes = drive_passes(spec, &meta, &parts);
+    let passes = drive_passes(spec, &meta, &segments, &parts);
     let joined = if parts.len() > 1 {
         let joined = passes.is_ok().then(|| super::concatenate(&parts, &spec.out, &meta, spec.zstd));
         for part in &parts {
@@ -119,7 +120,7 @@ pub fn record(spec: &RecordSpec) -> Result<RecordSummary, DatasetError> {
     Ok(RecordSummary { path: spec.out.clone(), passes, frames, bytes, wall_s: t0.elapsed().as_secs_f64() })
 }
 
-fn drive_passes(spec: &RecordSpec, meta: &RecordingMeta, parts: &[PathBuf]) -> Result<Vec<PassSummary>, DatasetError> {
+fn drive_passes(spec: &RecordSpec, meta: &RecordingMeta, segments: &[usize], parts: &[PathBuf]) -> Result<Vec<PassSummary>, DatasetError> {
     let mut passes = Vec::new();
     let mut index = 0u64;
     for ((pass, weather), part) in spec.weathers.iter().enumerate().zip(parts) {
@@ -127,10 +128,6 @@ fn drive_passes(spec: &RecordSpec, meta: &RecordingMeta, parts: &[PathBuf]) -> R
         let mut run =
             RunSpec { mode: Mode::Lockstep, town: spec.town.clone(), strategy: "autopilot".into(), bin_dir: spec.bin_dir.clone(), ..RunSpec::default() };
         run.child_args.insert(Stage::Sim, vec![format!("--weather={weather}")]);
-        let segments = match &spec.segments {
-            Some(s) => s.clone(),
-            None => (0..sim::town::Town::from_spec(&spec.town)?.segments.len()).collect(),
-        };
         let node = NodeRecording {
             out: part.clone(),
             town: spec.town.clone(),
@@ -155,7 +152,7 @@ fn drive_passes(spec: &RecordSpec, meta: &RecordingMeta, parts: &[PathBuf]) -> R
                 eprintln!("  {weather}: {simulated} frames simulated");
             }
         };
-        let driven = drive_segments(&mut pipeline, &spec.town, &segments, 1, spec.max_frames_per_segment, &mut on_frame);
+        let driven = drive_segments(&mut pipeline, &spec.town, segments, 1, spec.max_frames_per_segment, &mut on_frame);
         pipeline.finish();
         driven?;
         let written = node.report()?;

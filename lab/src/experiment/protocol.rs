@@ -69,10 +69,12 @@ impl std::str::FromStr for Split {
     }
 }
 
-/// A town spec in one spelling (`Urban:0301` and `urban:301` are one town);
-/// an unparsable spec is kept as written (the town builder refuses it later).
+/// A town's place in one spelling (`Urban:0301`, `urban:301` and
+/// `urban:301+junctions` are one town: the segments driven do not make
+/// another); an unparsable spec is kept as written (the town builder
+/// refuses it later).
 fn canonical(town: &str) -> String {
-    town.parse::<TownSpec>().map_or_else(|_| town.trim().to_ascii_lowercase(), |t| t.to_string())
+    town.parse::<TownSpec>().map_or_else(|_| town.trim().to_ascii_lowercase(), |t| t.place.to_string())
 }
 
 /// The set `town` belongs to; `None` for a town outside the protocol.
@@ -116,7 +118,7 @@ mod tests {
     #[test]
     fn a_test_town_is_refused_in_any_spelling() {
         assert!(refuse_test_towns("tune", ["town1", "urban:101"]).is_ok());
-        for t in ["town2", "TOWN7", " urban:0301", "Rural:402"] {
+        for t in ["town2", "TOWN7", " urban:0301", "Rural:402", "town2+junctions", "urban:302+Junctions"] {
             let e = refuse_test_towns("a validation run", ["town1", t]).unwrap_err();
             assert!(e.to_string().contains("validation towns"), "{e}");
         }

@@ -114,9 +114,10 @@ pub fn score(town: &Arc<Town>, config: &WorldConfig) -> Result<TownScore, SimErr
 /// mean frame-to-frame change inside turns (summed over the towns) is
 /// within `smooth_slack` of the smoothest, and of them the one that keeps
 /// closest to the route (its largest distance over the towns). The second
-/// step is there because smoothness alone prefers the laziest controller:
-/// the smoothest of the grid cuts town1's junction turns by 0.6 m, while
-/// ones within 10 % of its smoothness stay within 0.2 m (docs/sim.md).
+/// step is there because smoothness alone can prefer the laziest
+/// controller: through junctions (`+junctions`) the smoothest of the grid
+/// cut town1's turns by 0.6 m, while ones within 10 % of its smoothness
+/// stayed within 0.2 m (docs/sim.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Objective {
     pub max_above_0_9: f64,

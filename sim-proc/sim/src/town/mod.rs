@@ -15,7 +15,7 @@ mod urban;
 mod urban_segments;
 
 pub use crate::geometry::route::{resample, wrap_angle, Polyline, Projection};
-pub use spec::{GenerationError, TownError, TownSpec, CANONICAL_TOWNS, VALID as VALID_TOWNS};
+pub use spec::{GenerationError, Place, SegmentPlan, TownError, TownSpec, CANONICAL_TOWNS, VALID as VALID_TOWNS};
 
 /// Visual and generative style of a town.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -213,7 +213,8 @@ impl SegmentKind {
 }
 
 /// One driving task: start pose, the auto-pilot's route along one lane
-/// (urban turns through a junction onto the next street), and the end.
+/// (with `+junctions`, urban turns through a junction onto the next
+/// street), and the end.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
     /// Road the segment starts on.
@@ -268,7 +269,8 @@ pub struct Town {
 
 impl Town {
     /// Builds a town from a spec: `town1`, `town2`, `town4`, `town7`,
-    /// `urban:SEED` or `rural:SEED`. The same spec always gives the same town.
+    /// `urban:SEED` or `rural:SEED`, an urban one optionally with
+    /// `+junctions`. The same spec always gives the same town.
     pub fn from_spec(spec: &str) -> Result<Town, TownError> {
         let parsed: TownSpec = spec.parse()?;
         parsed.build()

@@ -74,15 +74,9 @@ pub(crate) fn headings(pl: &Polyline) -> Vec<f32> {
     out
 }
 
-pub(crate) fn candidates_on(road: &Road, lane: u8, forward: bool, t: &SegmentTargets, out: &mut Vec<Candidate>) {
-    let pl = lane_line(road, lane, forward);
-    let len = pl.length();
-    let (lo, hi) = (t.end_margin, len - t.end_margin);
-    if hi - lo < t.straight_len {
-        return;
-    }
-    let h = headings(&pl);
-    // Turning regions as arc-length intervals.
+/// The turning stretches of a lane as arc-length intervals, those closer
+/// than `MERGE_GAP` merged; `h` is `headings(pl)`.
+pub(crate) fn turning_regions(pl: &Polyline, h: &[f32]) -> Vec<(f32, f32)> {
     let mut regions: Vec<(f32, f32)> = Vec::new();
     for i in 1..pl.points.len() {
         let ds = pl.cumulative[i] - pl.cumulative[i - 1];
@@ -97,10 +91,25 @@ pub(crate) fn candidates_on(road: &Road, lane: u8, forward: bool, t: &SegmentTar
             }
         }
     }
-    let heading_at = |s: f32| {
-        let i = pl.cumulative.partition_point(|&c| c < s).min(h.len() - 1);
-        h[i]
-    };
+    regions
+}
+
+/// The unwrapped heading at arc length `s`; `h` is `headings(pl)`.
+pub(crate) fn heading_at(pl: &Polyline, h: &[f32], s: f32) -> f32 {
+    let i = pl.cumulative.partition_point(|&c| c < s).min(h.len() - 1);
+    h[i]
+}
+
+pub(crate) fn candidates_on(road: &Road, lane: u8, forward: bool, t: &SegmentTargets, out: &mut Vec<Candidate>) {
+    let pl = lane_line(road, lane, forward);
+    let len = pl.length();
+    let (lo, hi) = (t.end_margin, len - t.end_margin);
+    if hi - lo < t.straight_len {
+        return;
+    }
+    let h = headings(&pl);
+    let regions = turning_regions(&pl, &h);
+    let heading_at = |s: f32| heading_at(&pl, &h, s);
     for &(a, b) in &regions {
         let s0 = (a - t.lead).max(lo);
         let s1 = (b + t.lead).min(hi).min(s0 + t.max_len);

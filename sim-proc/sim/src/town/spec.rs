@@ -2,14 +2,18 @@
 
 use std::str::FromStr;
 
-use super::{rural, urban, Town};
+use super::{rural, urban, Style, Town};
 
 /// The canonical towns: (name, style, use in the thesis).
 pub const CANONICAL_TOWNS: [(&str, &str); 4] =
     [("town1", "urban, training"), ("town2", "urban, testing (smaller than town1)"), ("town4", "rural, training"), ("town7", "rural, testing")];
 
 /// Every form of a town spec, for error messages here and in command lines.
-pub const VALID: &str = "town1, town2, town4, town7, urban:SEED, rural:SEED (SEED an unsigned integer)";
+pub const VALID: &str =
+    "town1, town2, town4, town7, urban:SEED, rural:SEED (SEED an unsigned integer); an urban town with +junctions (town1+junctions, urban:SEED+junctions) drives turns through its junctions";
+
+/// The suffix that selects an urban town's junction segments.
+const JUNCTIONS_SUFFIX: &str = "+junctions";
 
 #[derive(Debug, thiserror::Error)]
 pub enum TownError {
@@ -19,6 +23,8 @@ pub enum TownError {
     BadSeed { spec: String, source: std::num::ParseIntError },
     #[error("segment index {index} out of range for town {town}: it has {count} segments (valid 0..={})", count.saturating_sub(1))]
     SegmentOutOfRange { town: String, index: usize, count: usize },
+    #[error("town spec {spec:?}: only urban towns have junctions to drive through; valid: {VALID}")]
+    NoJunctions { spec: String },
     #[error("town generation for {spec} failed: {source}")]
     Generation { spec: String, source: GenerationError },
 }
@@ -38,9 +44,30 @@ pub enum GenerationError {
     TooFewSegments(usize),
 }
 
-/// A parsed town spec.
+/// Which segments an urban town drives (rural towns have one kind).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SegmentPlan {
+    /// The thesis' delimitation (section 1: "no traffic junctions will be
+    /// used. Only straights and turns"): 90° corners of the streets
+    /// themselves and straights along them; no route enters a junction.
+    #[default]
+    Streets,
+    /// Turns and straights through the junctions onto the crossing street,
+    /// as CARLA's Town01 routes go (`town1+junctions`): the world of the
+    /// junction-town results in docs/results.
+    Junctions,
+}
+
+/// A parsed town spec: the place and the segments driven in it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TownSpec {
+pub struct TownSpec {
+    pub place: Place,
+    pub segments: SegmentPlan,
+}
+
+/// A town's roads, props and generator seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Place {
     Town1,
     Town2,
     Town4,
@@ -54,8 +81,55 @@ impl FromStr for TownSpec {
 
     fn from_str(s: &str) -> Result<Self, TownError> {
         let lower = s.trim().to_ascii_lowercase();
+        let (place, segments) = match lower.strip_suffix(JUNCTIONS_SUFFIX) {
+            Some(place) => (place, SegmentPlan::Junctions),
+            None => (lower.as_str(), SegmentPlan::Streets),
+        };
+        let place = Place::parse(place, s)?;
+        if segments == SegmentPlan::Junctions && place.style() != Style::Urban {
+            return Err(TownError::NoJunctions { spec: s.to_string() });
+        }
+        Ok(Self { place, segments })
+    }
+}
+
+impl std::fmt::Display for TownSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let suffix = if self.segments == SegmentPlan::Junctions { JUNCTIONS_SUFFIX } else { "" };
+        write!(f, "{}{suffix}", self.place)
+    }
+}
+
+impl TownSpec {
+    /// Generates the town. Canonical towns are fixed parameter sets with
+    /// fixed seeds, so they never change.
+    pub fn build(&self) -> Result<Town, TownError> {
+        let name = self.to_string();
+        let plan = self.segments;
+        let town = match self.place {
+            Place::Town1 => urban::generate(&name, &urban::UrbanParams::town1(), 1, plan),
+            Place::Town2 => urban::generate(&name, &urban::UrbanParams::town2(), 2, plan),
+            Place::Urban(seed) => urban::generate(&name, &urban::UrbanParams::random(seed), seed, plan),
+            Place::Town4 => rural::generate(&name, &rural::RuralParams::town4(), 4),
+            Place::Town7 => rural::generate(&name, &rural::RuralParams::town7(), 7),
+            Place::Rural(seed) => rural::generate(&name, &rural::RuralParams::random(seed), seed),
+        };
+        town.map_err(|source| TownError::Generation { spec: name, source })
+    }
+}
+
+impl Place {
+    pub fn style(&self) -> Style {
+        match self {
+            Self::Town1 | Self::Town2 | Self::Urban(_) => Style::Urban,
+            Self::Town4 | Self::Town7 | Self::Rural(_) => Style::Rural,
+        }
+    }
+
+    /// `lower` is the place part of the spec, `s` the spec as written.
+    fn parse(lower: &str, s: &str) -> Result<Self, TownError> {
         let seed = |rest: &str| rest.parse::<u64>().map_err(|e| TownError::BadSeed { spec: s.to_string(), source: e });
-        match lower.as_str() {
+        match lower {
             "town1" => Ok(Self::Town1),
             "town2" => Ok(Self::Town2),
             "town4" => Ok(Self::Town4),
@@ -73,7 +147,7 @@ impl FromStr for TownSpec {
     }
 }
 
-impl std::fmt::Display for TownSpec {
+impl std::fmt::Display for Place {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::Town1 => write!(f, "town1"),
@@ -83,22 +157,5 @@ impl std::fmt::Display for TownSpec {
             Self::Urban(s) => write!(f, "urban:{s}"),
             Self::Rural(s) => write!(f, "rural:{s}"),
         }
-    }
-}
-
-impl TownSpec {
-    /// Generates the town. Canonical towns are fixed parameter sets with
-    /// fixed seeds, so they never change.
-    pub fn build(&self) -> Result<Town, TownError> {
-        let name = self.to_string();
-        let town = match *self {
-            Self::Town1 => urban::generate(&name, &urban::UrbanParams::town1(), 1),
-            Self::Town2 => urban::generate(&name, &urban::UrbanParams::town2(), 2),
-            Self::Urban(seed) => urban::generate(&name, &urban::UrbanParams::random(seed), seed),
-            Self::Town4 => rural::generate(&name, &rural::RuralParams::town4(), 4),
-            Self::Town7 => rural::generate(&name, &rural::RuralParams::town7(), 7),
-            Self::Rural(seed) => rural::generate(&name, &rural::RuralParams::random(seed), seed),
-        };
-        town.map_err(|source| TownError::Generation { spec: name, source })
     }
 }

@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use super::junction::{curbs, AXES};
 use super::props::{clear_of_carriageways, clear_of_roads, rect_clear_of_roads};
 use super::urban_segments::{pick, RoadEnds};
-use super::{GenerationError, Junction, Prop, PropKind, Road, Sidewalk, Style, Town};
+use super::{GenerationError, Junction, Prop, PropKind, Road, SegmentPlan, Sidewalk, Style, Town};
 use crate::geometry::route::{dist, offset_along_normals, Polyline, Turtle};
 
 /// Parameters of one urban layout.
@@ -89,8 +89,9 @@ struct Edge {
     alive: bool,
 }
 
-/// Generates an urban town.
-pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, GenerationError> {
+/// Generates an urban town; `plan` says which segments it drives (the
+/// roads and props are the same for every plan).
+pub fn generate(name: &str, p: &UrbanParams, seed: u64, plan: SegmentPlan) -> Result<Town, GenerationError> {
     if p.cols < 3 || p.rows < 3 {
         return Err(GenerationError::GridTooSmall { cols: p.cols, rows: p.rows });
     }
@@ -244,7 +245,7 @@ pub fn generate(name: &str, p: &UrbanParams, seed: u64) -> Result<Town, Generati
         .collect();
 
     let props = place_props(&mut rng, &xs, &ys, &roads, p);
-    let segments = pick(&roads, &ends, &junctions, 10, &mut rng)?;
+    let segments = pick(&roads, &ends, &junctions, 10, plan, &mut rng)?;
     let bounds = Town::compute_bounds(&roads, &props, 10.0);
     Ok(Town { name: name.to_string(), style: Style::Urban, roads, junctions, props, segments, bounds })
 }

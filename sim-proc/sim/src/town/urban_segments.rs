@@ -1,7 +1,13 @@
-//! Choosing an urban town's driving segments, as in the thesis' appendix A
-//! on CARLA's Town01 and Town02: mostly 90° turns through a junction onto
-//! the crossing street, a few straights (along a street or straight on
-//! through a junction), now and then a rounded corner of the outer loop.
+//! Choosing an urban town's driving segments. Two plans (`SegmentPlan`):
+//! - streets, the thesis' delimitation (section 1: "no traffic junctions
+//!   will be used. Only straights and turns"): the 90° corners of the
+//!   streets themselves (the outer loop's, and those left where a street
+//!   was removed) and straights along a street, no route entering a
+//!   junction;
+//! - junctions, the routes of CARLA's Town01: mostly 90° turns through a
+//!   junction onto the crossing street, a few straights (along a street or
+//!   straight on through a junction), now and then a corner of the loop.
+//!
 //! Lead-in and lead-out lengths are drawn per segment and the order is
 //! shuffled, so no two towns drive the same sequence.
 
@@ -10,8 +16,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::junction::movement;
-use super::segments::{build_segment, candidates_on, headings, lane_line, segment_on_route, SegmentTargets};
-use super::{GenerationError, Junction, Road, Segment, SegmentKind};
+use super::segments::{build_segment, candidates_on, heading_at, headings, lane_line, segment_on_route, turning_regions, SegmentTargets};
+use super::{GenerationError, Junction, Road, Segment, SegmentKind, SegmentPlan};
 use crate::geometry::route::{wrap_angle, Polyline};
 
 /// Which junction (index in the town's list) each end of a road meets.
@@ -25,6 +31,11 @@ pub(crate) struct RoadEnds {
 const LEAD: (f32, f32) = (15.0, 32.0);
 /// Distance kept from the far end of a street (the next junction's border).
 const FAR_END_MARGIN: f32 = 4.0;
+/// Shortest and longest straight segment along a street (metres).
+const STRAIGHT_LEN: (f32, f32) = (25.0, 45.0);
+/// How far a corner's net turn may be from 90° (radians): two corners
+/// merged into one turning stretch are neither a left nor a right turn.
+const CORNER_TOLERANCE: f32 = 0.3;
 /// How far a street may bend and still count as straight (radians).
 const STRAIGHT_TOLERANCE: f32 = 0.03;
 
@@ -111,10 +122,82 @@ fn overlaps(a: &Segment, b: &Segment) -> bool {
         .any(|(p, &h)| b.route.iter().zip(&hb).any(|(q, &g)| (p[0] - q[0]).hypot(p[1] - q[1]) < 1.5 && wrap_angle(h - g).abs() < std::f32::consts::FRAC_PI_4))
 }
 
-/// Picks `count` segments: 3 or 4 right turns, 3 or 4 left turns (junction
-/// turns first, a corner of the outer loop at most once each way), the
-/// rest straights; no two share a stretch of lane; then shuffles the order.
-pub(crate) fn pick(roads: &[Road], ends: &[RoadEnds], junctions: &[Junction], count: usize, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, GenerationError> {
+/// Picks `count` segments of `plan`: 3 or 4 right turns, 3 or 4 left
+/// turns, the rest straights; no two share a stretch of lane; then
+/// shuffles the order.
+pub(crate) fn pick(
+    roads: &[Road],
+    ends: &[RoadEnds],
+    junctions: &[Junction],
+    count: usize,
+    plan: SegmentPlan,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<Segment>, GenerationError> {
+    let pools = match plan {
+        SegmentPlan::Streets => street_pools(roads, count, rng),
+        SegmentPlan::Junctions => junction_pools(roads, ends, junctions, count, rng),
+    };
+    choose(pools, count, rng)
+}
+
+/// Every single 90° corner of every street lane, both ways, and straights
+/// along the streets between them, with lead and straight lengths drawn
+/// from `rng`; none reaches closer than `FAR_END_MARGIN` to a street's end
+/// (a junction's border or the town's edge).
+fn street_segments(roads: &[Road], rng: &mut ChaCha8Rng) -> Vec<Segment> {
+    let mut out = Vec::new();
+    for road in roads {
+        for forward in [true, false] {
+            let pl = lane_line(road, 0, forward);
+            let h = headings(&pl);
+            let (lo, hi) = (FAR_END_MARGIN, pl.length() - FAR_END_MARGIN);
+            let regions = turning_regions(&pl, &h);
+            let mut gaps = Vec::new();
+            for (i, &(a, b)) in regions.iter().enumerate() {
+                let before = if i == 0 { lo } else { regions[i - 1].1 };
+                let after = regions.get(i + 1).map_or(hi, |r| r.0);
+                gaps.push((before, a));
+                let lead_in = rng.random_range(LEAD.0..=LEAD.1).min(a - before);
+                let lead_out = rng.random_range(LEAD.0..=LEAD.1).min(after - b);
+                let net = heading_at(&pl, &h, b) - heading_at(&pl, &h, a);
+                if lead_in < LEAD.0 || lead_out < LEAD.0 || (net.abs() - std::f32::consts::FRAC_PI_2).abs() > CORNER_TOLERANCE {
+                    continue;
+                }
+                let kind = if net > 0.0 { SegmentKind::Left } else { SegmentKind::Right };
+                out.push(segment_on_route(road.id, 0, forward, None, kind, &pl.slice(a - lead_in, b + lead_out)));
+            }
+            gaps.push((regions.last().map_or(lo, |r| r.1), hi));
+            for (a, b) in gaps {
+                let len = rng.random_range(STRAIGHT_LEN.0..=STRAIGHT_LEN.1);
+                if b - a >= len + 2.0 {
+                    let s0 = a + rng.random_range(1.0..=(b - a - len - 1.0));
+                    out.push(segment_on_route(road.id, 0, forward, None, SegmentKind::Straight, &pl.slice(s0, s0 + len)));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The streets plan's pools: right turns, left turns, straights, each
+/// shuffled, with the number wanted of each.
+fn street_pools(roads: &[Road], count: usize, rng: &mut ChaCha8Rng) -> Vec<(Vec<Segment>, usize)> {
+    let all = street_segments(roads, rng);
+    let (rights, lefts) = (rng.random_range(3..=4usize), rng.random_range(3..=4usize));
+    let plan = [(SegmentKind::Right, rights), (SegmentKind::Left, lefts), (SegmentKind::Straight, count.saturating_sub(rights + lefts))];
+    plan.iter()
+        .map(|&(kind, n)| {
+            let mut pool: Vec<Segment> = all.iter().filter(|s| s.kind == kind).cloned().collect();
+            pool.shuffle(rng);
+            (pool, n)
+        })
+        .collect()
+}
+
+/// The junctions plan's pools: junction turns first, a corner of the outer
+/// loop at most once each way, straights along a street or through a
+/// junction alike.
+fn junction_pools(roads: &[Road], ends: &[RoadEnds], junctions: &[Junction], count: usize, rng: &mut ChaCha8Rng) -> Vec<(Vec<Segment>, usize)> {
     let lane_offset = roads.first().map_or(2.0, |r| r.lane_width * 0.5);
     let through = junction_movements(roads, ends, junctions, lane_offset, rng);
     let mut corners = Vec::new();
@@ -144,7 +227,13 @@ pub(crate) fn pick(roads: &[Road], ends: &[RoadEnds], junctions: &[Junction], co
     };
     let (rights, lefts) = (rng.random_range(3..=4usize), rng.random_range(3..=4usize));
     let plan = [(SegmentKind::Right, rights), (SegmentKind::Left, lefts), (SegmentKind::Straight, count.saturating_sub(rights + lefts))];
-    let mut pools: Vec<(Vec<Segment>, usize)> = plan.iter().map(|&(k, n)| (pool(k, rng), n)).collect();
+    plan.iter().map(|&(k, n)| (pool(k, rng), n)).collect()
+}
+
+/// Takes the wanted number from each pool, skipping a segment that shares
+/// a stretch of lane with one already taken, fills up from any pool if one
+/// ran dry, and shuffles the order.
+fn choose(mut pools: Vec<(Vec<Segment>, usize)>, count: usize, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, GenerationError> {
     let mut chosen: Vec<Segment> = Vec::new();
     let take = |pool: &mut Vec<Segment>, want: usize, chosen: &mut Vec<Segment>| {
         let mut got = 0;

@@ -140,6 +140,10 @@ pub enum Autopilot {
     /// its bursts (docs/sim.md, "Tuning the auto-pilot").
     #[default]
     Tuned,
+    /// The same tuning's choice when the urban segments went through the
+    /// junctions (look-ahead 3 m, K_P 0.75): the auto-pilot of the
+    /// junction-town results, for rerunning them (`town1+junctions`).
+    TunedJunctions,
     /// CARLA 0.9.8's LocalPlanner with K_P 1.0: waypoints one second apart
     /// and K_D 0.01, whose derivative kick at every waypoint switch gives
     /// the bursts of near-maximum steering (the world of the results before
@@ -153,6 +157,7 @@ impl Autopilot {
     pub fn apply(self, config: &mut WorldConfig) {
         let (planner, lookahead_m, lateral) = match self {
             Autopilot::Tuned => (TUNED_PLANNER, TUNED_LOOKAHEAD_M, TUNED_LATERAL),
+            Autopilot::TunedJunctions => (Planner::Continuous, 3.0, PidGains { kp: 0.75, kd: 0.0, ki: 1.4 }),
             Autopilot::Carla098 => (Planner::Waypoints, 0.0, PidGains { kp: 1.0, kd: 0.01, ki: 1.4 }),
         };
         config.planner = planner;
@@ -170,6 +175,7 @@ impl Autopilot {
     pub fn name(self) -> &'static str {
         match self {
             Autopilot::Tuned => "tuned",
+            Autopilot::TunedJunctions => "tuned-junctions",
             Autopilot::Carla098 => "carla-0.9.8",
         }
     }
@@ -183,7 +189,7 @@ impl std::fmt::Display for Autopilot {
 
 /// An auto-pilot name that is none of the presets.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("unknown auto-pilot {0:?}; valid: tuned, carla-0.9.8")]
+#[error("unknown auto-pilot {0:?}; valid: tuned, tuned-junctions, carla-0.9.8")]
 pub struct UnknownAutopilot(pub String);
 
 impl std::str::FromStr for Autopilot {
@@ -192,6 +198,7 @@ impl std::str::FromStr for Autopilot {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "tuned" => Ok(Autopilot::Tuned),
+            "tuned-junctions" => Ok(Autopilot::TunedJunctions),
             "carla-0.9.8" => Ok(Autopilot::Carla098),
             other => Err(UnknownAutopilot(other.to_string())),
         }
@@ -201,8 +208,9 @@ impl std::str::FromStr for Autopilot {
 /// The tuned auto-pilot, chosen by `sim-proc tune-autopilot` on the
 /// training towns (docs/sim.md, "Tuning the auto-pilot").
 pub const TUNED_PLANNER: Planner = Planner::Continuous;
-pub const TUNED_LOOKAHEAD_M: f32 = 3.0;
-pub const TUNED_LATERAL: PidGains = PidGains { kp: 0.75, kd: 0.0, ki: 1.4 };
+/// 0: one second of travel at the target speed, 5.6 m at 20 km/h.
+pub const TUNED_LOOKAHEAD_M: f32 = 0.0;
+pub const TUNED_LATERAL: PidGains = PidGains { kp: 0.5, kd: 0.0, ki: 1.4 };
 
 impl Default for WorldConfig {
     fn default() -> Self {

@@ -84,6 +84,25 @@ fn tuned_autopilot_keeps_the_burst_bound_on_the_training_towns() {
     }
 }
 
+/// The default auto-pilot is what the tuning's objective chooses on the
+/// training towns as they are now (`sim-proc tune-autopilot`), and the
+/// junction towns' choice stays selectable as `tuned-junctions`.
+#[test]
+fn tuning_on_the_training_towns_chooses_the_default_autopilot() {
+    let towns: Vec<Arc<Town>> = ["town1", "town4"].iter().map(|t| Arc::new(Town::from_spec(t).unwrap())).collect();
+    let grid = sim::tuning::grid();
+    let rows: Vec<Vec<sim::tuning::TownScore>> = std::thread::scope(|s| {
+        let handles: Vec<_> = grid.iter().map(|c| s.spawn(|| towns.iter().map(|t| sim::tuning::score(t, &c.world()).unwrap()).collect())).collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let chosen = grid[sim::tuning::Objective::default().choose(&rows).expect("an admitted controller")];
+    let tuned = WorldConfig::default();
+    assert_eq!((chosen.planner, chosen.lookahead_m, chosen.lateral), (tuned.planner, tuned.lookahead_m, tuned.lateral), "chosen {}", chosen.label());
+    let old = sim::world::Autopilot::TunedJunctions.world();
+    assert!(grid.iter().any(|c| (c.planner, c.lookahead_m, c.lateral) == (old.planner, old.lookahead_m, old.lateral)));
+    assert_eq!("tuned-junctions".parse::<sim::world::Autopilot>().unwrap(), sim::world::Autopilot::TunedJunctions);
+}
+
 /// The untuned CARLA 0.9.8 controller stays selectable and keeps its
 /// bursts: commands near the maximum in turns (thesis 4.3), a sawtooth
 /// many times rougher than the tuned one's.

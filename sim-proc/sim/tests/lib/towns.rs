@@ -118,8 +118,10 @@ fn segment_summaries_name_kind_turn_length_and_lane() {
     assert!(summaries.iter().any(|s| s.ends_with("lane 1 of 2")) && summaries.iter().any(|s| s.ends_with("lane 2 of 2")), "{summaries:?}");
     let t1 = Town::from_spec("town1").unwrap();
     assert!(t1.segments.iter().all(|s| s.summary(&t1.roads).ends_with("lane 1 of 1")));
-    let through = t1.segments.iter().find(|s| s.junction.is_some()).expect("a junction segment");
-    assert!(through.summary(&t1.roads).contains(&format!("through junction {}", through.junction.unwrap())));
+    assert!(t1.segments.iter().all(|s| !s.summary(&t1.roads).contains("junction")));
+    let t1j = Town::from_spec("town1+junctions").unwrap();
+    let through = t1j.segments.iter().find(|s| s.junction.is_some()).expect("a junction segment");
+    assert!(through.summary(&t1j.roads).contains(&format!("through junction {}", through.junction.unwrap())));
 }
 
 /// Radius of the circle through three points (infinite when collinear).
@@ -133,21 +135,33 @@ fn circumradius(a: [f32; 2], b: [f32; 2], c: [f32; 2]) -> f32 {
     }
 }
 
-/// The urban towns are Town01's kind (docs/sim.md, "Urban towns against
-/// Town01"): every junction a T (or, in a generated town, an X), every
-/// junction turn a quarter circle whose lane radius lies within 20 % of
-/// Town01's connecting roads (7.3 to 13.1 m), 4 m lanes with a 0.3 m
-/// shoulder and 4 m sidewalks, straight streets between junctions, and
-/// junction turns of both directions among the segments of every urban town.
-#[test]
-fn urban_towns_have_town01_junction_turns() {
-    let specs: Vec<String> = ["town1", "town2"]
+/// The urban towns and their plans' specs: the canonical and protocol
+/// towns and 24 generated ones.
+fn urban_specs(suffix: &str) -> Vec<String> {
+    ["town1", "town2"]
         .iter()
         .map(|s| s.to_string())
-        .chain((0..24).map(|s| format!("urban:{s}")))
-        .chain((101..=104).chain(301..=302).map(|s| format!("urban:{s}")))
-        .collect();
-    for spec in &specs {
+        .chain((0..24).chain(101..=104).chain(301..=302).map(|s| format!("urban:{s}")))
+        .map(|s| s + suffix)
+        .collect()
+}
+
+/// The points of a route where it turns (heading changing by more than
+/// 0.02 rad per waypoint).
+fn turning_points(route: &[[f32; 2]]) -> Vec<[f32; 2]> {
+    let h: Vec<f32> = route.windows(2).map(|w| (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0])).collect();
+    (1..h.len()).filter(|&i| sim::town::wrap_angle(h[i] - h[i - 1]).abs() > 0.02).map(|i| route[i]).collect()
+}
+
+/// The urban towns are Town01's kind (docs/sim.md, "Urban towns against
+/// Town01"): every junction a T (or, in a generated town, an X), 4 m lanes
+/// with a 0.3 m shoulder and 4 m sidewalks. With `+junctions`, every
+/// junction turn is a quarter circle whose lane radius lies within 20 % of
+/// Town01's connecting roads (7.3 to 13.1 m), and every urban town has
+/// junction turns of both directions among its segments.
+#[test]
+fn urban_towns_have_town01_junction_turns() {
+    for spec in &urban_specs("+junctions") {
         let town = Town::from_spec(spec).unwrap();
         assert!(town.junctions.len() >= 2, "{spec}: {} junctions", town.junctions.len());
         for j in &town.junctions {
@@ -171,21 +185,65 @@ fn urban_towns_have_town01_junction_turns() {
     }
 }
 
-/// No two urban towns drive the same sequence: the kinds' order or the
-/// segments' lengths differ between any two of the canonical and protocol
-/// towns and 24 generated ones.
+/// The thesis' segments (section 1: "no traffic junctions will be used.
+/// Only straights and turns"): no route of any urban town enters a
+/// junction; its turns are 90° corners of a street whose lane radius lies
+/// within 20 % of Town01's outer-loop corners (8 to 12 m); 3 or 4 turns
+/// each way and straights in every town.
+#[test]
+fn urban_segments_enter_no_junction() {
+    for spec in &urban_specs("") {
+        let town = Town::from_spec(spec).unwrap();
+        let mut kinds = [0usize; 3];
+        for (i, seg) in town.segments.iter().enumerate() {
+            assert_eq!(seg.junction, None, "{spec} segment {i}");
+            for p in &seg.route {
+                assert!(!town.junctions.iter().any(|j| j.contains(*p)), "{spec} segment {i} enters a junction at {p:?}");
+            }
+            match seg.kind {
+                SegmentKind::Straight => kinds[2] += 1,
+                SegmentKind::Left | SegmentKind::Right => {
+                    kinds[usize::from(seg.kind == SegmentKind::Left)] += 1;
+                    assert!((seg.heading_change.abs() - std::f32::consts::FRAC_PI_2).abs() < 0.1, "{spec} segment {i}: {}", seg.heading_change);
+                    let arc = turning_points(&seg.route);
+                    let r = circumradius(arc[0], arc[arc.len() / 2], arc[arc.len() - 1]);
+                    assert!((8.0 * 0.8..=12.0 * 1.2).contains(&r), "{spec} segment {i}: corner radius {r} m");
+                }
+                SegmentKind::SBend => panic!("{spec} segment {i}: an S-bend in an urban town"),
+            }
+        }
+        assert!((3..=4).contains(&kinds[0]) && (3..=4).contains(&kinds[1]) && kinds[2] >= 1, "{spec}: right, left, straight {kinds:?}");
+    }
+}
+
+/// No two urban towns drive the same sequence: in either plan the kinds'
+/// order or the segments' lengths differ between any two of the canonical
+/// and protocol towns and 24 generated ones.
 #[test]
 fn urban_towns_differ_in_order_and_lengths() {
-    let specs: Vec<String> =
-        ["town1", "town2"].iter().map(|s| s.to_string()).chain((0..24).chain(101..=104).chain(301..=302).map(|s| format!("urban:{s}"))).collect();
-    let signature = |t: &Town| t.segments.iter().map(|s| format!("{}{:.0}", s.kind.name(), s.length())).collect::<Vec<_>>().join(",");
-    let sigs: Vec<String> = specs.iter().map(|s| signature(&Town::from_spec(s).unwrap())).collect();
-    for a in 0..sigs.len() {
-        for b in a + 1..sigs.len() {
-            assert_ne!(sigs[a], sigs[b], "{} and {} drive the same segments", specs[a], specs[b]);
+    for suffix in ["", "+junctions"] {
+        let specs = urban_specs(suffix);
+        let signature = |t: &Town| t.segments.iter().map(|s| format!("{}{:.0}", s.kind.name(), s.length())).collect::<Vec<_>>().join(",");
+        let sigs: Vec<String> = specs.iter().map(|s| signature(&Town::from_spec(s).unwrap())).collect();
+        for a in 0..sigs.len() {
+            for b in a + 1..sigs.len() {
+                assert_ne!(sigs[a], sigs[b], "{} and {} drive the same segments", specs[a], specs[b]);
+            }
         }
+        let orders: std::collections::BTreeSet<String> =
+            specs.iter().map(|s| Town::from_spec(s).unwrap().segments.iter().map(|g| g.kind.name()).collect::<Vec<_>>().join(",")).collect();
+        assert!(orders.len() > specs.len() / 2, "only {} distinct orders of segment kinds in {} towns", orders.len(), specs.len());
     }
-    let orders: std::collections::BTreeSet<String> =
-        specs.iter().map(|s| Town::from_spec(s).unwrap().segments.iter().map(|g| g.kind.name()).collect::<Vec<_>>().join(",")).collect();
-    assert!(orders.len() > specs.len() / 2, "only {} distinct orders of segment kinds in {} towns", orders.len(), specs.len());
+}
+
+/// A junction plan is for urban towns only, and a spec names its plan.
+#[test]
+fn junction_plan_is_urban_and_named() {
+    for bad in ["town4+junctions", "rural:3+junctions"] {
+        assert!(matches!(Town::from_spec(bad), Err(TownError::NoJunctions { .. })), "{bad}");
+    }
+    assert_eq!(Town::from_spec("Town2+Junctions").unwrap().name, "town2+junctions");
+    let (a, b) = (Town::from_spec("town2").unwrap(), Town::from_spec("town2+junctions").unwrap());
+    assert_eq!(a.roads, b.roads, "the plan changes the segments, not the roads");
+    assert_ne!(a.segments, b.segments);
 }

@@ -20,7 +20,12 @@ fn map_is_written() {
     let stdout = String::from_utf8_lossy(&r.stdout);
     let listed: Vec<&str> = stdout.lines().filter(|l| l.trim_start().starts_with("segment ")).collect();
     assert_eq!(listed.len(), 10, "{stdout}");
-    assert!(listed[0].contains("segment 0: left 90° through junction") && listed[0].contains("lane 1 of 1"), "{stdout}");
+    assert!(listed[0].contains("segment 0: straight 0°, 29 m, lane 1 of 1"), "{stdout}");
+    assert!(!stdout.contains("through junction"), "{stdout}");
+    // With +junctions the same town's turns go through its junctions.
+    let r = sim_proc().args(["map", "--town", "town2+junctions", "--png"]).arg(&out).output().unwrap();
+    let stdout_j = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout_j.contains("segment 0: left 90° through junction"), "{stdout_j}");
     // And the junction figures docs/sim.md sets beside Town01's.
     assert!(stdout.lines().any(|l| l.contains("junctions (") && l.contains(" T, ") && l.contains("median")), "{stdout}");
 }

@@ -227,17 +227,20 @@ pub struct ExperimentConfig {
     /// Model, strategy, feature range and the learner's seed.
     pub learner: LearnerConfig,
     /// The auto-pilot that labels, takes over and is the metrics' reference:
-    /// `tuned` (docs/sim.md, "Tuning the auto-pilot") or `carla-0.9.8`, the
-    /// untuned one of the results before the junction towns.
+    /// `tuned` (docs/sim.md, "Tuning the auto-pilot"), `tuned-junctions`
+    /// (the junction towns' tuning) or `carla-0.9.8`, the untuned one of the
+    /// results before the junction towns.
     pub autopilot: sim::world::Autopilot,
 }
 
 impl Default for ExperimentConfig {
     /// The main job: the thesis' siphon 0.05/0.40 with the output coding
-    /// chosen on the validation towns (docs/protocol.md, "The choices
-    /// made"): K = 9 channels over [-0.5, 0.5], coherence kappa 16.
+    /// and the training set chosen on the validation towns
+    /// (docs/protocol.md, "The choices made"): K = 9 channels over
+    /// [-0.5, 0.5], coherence kappa 16, trained on 4 x town1.
     fn default() -> Self {
         let mut c = Self::thesis();
+        c.train.set = TrainingSet(vec![TownPass { town: "town1".into(), repeats: 4, segments: None }]);
         c.learner.model.k_out = 9;
         c.learner.model.steer_range = [-0.5, 0.5];
         c.learner.model.prediction = qhebb::PredictionRule::Coherence { kappa: 16.0 };
@@ -488,11 +491,12 @@ mod tests {
         back.learner.model.k_out = 7;
         back.learner.model.steer_range = [-1.0, 1.0];
         back.learner.model.prediction = thesis.learner.model.prediction;
+        back.train = TrainConfig::default();
         assert_eq!(back, thesis);
         // The shipped file of the choice is the main job on the validation towns.
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/experiments/siphon-chosen.toml");
         let chosen = ExperimentConfig::load(&path).unwrap();
-        assert_eq!(chosen.learner, main.learner);
+        assert_eq!((&chosen.learner, &chosen.train), (&main.learner, &main.train));
     }
 
     /// The auto-pilot is part of an experiment: the tuned one unless the
@@ -513,7 +517,7 @@ mod tests {
         let text = c.to_toml();
         let back = ExperimentConfig::from_toml(&text, "run.toml").unwrap();
         assert_eq!(c, back);
-        assert_eq!(c.default_name(), "siphon-0.05-0.40_town1");
+        assert_eq!(c.default_name(), "siphon-0.05-0.40_4xtown1");
         // Numbers as given, f32 and f64 alike, and still bit-exact on the way back.
         assert!(text.contains("t_low = 0.05\n") && text.contains("gamma = 0.05\n"), "{text}");
         assert!(!text.contains("0000000"), "{text}");

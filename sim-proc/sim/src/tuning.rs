@@ -108,6 +108,27 @@ pub fn score(town: &Arc<Town>, config: &WorldConfig) -> Result<TownScore, SimErr
     })
 }
 
+/// Scores every candidate on every town, on `jobs` worker threads; row i
+/// holds candidate i's score per town, in the order of `towns`.
+pub fn score_all(towns: &[Arc<Town>], candidates: &[Candidate], jobs: usize) -> Result<Vec<Vec<TownScore>>, SimError> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: std::sync::Mutex<Vec<Option<Result<Vec<TownScore>, SimError>>>> = std::sync::Mutex::new((0..candidates.len()).map(|_| None).collect());
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1) {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(c) = candidates.get(i) else { break };
+                let world = c.world();
+                let row = towns.iter().map(|t| score(t, &world)).collect::<Result<Vec<_>, _>>();
+                if let Ok(mut r) = results.lock() {
+                    r[i] = Some(row);
+                }
+            });
+        }
+    });
+    results.into_inner().unwrap_or_default().into_iter().flatten().collect()
+}
+
 /// The objective: every segment of every training town completed, no
 /// more than `max_above_0_9` of the frames above 0.9, never more than
 /// `max_route_distance` from the route; among those, the candidates whose

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use super::CliError;
 use sim::town::Town;
-use sim::tuning::{grid, score, Candidate, Objective, TownScore};
+use sim::tuning::{grid, score_all, Candidate, Objective, TownScore};
 
 #[derive(Debug, clap::Args)]
 pub struct TuneArgs {
@@ -30,24 +30,9 @@ pub fn run_tune(args: &TuneArgs) -> Result<(), CliError> {
     let towns: Vec<Arc<Town>> = args.towns.iter().map(|t| Town::from_spec(t).map(Arc::new)).collect::<Result<_, _>>()?;
     let candidates = grid();
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: std::sync::Mutex<Vec<Option<Result<Row, sim::world::SimError>>>> = std::sync::Mutex::new((0..candidates.len()).map(|_| None).collect());
-    std::thread::scope(|s| {
-        for _ in 0..jobs {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(c) = candidates.get(i) else { break };
-                let world = c.world();
-                let row = towns.iter().map(|t| score(t, &world)).collect::<Result<Vec<_>, _>>().map(|s| (*c, s));
-                if let Ok(mut r) = results.lock() {
-                    r[i] = Some(row);
-                }
-            });
-        }
-    });
-    let rows: Vec<Row> = results.into_inner().unwrap_or_default().into_iter().flatten().collect::<Result<_, _>>()?;
+    let scores = score_all(&towns, &candidates, jobs)?;
+    let rows: Vec<Row> = candidates.iter().copied().zip(scores.iter().cloned()).collect();
     let objective = Objective::default();
-    let scores: Vec<Vec<TownScore>> = rows.iter().map(|r| r.1.clone()).collect();
     let chosen = objective.choose(&scores);
     let names: Vec<&str> = args.towns.iter().map(String::as_str).collect();
     println!(

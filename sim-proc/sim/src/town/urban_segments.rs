@@ -179,12 +179,18 @@ fn street_segments(roads: &[Road], rng: &mut ChaCha8Rng) -> Vec<Segment> {
     out
 }
 
+/// How many of each kind to pick: 3 or 4 right turns, 3 or 4 left turns,
+/// the rest straights.
+fn kind_plan(count: usize, rng: &mut ChaCha8Rng) -> [(SegmentKind, usize); 3] {
+    let (rights, lefts) = (rng.random_range(3..=4usize), rng.random_range(3..=4usize));
+    [(SegmentKind::Right, rights), (SegmentKind::Left, lefts), (SegmentKind::Straight, count.saturating_sub(rights + lefts))]
+}
+
 /// The streets plan's pools: right turns, left turns, straights, each
 /// shuffled, with the number wanted of each.
 fn street_pools(roads: &[Road], count: usize, rng: &mut ChaCha8Rng) -> Vec<(Vec<Segment>, usize)> {
     let all = street_segments(roads, rng);
-    let (rights, lefts) = (rng.random_range(3..=4usize), rng.random_range(3..=4usize));
-    let plan = [(SegmentKind::Right, rights), (SegmentKind::Left, lefts), (SegmentKind::Straight, count.saturating_sub(rights + lefts))];
+    let plan = kind_plan(count, rng);
     plan.iter()
         .map(|&(kind, n)| {
             let mut pool: Vec<Segment> = all.iter().filter(|s| s.kind == kind).cloned().collect();
@@ -225,8 +231,7 @@ fn junction_pools(roads: &[Road], ends: &[RoadEnds], junctions: &[Junction], cou
         }
         main
     };
-    let (rights, lefts) = (rng.random_range(3..=4usize), rng.random_range(3..=4usize));
-    let plan = [(SegmentKind::Right, rights), (SegmentKind::Left, lefts), (SegmentKind::Straight, count.saturating_sub(rights + lefts))];
+    let plan = kind_plan(count, rng);
     plan.iter().map(|&(k, n)| (pool(k, rng), n)).collect()
 }
 

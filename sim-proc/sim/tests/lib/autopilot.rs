@@ -91,10 +91,8 @@ fn tuned_autopilot_keeps_the_burst_bound_on_the_training_towns() {
 fn tuning_on_the_training_towns_chooses_the_default_autopilot() {
     let towns: Vec<Arc<Town>> = ["town1", "town4"].iter().map(|t| Arc::new(Town::from_spec(t).unwrap())).collect();
     let grid = sim::tuning::grid();
-    let rows: Vec<Vec<sim::tuning::TownScore>> = std::thread::scope(|s| {
-        let handles: Vec<_> = grid.iter().map(|c| s.spawn(|| towns.iter().map(|t| sim::tuning::score(t, &c.world()).unwrap()).collect())).collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
+    let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let rows = sim::tuning::score_all(&towns, &grid, jobs).unwrap();
     let chosen = grid[sim::tuning::Objective::default().choose(&rows).expect("an admitted controller")];
     let tuned = WorldConfig::default();
     assert_eq!((chosen.planner, chosen.lookahead_m, chosen.lateral), (tuned.planner, tuned.lookahead_m, tuned.lateral), "chosen {}", chosen.label());

@@ -112,7 +112,9 @@ pub fn score(town: &Arc<Town>, config: &WorldConfig) -> Result<TownScore, SimErr
 /// holds candidate i's score per town, in the order of `towns`.
 pub fn score_all(towns: &[Arc<Town>], candidates: &[Candidate], jobs: usize) -> Result<Vec<Vec<TownScore>>, SimError> {
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: std::sync::Mutex<Vec<Option<Result<Vec<TownScore>, SimError>>>> = std::sync::Mutex::new((0..candidates.len()).map(|_| None).collect());
+    /// One candidate's scores, once a worker has driven it.
+    type Slot = Option<Result<Vec<TownScore>, SimError>>;
+    let results: std::sync::Mutex<Vec<Slot>> = std::sync::Mutex::new((0..candidates.len()).map(|_| None).collect());
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1) {
             s.spawn(|| loop {

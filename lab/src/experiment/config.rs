@@ -234,12 +234,14 @@ pub struct ExperimentConfig {
 }
 
 impl Default for ExperimentConfig {
-    /// The main job: the thesis' siphon 0.05/0.40 with the output coding
-    /// and the training set chosen on the validation towns
-    /// (docs/protocol.md, "The choices made"): K = 9 channels over
-    /// [-0.5, 0.5], coherence kappa 16, trained on 4 x town1.
+    /// The main job: siphon with the output coding, the training set and
+    /// the thresholds chosen on the validation towns (docs/protocol.md,
+    /// "The choices made"): K = 9 channels over [-0.5, 0.5], coherence
+    /// kappa 16, trained on 4 x town1, (t_low, t_high) = (0.05, 0.15), one
+    /// of the thesis' four pairs.
     fn default() -> Self {
         let mut c = Self::thesis();
+        c.learner.strategy = StrategyConfig::siphon(0.05, 0.15);
         c.train.set = TrainingSet(vec![TownPass { town: "town1".into(), repeats: 4, segments: None }]);
         c.learner.model.k_out = 9;
         c.learner.model.steer_range = [-0.5, 0.5];
@@ -481,7 +483,8 @@ mod tests {
     }
 
     /// The thesis grid's base keeps the thesis' model; the main job differs
-    /// from it in the output coding chosen on validation, nothing else.
+    /// from it in what was chosen on validation (the output coding, the
+    /// training set, siphon's t_high), nothing else.
     #[test]
     fn the_main_job_is_the_thesis_with_the_chosen_coding() {
         let (thesis, main) = (ExperimentConfig::thesis(), ExperimentConfig::default());
@@ -492,6 +495,7 @@ mod tests {
         back.learner.model.steer_range = [-1.0, 1.0];
         back.learner.model.prediction = thesis.learner.model.prediction;
         back.train = TrainConfig::default();
+        back.learner.strategy = StrategyConfig::siphon(0.05, 0.40);
         assert_eq!(back, thesis);
         // The shipped file of the choice is the main job on the validation towns.
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/experiments/siphon-chosen.toml");
@@ -517,7 +521,7 @@ mod tests {
         let text = c.to_toml();
         let back = ExperimentConfig::from_toml(&text, "run.toml").unwrap();
         assert_eq!(c, back);
-        assert_eq!(c.default_name(), "siphon-0.05-0.40_4xtown1");
+        assert_eq!(c.default_name(), "siphon-0.05-0.15_4xtown1");
         // Numbers as given, f32 and f64 alike, and still bit-exact on the way back.
         assert!(text.contains("t_low = 0.05\n") && text.contains("gamma = 0.05\n"), "{text}");
         assert!(!text.contains("0000000"), "{text}");

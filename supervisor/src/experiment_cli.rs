@@ -234,6 +234,13 @@ fn parse_names(s: &str) -> Result<Names, String> {
     Ok(Names(out))
 }
 
+/// `--sets`: names split as `parse_names` does, a set of several towns in
+/// parentheses (`4xtown1,(town1,town4)`), the parentheses dropped.
+fn parse_sets(s: &str) -> Result<Names, String> {
+    let names = parse_names(s)?.0;
+    Ok(Names(names.into_iter().map(|n| n.strip_prefix('(').and_then(|n| n.strip_suffix(')')).map_or(n.clone(), |n| n.trim().to_string())).collect()))
+}
+
 /// `LO,HI` (e.g. `-0.2,0.2`): the steering range of `--steer-range`.
 pub fn parse_range(s: &str) -> Result<[f32; 2], String> {
     let (lo, hi) = s.split_once(',').ok_or("expected LO,HI")?;
@@ -339,10 +346,11 @@ pub struct SuiteArgs {
     /// all 13), e.g. the siphon rows of a configuration chosen on validation.
     #[arg(long, value_parser = parse_names)]
     methods: Option<Names>,
-    /// Run only these of the grid's training sets (town1, 4xtown1, town4),
-    /// comma separated (default: all three).
-    #[arg(long, value_delimiter = ',')]
-    sets: Option<Vec<String>>,
+    /// Run only these training sets, in this order, comma separated
+    /// (default: the thesis' town1, 4xtown1, town4); a set of several
+    /// towns in parentheses: `4xtown1,(town1,town4)`
+    #[arg(long, value_parser = parse_sets)]
+    sets: Option<Names>,
     /// Only the first N segments of every training and test town: a
     /// smoke-size grid (e.g. to try a cluster); its tables count N per town.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
@@ -372,7 +380,7 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
         task: a.task,
         vary: a.vary.clone().map(|n| n.0),
         methods: a.methods.clone().map(|n| n.0),
-        sets: a.sets.clone(),
+        sets: a.sets.clone().map(|n| n.0),
         segments: a.segments.map(|n| n as usize),
     };
     if a.tasks {
@@ -418,5 +426,6 @@ mod tests {
         assert_eq!(n, ["siphon", "noisy N(0,0.251^2)", "guided equal"]);
         assert!(parse_names("noisy N(0,0.251^2").is_err());
         assert!(parse_names(" , ").is_err());
+        assert_eq!(super::parse_sets("4xtown1, ( town1,town4 ),town4").unwrap().0, ["4xtown1", "town1,town4", "town4"]);
     }
 }

@@ -64,7 +64,8 @@ pub fn methods() -> Vec<Method> {
     ]
 }
 
-/// The training sets of the thesis.
+/// The training sets of the thesis: the grid's sets unless a suite names
+/// others (`SuiteOptions::sets`).
 pub const TRAINING_SETS: [&str; 3] = ["town1", "4xtown1", "town4"];
 
 /// What a suite runs.
@@ -86,7 +87,9 @@ pub struct SuiteOptions {
     /// Only these methods (families or labels); `None`: the whole grid.
     /// A part of the grid, e.g. the siphon rows of a chosen configuration.
     pub methods: Option<Vec<String>>,
-    /// Only these training sets; `None`: all of `TRAINING_SETS`.
+    /// Only these training sets, in this order; `None`: all of
+    /// `TRAINING_SETS`. Any training set may be named (`town1,town4`: a
+    /// set chosen on validation that is not one of the thesis' three).
     pub sets: Option<Vec<String>>,
     /// Only the first N segments of every training and test town (a
     /// smoke-size grid, e.g. to try a cluster); `None`: all.
@@ -110,7 +113,7 @@ impl SuiteOptions {
     }
 
     /// Names in `--methods`/`--vary` that match no method, and sets in
-    /// `--train-sets` that are not the thesis': a typo would run nothing.
+    /// `--sets` that are no training set: a typo would run nothing.
     fn check(&self) -> Result<(), ExperimentError> {
         let all = methods();
         for x in self.methods.iter().chain(&self.vary).flatten() {
@@ -118,12 +121,29 @@ impl SuiteOptions {
                 return Err(ExperimentError::UnknownMethod(x.to_string()));
             }
         }
-        for x in self.sets.iter().flatten() {
-            if !TRAINING_SETS.contains(&x.as_str()) {
-                return Err(ExperimentError::UnknownSet { name: x.to_string(), valid: TRAINING_SETS.join(", ") });
+        self.training_sets().map(|_| ())
+    }
+
+    /// The suite's training sets in order, each as it reads (`town1,town4`).
+    pub fn training_sets(&self) -> Result<Vec<TrainingSet>, ExperimentError> {
+        let names: Vec<&str> = match &self.sets {
+            Some(v) => v.iter().map(String::as_str).collect(),
+            None => TRAINING_SETS.to_vec(),
+        };
+        let mut out: Vec<TrainingSet> = Vec::new();
+        for x in names {
+            let set = x.parse::<TrainingSet>().map_err(|_| ExperimentError::UnknownSet {
+                name: x.to_string(),
+                valid: format!("{}, or any training set such as town1,town4", TRAINING_SETS.join(", ")),
+            })?;
+            // The grid's own training towns: a test town trains nothing.
+            refuse_test_towns("a suite's training set", set.passes())?;
+            if out.iter().any(|s| s.to_string() == set.to_string()) {
+                return Err(ExperimentError::DuplicateSet(set.to_string()));
             }
+            out.push(set);
         }
-        Ok(())
+        Ok(out)
     }
 }
 
@@ -154,15 +174,16 @@ pub fn suite_dir(split: Split) -> std::path::PathBuf {
 /// seed of a random strategy and the start-pose jitter of the others.
 pub fn grid(base: &ExperimentConfig, opts: &SuiteOptions) -> Result<Vec<Entry>, ExperimentError> {
     opts.check()?;
+    let sets = opts.training_sets()?;
     let mut out = Vec::new();
     for variation in 0..opts.variations.max(1) {
-        for set in TRAINING_SETS.into_iter().filter(|s| opts.sets.as_ref().is_none_or(|v| v.iter().any(|x| x == s))) {
+        for set in &sets {
             for method in methods().into_iter().filter(|m| names(&opts.methods, m)) {
                 if variation > 0 && !opts.varies(&method) {
                     continue;
                 }
                 let mut cfg = base.clone();
-                cfg.train.set = set.parse::<TrainingSet>()?;
+                cfg.train.set = set.clone();
                 cfg.test.towns = opts.split.towns().iter().map(|t| t.to_string()).collect();
                 cfg.train.segments = opts.segments;
                 cfg.test.segments = opts.segments;
@@ -196,6 +217,8 @@ pub struct SuiteRow {
     pub method: Method,
     pub variation: u32,
     pub name: String,
+    /// The training set, as it reads (`4xtown1`, `town1,town4`).
+    pub set: String,
     /// `None`: the experiment failed (its error is in `error`) or has not run.
     pub summary: Option<Summary>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -239,6 +262,8 @@ impl SuiteResults {
 pub struct SuiteResults {
     pub split: Split,
     pub towns: Vec<String>,
+    /// The training sets, in the grid's order.
+    pub sets: Vec<String>,
     /// The model every row shares (output coding, learning rate, decoder).
     pub model: String,
     pub provenance: lab::provenance::Provenance,
@@ -294,9 +319,39 @@ mod tests {
             SuiteOptions { methods: Some(vec!["siphn".into()]), ..SuiteOptions::default() },
             SuiteOptions { vary: Some(vec!["siphon 0.5/0.4".into()]), ..SuiteOptions::default() },
             SuiteOptions { sets: Some(vec!["town2".into()]), ..SuiteOptions::default() },
+            SuiteOptions { sets: Some(vec!["town1,urban:301".into()]), ..SuiteOptions::default() },
+            SuiteOptions { sets: Some(vec!["town9x".into()]), ..SuiteOptions::default() },
+            SuiteOptions { sets: Some(vec!["town1".into(), "1xtown1".into()]), ..SuiteOptions::default() },
         ] {
             assert!(super::grid(&ExperimentConfig::default(), &bad).is_err(), "{bad:?}");
         }
+    }
+
+    /// A set beyond the thesis' three (one chosen on validation) runs like
+    /// theirs, in the order given, with a folder and a table of its own.
+    #[test]
+    fn a_suite_runs_a_training_set_beyond_the_thesis() {
+        let opts =
+            SuiteOptions { methods: Some(vec!["siphon 0.05/0.15".into()]), sets: Some(vec!["town1,town4".into(), "town1".into()]), ..SuiteOptions::default() };
+        let grid = grid(&ExperimentConfig::default(), &opts).unwrap();
+        let names: Vec<&str> = grid.iter().map(|e| e.config.name.as_deref().unwrap()).collect();
+        assert_eq!(names, ["siphon-0.05-0.15_town1+town4", "siphon-0.05-0.15_town1"]);
+        assert_eq!(grid[0].config.train.set.passes().collect::<Vec<_>>(), ["town1", "town4"]);
+        let root = tempfile::tempdir().unwrap();
+        for (i, e) in grid.iter().enumerate() {
+            let dir = lab::experiment::run_dir(&e.config, root.path());
+            std::fs::create_dir_all(&dir).unwrap();
+            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), 4 + i, Split::Test.towns());
+            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
+        }
+        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
+        let results = run_suite(&ExperimentConfig::default(), root.path(), &launch, &opts).unwrap();
+        assert_eq!(results.sets, ["town1,town4", "town1"]);
+        let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
+        let mixed = md.find("## Trained on town1,town4: completed segments").expect(&md);
+        let alone = md.find("## Trained on town1: completed segments").expect(&md);
+        assert!(mixed < alone, "{md}");
+        assert!(md[mixed..alone].contains("| siphon 0.05/0.15 | 7 | 0 | 4/10 |"), "{md}");
     }
 
     #[test]

@@ -35,7 +35,8 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
         _ => lab::provenance::Provenance::current(),
     };
     let model = model_line(base);
-    let mut results = SuiteResults { split: opts.split, towns, model, provenance, autopilot, rows: Vec::new() };
+    let sets = opts.training_sets()?.iter().map(ToString::to_string).collect();
+    let mut results = SuiteResults { split: opts.split, towns, sets, model, provenance, autopilot, rows: Vec::new() };
     let mut progress = Progress::new("suite", grid.len(), launch.progress);
     // Every row as it stands (finished or not yet), in grid order.
     let load = |e: &Entry| {
@@ -45,7 +46,8 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
         // Another process (a task of an array, a second suite) holds its lock.
         let running =
             summary.is_none() && dir.is_dir() && matches!(lab::folder_lock::FolderLock::acquire(&dir), Err(lab::folder_lock::LockError::InUse { .. }));
-        SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), summary, error, running }
+        let set = e.config.train.set.to_string();
+        SuiteRow { method: e.method, variation: e.variation, name: e.config.name.clone().unwrap_or_default(), set, summary, error, running }
     };
     results.rows = grid.iter().map(load).collect();
     for (i, e) in grid.iter().enumerate() {

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use lab::experiment::report::Summary;
 use lab::plot::{Chart, Style};
 
-use super::{methods, SuiteResults, SuiteRow, TRAINING_SETS};
+use super::{methods, SuiteResults};
 
 pub(super) fn f3(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| format!("{v:.3}"))
@@ -59,7 +59,7 @@ pub fn markdown(r: &SuiteResults) -> String {
     for a in &r.autopilot {
         let _ = writeln!(md, "| {} | {} of {} | {} | {} |", a.town, a.completed, a.segments, f1(a.jumps_per_100), a.frames);
     }
-    for set in TRAINING_SETS.into_iter().filter(|&set| r.rows.iter().any(|row| set_of(row) == Some(set))) {
+    for set in r.sets.iter().filter(|&set| r.rows.iter().any(|row| &row.set == set)) {
         let _ = writeln!(md, "\n## Trained on {set}: completed segments\n");
         let _ = write!(md, "| method | trained frames | take-overs |");
         for t in &r.towns {
@@ -67,7 +67,7 @@ pub fn markdown(r: &SuiteResults) -> String {
         }
         let _ = writeln!(md, " all | jumps/100 |");
         let _ = writeln!(md, "{}|", "|---".repeat(5 + r.towns.len()));
-        for row in r.rows.iter().filter(|row| row.variation == 0 && set_of(row) == Some(set)) {
+        for row in r.rows.iter().filter(|row| row.variation == 0 && &row.set == set) {
             let Some(s) = &row.summary else {
                 let state = if row.error.is_some() {
                     "failed"
@@ -115,10 +115,10 @@ pub fn markdown(r: &SuiteResults) -> String {
             md,
             "| method | training set | runs | completed mean | min | max | trained frames mean | jumps/100 mean |\n|---|---|---|---|---|---|---|---|"
         );
-        for set in TRAINING_SETS {
+        for set in &r.sets {
             for m in methods() {
                 let runs: Vec<&Summary> =
-                    r.rows.iter().filter(|row| row.method.label == m.label && set_of(row) == Some(set)).filter_map(|row| row.summary.as_ref()).collect();
+                    r.rows.iter().filter(|row| row.method.label == m.label && &row.set == set).filter_map(|row| row.summary.as_ref()).collect();
                 if runs.len() < 2 {
                     continue;
                 }
@@ -142,12 +142,6 @@ pub fn markdown(r: &SuiteResults) -> String {
     md
 }
 
-/// The training set of a row (from its summary, else from its name).
-pub(super) fn set_of(row: &SuiteRow) -> Option<&'static str> {
-    let name = row.summary.as_ref().map_or(row.name.as_str(), |s| s.training_set.as_str());
-    TRAINING_SETS.iter().copied().find(|set| name == *set || name.split('_').nth(1) == Some(*set))
-}
-
 /// Completed test segments (all test towns together) per method, one bar
 /// series per training set (variation 0).
 pub fn completed_chart(r: &SuiteResults) -> Chart {
@@ -166,15 +160,16 @@ pub fn completed_chart(r: &SuiteResults) -> Chart {
         format!("completed test segments of {segments} per method")
     };
     let mut chart = Chart::new(&title, "method", "completed");
-    for (k, set) in TRAINING_SETS.into_iter().enumerate() {
-        // The three training sets side by side around each method's index.
-        let dx = (k as f64 - 1.0) * 0.28;
+    let n = r.sets.len().max(1) as f64;
+    for (k, set) in r.sets.iter().enumerate() {
+        // The training sets side by side around each method's index.
+        let dx = (k as f64 - (n - 1.0) / 2.0) * 0.84 / n;
         let (mut pts, mut ranges) = (Vec::new(), Vec::new());
         for (i, label) in labels.iter().enumerate() {
             let done: Vec<f64> = r
                 .rows
                 .iter()
-                .filter(|row| row.method.label == *label && set_of(row) == Some(set))
+                .filter(|row| row.method.label == *label && &row.set == set)
                 .filter_map(|row| row.summary.as_ref().map(|s| completed_total(s).0 as f64))
                 .collect();
             if done.is_empty() {

@@ -47,8 +47,10 @@ pub enum ExperimentError {
     Autopilot { town: String, source: sim::world::SimError },
     #[error("no method or family `{0}` in the grid (suite.md lists the labels)")]
     UnknownMethod(String),
-    #[error("`{name}` is not a training set of the grid ({valid})")]
+    #[error("`{name}` is not a training set of a suite ({valid})")]
     UnknownSet { name: String, valid: String },
+    #[error("training set `{0}` is named twice")]
+    DuplicateSet(String),
     #[error("task {task} is outside the grid's {len} experiments (0..={})", len.saturating_sub(1))]
     TaskOutOfRange { task: usize, len: usize },
     #[error(transparent)]

@@ -37,7 +37,7 @@ fn quiet() -> bool {
 enum Cmd {
     /// Runs the pipeline over a town's segments and prints the run summary.
     Drive(DriveArgs),
-    /// The main job: train online (default: siphon 0.05/0.15 on 4 x town1),
+    /// The main job: train online (default: siphon 0.05/0.15 on town4 then 4 x town1),
     /// freeze the model, test it on town2 and town7, write the report.
     Run(experiment_cli::RunArgs),
     /// The training half of an experiment; saves the model in the run folder.

@@ -237,12 +237,13 @@ impl Default for ExperimentConfig {
     /// The main job: siphon with the output coding, the training set and
     /// the thresholds chosen on the validation towns (docs/protocol.md,
     /// "The choices made"): K = 9 channels over [-0.5, 0.5], coherence
-    /// kappa 16, trained on 4 x town1, (t_low, t_high) = (0.05, 0.15), one
-    /// of the thesis' four pairs.
+    /// kappa 16, trained on town4 then 4 x town1, (t_low, t_high) =
+    /// (0.05, 0.15), one of the thesis' four pairs.
     fn default() -> Self {
         let mut c = Self::thesis();
         c.learner.strategy = StrategyConfig::siphon(0.05, 0.15);
-        c.train.set = TrainingSet(vec![TownPass { town: "town1".into(), repeats: 4, segments: None }]);
+        c.train.set =
+            TrainingSet(vec![TownPass { town: "town4".into(), repeats: 1, segments: None }, TownPass { town: "town1".into(), repeats: 4, segments: None }]);
         c.learner.model.k_out = 9;
         c.learner.model.steer_range = [-0.5, 0.5];
         c.learner.model.prediction = qhebb::PredictionRule::Coherence { kappa: 16.0 };
@@ -521,7 +522,7 @@ mod tests {
         let text = c.to_toml();
         let back = ExperimentConfig::from_toml(&text, "run.toml").unwrap();
         assert_eq!(c, back);
-        assert_eq!(c.default_name(), "siphon-0.05-0.15_4xtown1");
+        assert_eq!(c.default_name(), "siphon-0.05-0.15_town4+4xtown1");
         // Numbers as given, f32 and f64 alike, and still bit-exact on the way back.
         assert!(text.contains("t_low = 0.05\n") && text.contains("gamma = 0.05\n"), "{text}");
         assert!(!text.contains("0000000"), "{text}");

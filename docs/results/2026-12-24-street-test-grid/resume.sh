@@ -3,7 +3,8 @@
 # validation towns (config/experiments/siphon-chosen.toml: K 9 over
 # [-0.5, 0.5], kappa 16) for every method, in the street towns; resumable across sessions and
 # machines: seeds runs/street-grid with the summaries committed here (and
-# the chosen siphon's own runs, docs/results/2026-12-24-street-chosen-test/),
+# the siphon rows run on their own: docs/results/2026-12-24-street-chosen-test/
+# and 2026-12-24-street-s015-test/),
 # runs `supervisor suite` (only the unfinished experiments run), and copies
 # every summary that lands back into summaries/ (commit them as they come).
 #   bash docs/results/2026-12-24-street-test-grid/resume.sh [SUITE ARGS] &
@@ -12,7 +13,7 @@ cd "$(dirname "$0")/../../.."
 here=docs/results/2026-12-24-street-test-grid
 out=runs/street-grid
 mkdir -p "$here/summaries" "$out"
-for f in "$here"/summaries/*.json docs/results/2026-12-24-street-chosen-test/summaries/*.json; do
+for f in "$here"/summaries/*.json docs/results/2026-12-24-street-chosen-test/summaries/*.json docs/results/2026-12-24-street-s015-test/summaries/*.json; do
   [ -e "$f" ] || continue
   n=$(basename "$f" .json)
   mkdir -p "$out/$n"

@@ -237,8 +237,11 @@ fn parse_names(s: &str) -> Result<Names, String> {
 /// `--sets`: names split as `parse_names` does, a set of several towns in
 /// parentheses (`4xtown1,(town1,town4)`), the parentheses dropped.
 fn parse_sets(s: &str) -> Result<Names, String> {
-    let names = parse_names(s)?.0;
-    Ok(Names(names.into_iter().map(|n| n.strip_prefix('(').and_then(|n| n.strip_suffix(')')).map_or(n.clone(), |n| n.trim().to_string())).collect()))
+    let unwrap = |n: String| match n.strip_prefix('(').and_then(|m| m.strip_suffix(')')) {
+        Some(inner) => inner.trim().to_string(),
+        None => n,
+    };
+    Ok(Names(parse_names(s)?.0.into_iter().map(unwrap).collect()))
 }
 
 /// `LO,HI` (e.g. `-0.2,0.2`): the steering range of `--steer-range`.

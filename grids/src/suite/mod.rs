@@ -112,19 +112,21 @@ impl SuiteOptions {
         names(&self.vary, m)
     }
 
-    /// Names in `--methods`/`--vary` that match no method, and sets in
-    /// `--sets` that are no training set: a typo would run nothing.
-    fn check(&self) -> Result<(), ExperimentError> {
+    /// Names in `--methods`/`--vary` that match no method: a typo would
+    /// run nothing (`training_sets` checks the sets).
+    fn check_methods(&self) -> Result<(), ExperimentError> {
         let all = methods();
         for x in self.methods.iter().chain(&self.vary).flatten() {
             if !all.iter().any(|m| named(x, m)) {
                 return Err(ExperimentError::UnknownMethod(x.to_string()));
             }
         }
-        self.training_sets().map(|_| ())
+        Ok(())
     }
 
-    /// The suite's training sets in order, each as it reads (`town1,town4`).
+    /// The suite's training sets in order, each as it reads (`town1,town4`);
+    /// a name that is no training set, one with a test town, or one named
+    /// twice is an error.
     pub fn training_sets(&self) -> Result<Vec<TrainingSet>, ExperimentError> {
         let names: Vec<&str> = match &self.sets {
             Some(v) => v.iter().map(String::as_str).collect(),
@@ -173,7 +175,7 @@ pub fn suite_dir(split: Split) -> std::path::PathBuf {
 /// `base`, tested on the split's towns. Variation v > 0 changes the learner
 /// seed of a random strategy and the start-pose jitter of the others.
 pub fn grid(base: &ExperimentConfig, opts: &SuiteOptions) -> Result<Vec<Entry>, ExperimentError> {
-    opts.check()?;
+    opts.check_methods()?;
     let sets = opts.training_sets()?;
     let mut out = Vec::new();
     for variation in 0..opts.variations.max(1) {

@@ -408,6 +408,7 @@ pub fn suite(a: &SuiteArgs) -> anyhow::Result<()> {
                 println!("suite: task {t} ({}) done", row.name);
                 Ok(())
             }
+            (None, _) if row.running => Err(anyhow::anyhow!("task {t} ({}) is running in another process (its folder is locked); nothing done", row.name)),
             (None, e) => Err(anyhow::anyhow!("task {t} ({}) failed: {}", row.name, e.as_deref().unwrap_or("no summary"))),
         };
     }

@@ -429,6 +429,35 @@ mod tests {
         assert!(root.path().join("suite-completed.png").metadata().unwrap().len() > 0);
     }
 
+    /// A second process on the same grid (a task of an array, a second
+    /// suite) holds an unfinished experiment's folder: the suite leaves it
+    /// to that process, lists it as running, and marks nothing failed.
+    #[test]
+    fn a_suite_leaves_an_experiment_another_process_runs_alone() {
+        let root = tempfile::tempdir().unwrap();
+        let base = ExperimentConfig::default();
+        let opts = SuiteOptions { methods: Some(vec!["siphon".into()]), sets: Some(vec!["town1".into()]), ..SuiteOptions::default() };
+        let grid = grid(&base, &opts).unwrap();
+        for e in &grid[1..] {
+            let dir = lab::experiment::run_dir(&e.config, root.path());
+            std::fs::create_dir_all(&dir).unwrap();
+            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), 3, Split::Test.towns());
+            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
+        }
+        let first = lab::experiment::run_dir(&grid[0].config, root.path());
+        std::fs::create_dir_all(&first).unwrap();
+        let held = lab::folder_lock::FolderLock::acquire(&first).unwrap();
+        let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
+        for o in [opts.clone(), SuiteOptions { task: Some(0), ..opts.clone() }] {
+            let r = run_suite(&base, root.path(), &launch, &o).unwrap();
+            assert!(r.rows[0].running && r.rows[0].summary.is_none() && r.rows[0].error.is_none(), "{:?}", r.rows[0]);
+            assert!(!first.join("failed.txt").exists());
+        }
+        drop(held);
+        let r = run_suite(&base, root.path(), &launch, &opts).unwrap();
+        assert!(!r.rows[0].running && r.rows[0].error.is_some(), "once free, the suite runs it (and here fails: no binaries)");
+    }
+
     /// An experiment that cannot start (no binaries) is listed as failed,
     /// the suite goes on, and the tables say so; nothing is marked done.
     #[test]

@@ -57,7 +57,10 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
         if opts.task.is_some_and(|t| t != i) {
             continue;
         }
-        if results.rows[i].summary.is_some() {
+        // Read again: another process (a task of an array, a second suite
+        // on the same folder) may have finished or taken it since.
+        results.rows[i] = load(e);
+        if results.rows[i].summary.is_some() || results.rows[i].running {
             progress.skip();
             continue;
         }
@@ -71,6 +74,11 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
             }
             // Ctrl-C or SIGTERM stops the suite, not just this experiment
             // (which is rerun by the next resume; nothing marks it failed).
+            // Taken by another process between the check and the lock: it runs there.
+            Err(ExperimentError::OutDir(lab::out_dir::OutDirError::Lock(lab::folder_lock::LockError::InUse { .. }))) => {
+                results.rows[i].running = true;
+                progress.skip();
+            }
             Err(err) if runtime::error::interrupted(&err) => {
                 if task_only {
                     // A cancelled task of an array: the collect step lists it as failed.

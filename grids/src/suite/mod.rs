@@ -409,11 +409,18 @@ mod tests {
         for (i, e) in grid.iter().enumerate() {
             let dir = lab::experiment::run_dir(&e.config, root.path());
             std::fs::create_dir_all(&dir).unwrap();
-            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), i % 11, Split::Test.towns());
+            let mut s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), i % 11, Split::Test.towns());
+            // One experiment whose frames the fallback steered: named as load-dependent.
+            if i == 2 {
+                (s.train_misses, s.towns[1].misses) = (4, 3);
+            }
             std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
         }
         let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
         let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
+        let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
+        let missed = format!("**With deadline misses**, frames the auto-pilot steered, so their results depend on the machine's load (delete their folders and resume to rerun them): {} (4 in training, 3 in testing).", results.rows[2].name);
+        assert!(md.contains(&missed), "{md}");
         assert_eq!(results.rows.len(), grid.len());
         assert!(results.rows.iter().all(|r| r.summary.is_some() && r.error.is_none()));
         let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();

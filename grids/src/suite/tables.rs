@@ -55,6 +55,21 @@ pub fn markdown(r: &SuiteResults) -> String {
     if !failed.is_empty() {
         let _ = writeln!(md, " Failed (rerun on resume): {}.", failed.join(", "));
     }
+    let missed: Vec<String> = r
+        .rows
+        .iter()
+        .filter_map(|row| row.summary.as_ref().map(|s| (row, s.train_misses, s.towns.iter().map(|t| t.misses).sum::<u64>())))
+        .filter(|&(_, train, test)| train + test > 0)
+        .map(|(row, train, test)| format!("{} ({train} in training, {test} in testing)", row.name))
+        .collect();
+    if !missed.is_empty() {
+        let _ = writeln!(
+            md,
+            " **With deadline misses**, frames the auto-pilot steered, so their results depend on the machine's load \
+             (delete their folders and resume to rerun them): {}.",
+            missed.join(", ")
+        );
+    }
     let _ = writeln!(md, "\n## The auto-pilot driving itself\n\n| town | completed | jumps/100 | frames |\n|---|---|---|---|");
     for a in &r.autopilot {
         let _ = writeln!(md, "| {} | {} of {} | {} | {} |", a.town, a.completed, a.segments, f1(a.jumps_per_100), a.frames);

@@ -69,7 +69,7 @@ pub fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error)
     move |source| ExperimentError::Io { what, path: path.display().to_string(), source }
 }
 
-/// Where the child binaries are and how long a lockstep frame may take.
+/// Where the child binaries are, whether to print progress, whether to replace a run.
 #[derive(Debug, Clone, Default)]
 pub struct Launch {
     pub bin_dir: Option<PathBuf>,
@@ -113,8 +113,22 @@ struct Drive<'a> {
     start_jitter: u64,
 }
 
+/// How long an experiment's lockstep frame may take before the fallback (the
+/// auto-pilot) steers it, and how long a stage may sit on its input before
+/// it is killed as hung. An experiment's result must not depend on the
+/// machine's load: a pipeline takes tens of milliseconds a frame alone, but
+/// seconds when it is starved (niced beside three other pipelines on two
+/// cores), and with the runtime's defaults (1 s, 2 s) such a run gave the
+/// auto-pilot hundreds of its frames. Any miss that remains is in the summary
+/// and in suite.md.
+pub const LOCKSTEP_DEADLINE: Duration = Duration::from_secs(30);
+/// See [`LOCKSTEP_DEADLINE`].
+pub const HANG_TIMEOUT: Duration = Duration::from_secs(20);
+
 fn run_spec(cfg: &ExperimentConfig, drive: Drive<'_>, learner_config: &Path, launch: &Launch, learner_args: Vec<String>) -> RunSpec {
     let mut spec = RunSpec {
+        lockstep_deadline: LOCKSTEP_DEADLINE,
+        hang_timeout: HANG_TIMEOUT,
         mode: Mode::Lockstep,
         town: drive.town.to_string(),
         // Only a label here: learner-proc reads the strategy from `learner_config`.

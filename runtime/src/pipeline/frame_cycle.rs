@@ -49,7 +49,14 @@ impl Pipeline {
             let mut stop = false;
             loop {
                 let now = Instant::now();
-                core.housekeeping(now, true)?;
+                let absent = core.housekeeping(now, true)?;
+                // Lockstep waits for the stages, not the clock: time nobody
+                // ran (the whole run SIGSTOPped, a starved machine) is not
+                // the pending frame's. Real time keeps its ticks.
+                if let (Mode::Lockstep, Some(p)) = (mode, &mut pending) {
+                    p.deadline += absent;
+                    p.deadline_ns += absent.as_nanos() as u64;
+                }
                 let controls = core.intake(ports, now)?;
                 for c in controls {
                     match &pending {

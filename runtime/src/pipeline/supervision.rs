@@ -91,12 +91,15 @@ impl Core {
         }
     }
 
-    /// Exits, hangs, respawns and dead nodes.
-    pub(super) fn housekeeping(&mut self, now: Instant, running: bool) -> Result<(), SuperviseError> {
+    /// Exits, hangs, respawns and dead nodes. Returns the time the
+    /// supervisor did not run since the last pass (zero if none), which the
+    /// stages' hang clocks skip, and so does a lockstep frame's deadline.
+    pub(super) fn housekeeping(&mut self, now: Instant, running: bool) -> Result<Duration, SuperviseError> {
         let policy = self.spec.restart;
         let hang = self.spec.hang_timeout;
         let mut need_cleanup = false;
-        if let Some(gap) = self.last_housekeeping.map(|t| now.saturating_duration_since(t)).filter(|g| *g > ABSENT) {
+        let gap = self.last_housekeeping.map(|t| now.saturating_duration_since(t)).filter(|g| *g > ABSENT).unwrap_or_default();
+        if !gap.is_zero() {
             tracing::info!(ms = gap.as_millis(), "the supervisor did not run: the stages' hang clocks skip the gap");
             for slot in &mut self.slots {
                 if let Some(t) = &mut slot.progress.waiting_since {
@@ -146,6 +149,6 @@ impl Core {
             }
         }
         self.post_pids();
-        Ok(())
+        Ok(gap)
     }
 }

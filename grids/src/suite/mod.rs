@@ -366,6 +366,16 @@ mod tests {
         }
     }
 
+    /// A summary (3 of 10 completed per town) for every experiment of `grid` but the first.
+    fn finish_all_but_the_first(grid: &[Entry], root: &std::path::Path) {
+        for e in &grid[1..] {
+            let dir = lab::experiment::run_dir(&e.config, root);
+            std::fs::create_dir_all(&dir).unwrap();
+            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), 3, Split::Test.towns());
+            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
+        }
+    }
+
     fn summary(name: &str, set: &str, completed: usize, towns: &[&str]) -> Summary {
         let town = |t: &str| TownRow {
             town: t.into(),
@@ -445,12 +455,7 @@ mod tests {
         let base = ExperimentConfig::default();
         let opts = SuiteOptions { methods: Some(vec!["siphon".into()]), sets: Some(vec!["town1".into()]), ..SuiteOptions::default() };
         let grid = grid(&base, &opts).unwrap();
-        for e in &grid[1..] {
-            let dir = lab::experiment::run_dir(&e.config, root.path());
-            std::fs::create_dir_all(&dir).unwrap();
-            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), 3, Split::Test.towns());
-            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
-        }
+        finish_all_but_the_first(&grid, root.path());
         let first = lab::experiment::run_dir(&grid[0].config, root.path());
         std::fs::create_dir_all(&first).unwrap();
         let held = lab::folder_lock::FolderLock::acquire(&first).unwrap();
@@ -473,13 +478,7 @@ mod tests {
         let base = ExperimentConfig::default();
         let opts = SuiteOptions::default();
         let grid = grid(&base, &opts).unwrap();
-        // All but the first have finished.
-        for e in &grid[1..] {
-            let dir = lab::experiment::run_dir(&e.config, root.path());
-            std::fs::create_dir_all(&dir).unwrap();
-            let s = summary(e.config.name.as_deref().unwrap(), &e.config.train.set.to_string(), 3, Split::Test.towns());
-            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
-        }
+        finish_all_but_the_first(&grid, root.path());
         let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
         let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
         assert!(results.rows[0].summary.is_none() && results.rows[0].error.is_some());

@@ -72,13 +72,13 @@ pub fn run_suite(base: &ExperimentConfig, root: &Path, launch: &Launch, opts: &S
                 results.rows[i].summary = Some(report.summary);
                 results.rows[i].error = None;
             }
-            // Ctrl-C or SIGTERM stops the suite, not just this experiment
-            // (which is rerun by the next resume; nothing marks it failed).
             // Taken by another process between the check and the lock: it runs there.
             Err(ExperimentError::OutDir(lab::out_dir::OutDirError::Lock(lab::folder_lock::LockError::InUse { .. }))) => {
                 results.rows[i].running = true;
                 progress.skip();
             }
+            // Ctrl-C or SIGTERM stops the suite, not just this experiment
+            // (which is rerun by the next resume; nothing marks it failed).
             Err(err) if runtime::error::interrupted(&err) => {
                 if task_only {
                     // A cancelled task of an array: the collect step lists it as failed.

@@ -127,9 +127,9 @@ pub const HANG_TIMEOUT: Duration = Duration::from_secs(20);
 
 fn run_spec(cfg: &ExperimentConfig, drive: Drive<'_>, learner_config: &Path, launch: &Launch, learner_args: Vec<String>) -> RunSpec {
     let mut spec = RunSpec {
+        mode: Mode::Lockstep,
         lockstep_deadline: LOCKSTEP_DEADLINE,
         hang_timeout: HANG_TIMEOUT,
-        mode: Mode::Lockstep,
         town: drive.town.to_string(),
         // Only a label here: learner-proc reads the strategy from `learner_config`.
         strategy: cfg.learner.strategy.to_string(),

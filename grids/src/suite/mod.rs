@@ -428,12 +428,11 @@ mod tests {
         }
         let launch = Launch { bin_dir: Some(root.path().join("no-binaries-here")), progress: false, replace: false };
         let results = run_suite(&base, root.path(), &launch, &opts).unwrap();
-        let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
-        let missed = format!("**With deadline misses**, frames the auto-pilot steered, so their results depend on the machine's load (delete their folders and resume to rerun them): {} (4 in training, 3 in testing).", results.rows[2].name);
-        assert!(md.contains(&missed), "{md}");
         assert_eq!(results.rows.len(), grid.len());
         assert!(results.rows.iter().all(|r| r.summary.is_some() && r.error.is_none()));
         let md = std::fs::read_to_string(root.path().join("suite.md")).unwrap();
+        let missed = format!("**With deadline misses**, frames the auto-pilot steered, so their results depend on the machine's load (delete their folders and resume to rerun them): {} (4 in training, 3 in testing).", results.rows[2].name);
+        assert!(md.contains(&missed), "{md}");
         // One completed-segments row per method and training set, for variation 0.
         let rows = md.lines().filter(|l| l.starts_with("| ") && l.ends_with("|") && l.contains(" | 7 | 0 |")).count();
         assert_eq!(rows, methods().len() * TRAINING_SETS.len(), "{md}");

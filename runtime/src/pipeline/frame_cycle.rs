@@ -2,7 +2,7 @@
 //! accepted or its deadline missed (the fallback applied), the observer
 //! told, segments chained; lockstep or real time (runtime.md).
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use shm_schemas::clock::monotonic_ns;
 use shm_schemas::{event, source, stamp, Command, CommandKind, Control, Stage, Wheel};
@@ -53,9 +53,8 @@ impl Pipeline {
                 // Lockstep waits for the stages, not the clock: time nobody
                 // ran (the whole run SIGSTOPped, a starved machine) is not
                 // the pending frame's. Real time keeps its ticks.
-                if let (Mode::Lockstep, Some(p)) = (mode, &mut pending) {
-                    p.deadline += absent;
-                    p.deadline_ns += absent.as_nanos() as u64;
+                if mode == Mode::Lockstep {
+                    skip_absent(pending.as_mut(), &mut core.redelivery.hold, absent);
                 }
                 let controls = core.intake(ports, now)?;
                 for c in controls {
@@ -368,5 +367,36 @@ impl Core {
                 false
             }
         }
+    }
+}
+
+/// Moves lockstep's two timers on by `absent`, time nobody ran: the pending
+/// frame's deadline and the hold for a re-delivered frame's control.
+fn skip_absent(pending: Option<&mut Pending>, hold: &mut Option<(u64, Instant)>, absent: Duration) {
+    if let Some(p) = pending {
+        p.deadline += absent;
+        p.deadline_ns += absent.as_nanos() as u64;
+    }
+    if let Some((_, until)) = hold {
+        *until += absent;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gap_moves_the_pending_deadline_and_the_redelivery_hold_on() {
+        let t = Instant::now();
+        let gap = Duration::from_secs(7);
+        let mut p = Pending { frame_id: 3, deadline: t, deadline_ns: 10 };
+        let mut hold = Some((2, t));
+        skip_absent(Some(&mut p), &mut hold, gap);
+        assert_eq!((p.frame_id, p.deadline, p.deadline_ns), (3, t + gap, 10 + 7_000_000_000));
+        assert_eq!(hold, Some((2, t + gap)));
+        let mut none = None;
+        skip_absent(None, &mut none, gap);
+        assert_eq!(none, None);
     }
 }

@@ -6,25 +6,10 @@
 #   bash docs/results/2026-12-23-junction-test-grid/resume.sh [SUITE ARGS] &
 # (SUITE ARGS, e.g. --variations 3 --vary siphon, go to `supervisor suite`).
 set -u
+. "$(dirname "$0")/../suite-follow.sh"
 cd "$(dirname "$0")/../../.."
 here=docs/results/2026-12-23-junction-test-grid
 mkdir -p "$here/summaries" runs/suite
-for f in "$here"/summaries/*.json; do
-  [ -e "$f" ] || continue
-  n=$(basename "$f" .json)
-  mkdir -p "runs/suite/$n"
-  [ -f "runs/suite/$n/summary.json" ] || cp "$f" "runs/suite/$n/summary.json"
-done
+seed_runs "runs/suite" "$here"/summaries/*.json
 "${QHEBB_BIN:-./target/release}"/supervisor suite --quiet "$@" > runs/suite.log 2>&1 &
-suite=$!
-while kill -0 $suite 2>/dev/null; do
-  sleep 30
-  for f in runs/suite/*/summary.json; do
-    [ -e "$f" ] || continue
-    n=$(basename "$(dirname "$f")")
-    cmp -s "$f" "$here/summaries/$n.json" || cp "$f" "$here/summaries/$n.json"
-  done
-  for f in suite.md suite.json suite-completed.png; do
-    [ -f "runs/suite/$f" ] && cp "runs/suite/$f" "$here/$f"
-  done
-done
+follow_suite $! runs/suite "$here"

@@ -8,26 +8,11 @@
 # every summary that lands back into summaries/ (commit them as they come).
 #   QHEBB_BIN=runs/bin bash docs/results/2026-12-24-chosen-coding-grid/resume.sh [SUITE ARGS] &
 set -u
+. "$(dirname "$0")/../suite-follow.sh"
 cd "$(dirname "$0")/../../.."
 here=docs/results/2026-12-24-chosen-coding-grid
 out=runs/suite-chosen
 mkdir -p "$here/summaries" "$out"
-for f in "$here"/summaries/*.json docs/results/2026-12-23-junction-chosen-test/summaries/*.json; do
-  [ -e "$f" ] || continue
-  n=$(basename "$f" .json)
-  mkdir -p "$out/$n"
-  [ -f "$out/$n/summary.json" ] || cp "$f" "$out/$n/summary.json"
-done
+seed_runs "$out" "$here"/summaries/*.json docs/results/2026-12-23-junction-chosen-test/summaries/*.json
 "${QHEBB_BIN:-./target/release}"/supervisor suite --quiet --config config/experiments/siphon-chosen.toml --out "$out" "$@" > "$out.log" 2>&1 &
-suite=$!
-while kill -0 $suite 2>/dev/null; do
-  sleep 30
-  for f in "$out"/*/summary.json; do
-    [ -e "$f" ] || continue
-    n=$(basename "$(dirname "$f")")
-    cmp -s "$f" "$here/summaries/$n.json" || cp "$f" "$here/summaries/$n.json"
-  done
-  for f in suite.md suite.json suite-completed.png; do
-    [ -f "$out/$f" ] && cp "$out/$f" "$here/$f"
-  done
-done
+follow_suite $! "$out" "$here"

@@ -6,6 +6,7 @@
 # they land.
 #   bash docs/results/2026-12-24-street-validation-noisy/run.sh &
 set -u
+. "$(dirname "$0")/../suite-follow.sh"
 cd "$(dirname "$0")/../../.."
 here=docs/results/2026-12-24-street-validation-noisy
 out=runs/street-validation-noisy
@@ -13,15 +14,4 @@ mkdir -p "$here/summaries" "$out"
 "${QHEBB_BIN:-${CARGO_TARGET_DIR:-target}/release}"/supervisor suite --quiet --split validation \
   --config config/experiments/siphon-chosen.toml --methods "noisy N(0,0.251^2)" \
   --sets "(town4,4xtown1),(town1,town4,town1),(4xtown1,town4,town1)" --out "$out" "$@" > "$out.log" 2>&1 &
-suite=$!
-while kill -0 $suite 2>/dev/null; do
-  sleep 30
-  for f in "$out"/*/summary.json; do
-    [ -e "$f" ] || continue
-    n=$(basename "$(dirname "$f")")
-    cmp -s "$f" "$here/summaries/$n.json" || cp "$f" "$here/summaries/$n.json"
-  done
-  for f in suite.md suite.json suite-completed.png; do
-    [ -f "$out/$f" ] && cp "$out/$f" "$here/$f"
-  done
-done
+follow_suite $! "$out" "$here"

@@ -1,0 +1,35 @@
+# Sourced by the results folders' resume scripts: seeds a suite's run
+# folder with the summaries committed beside them, and copies what the
+# suite writes back into the results folder while it runs.
+
+# seed_runs OUT SUMMARY.json... : each committed summary becomes its
+# experiment's finished run in OUT (one already there is kept).
+seed_runs() {
+  local out=$1 f n
+  shift
+  for f in "$@"; do
+    [ -e "$f" ] || continue
+    n=$(basename "$f" .json)
+    mkdir -p "$out/$n"
+    [ -f "$out/$n/summary.json" ] || cp "$f" "$out/$n/summary.json"
+  done
+}
+
+# follow_suite PID OUT HERE : every 30 s while PID runs (and once after it
+# ends), copies each summary in OUT that changed into HERE/summaries/ and
+# the suite's tables into HERE; commit them as they come.
+follow_suite() {
+  local pid=$1 out=$2 here=$3 f n
+  mkdir -p "$here/summaries"
+  while kill -0 "$pid" 2>/dev/null; do
+    sleep 30
+    for f in "$out"/*/summary.json; do
+      [ -e "$f" ] || continue
+      n=$(basename "$(dirname "$f")")
+      cmp -s "$f" "$here/summaries/$n.json" || cp "$f" "$here/summaries/$n.json"
+    done
+    for f in suite.md suite.json suite-completed.png; do
+      [ -f "$out/$f" ] && cp "$out/$f" "$here/$f"
+    done
+  done
+}

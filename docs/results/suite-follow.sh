@@ -20,7 +20,6 @@ seed_runs() {
 # the suite's tables into HERE; commit them as they come.
 follow_suite() {
   local pid=$1 out=$2 here=$3 f n
-  mkdir -p "$here/summaries"
   while kill -0 "$pid" 2>/dev/null; do
     sleep 30
     for f in "$out"/*/summary.json; do

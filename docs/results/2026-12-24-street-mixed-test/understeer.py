@@ -4,7 +4,7 @@ labels it was trained on. Reads the report.json of run folders (per frame:
 `applied`, `autopilot` (the auto-pilot's command from the car's state),
 `trained`), e.g. runs/street-mixed-test/*/ or runs/street-grid/*/.
 
-    python3 understeer.py runs/street-mixed-test/*/
+    python3 docs/results/2026-12-24-street-mixed-test/understeer.py runs/street-mixed-test/*/
 """
 import json
 import statistics
@@ -29,8 +29,8 @@ def main(dirs):
         for t in r["test"]["towns"]:
             for s in t["drive"]["segments"]:
                 sm = s["samples"]
-                turn = [x for x in sm if abs(x["autopilot"]) > 0.1]
                 if s["outcome"] == "completed":
+                    turn = [x for x in sm if abs(x["autopilot"]) > 0.1]
                     den = sum(x["autopilot"] ** 2 for x in turn)
                     if den > 0:
                         gains.append(sum(x["applied"] * x["autopilot"] for x in turn) / den)

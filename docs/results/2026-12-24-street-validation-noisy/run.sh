@@ -2,8 +2,8 @@
 # The next round's validation runs (docs/protocol.md, "Next round: labels
 # of recoveries"): noisy N(0, 0.251²) on the three mixed training sets,
 # chosen coding, the eight validation towns. Resumable (only unfinished
-# experiments run; the summaries committed here seed the run folder); copies each summary and the suite's tables here as
-# they land.
+# experiments run; the summaries committed here seed the run folder);
+# copies each summary and the suite's tables here as they land.
 #   bash docs/results/2026-12-24-street-validation-noisy/run.sh &
 set -u
 . "$(dirname "$0")/../suite-follow.sh"

@@ -9,13 +9,12 @@
 #   bash docs/results/2026-12-25-street-luck/run.sh &
 set -u
 . "$(dirname "$0")/../suite-follow.sh"
+. "$(dirname "$0")/suite.sh"
 cd "$(dirname "$0")/../../.."
 here=docs/results/2026-12-25-street-luck
-out=runs/street-luck
+out=$luck_out
 mkdir -p "$here/summaries" "$out"
 seed_runs "$out" "$here"/summaries/*.json docs/results/2026-12-24-street-test-grid/summaries/siphon*.json \
   docs/results/2026-12-24-street-chosen-test/summaries/*.json docs/results/2026-12-24-street-s015-test/summaries/*.json
-"${QHEBB_BIN:-${CARGO_TARGET_DIR:-target}/release}"/supervisor suite --quiet \
-  --config config/experiments/siphon-chosen.toml --methods siphon,siphon-corrections --variations 3 \
-  --out "$out" "$@" > "$out.log" 2>&1 &
+luck_suite "$@" > "$out.log" 2>&1 &
 follow_suite $! "$out" "$here"

@@ -32,3 +32,16 @@ follow_suite() {
     done
   done
 }
+
+# validation_candidate OUT KEEP CONFIG METHOD SETS : one candidate of a
+# validation round, `supervisor suite --split validation` of METHOD on
+# SETS with CONFIG, in run folder OUT (log OUT.log), seeded from and
+# copied back to KEEP/summaries; returns when it ends.
+validation_candidate() {
+  local out=$1 keep=$2 config=$3 method=$4 sets=$5
+  mkdir -p "$keep/summaries" "$out"
+  seed_runs "$out" "$keep"/summaries/*.json
+  "${QHEBB_BIN:-${CARGO_TARGET_DIR:-target}/release}"/supervisor suite --quiet --split validation \
+    --config "$config" --methods "$method" --sets "$sets" --out "$out" > "$out.log" 2>&1 &
+  follow_suite $! "$out" "$keep"
+}

@@ -32,6 +32,12 @@ pub struct ServeArgs {
     /// docs/sim.md, "Start-pose jitter").
     #[arg(long, default_value_t = 0)]
     pub start_jitter: u64,
+    /// Largest sideways offset of a jittered start (metres).
+    #[arg(long, default_value_t = sim::world::StartOffset::default().lateral_m)]
+    pub start_offset_m: f32,
+    /// Largest heading offset of a jittered start (degrees).
+    #[arg(long, default_value_t = sim::world::StartOffset::default().yaw_deg)]
+    pub start_offset_deg: f32,
     /// Auto-pilot preset: tuned or carla-0.9.8 (docs/sim.md).
     #[arg(long, default_value_t = sim::world::Autopilot::Tuned)]
     pub autopilot: sim::world::Autopilot,
@@ -61,7 +67,9 @@ pub fn serve(args: &ServeArgs) -> Result<(), NodeError> {
     let frames = link.endpoint.sender::<CameraFrame>(&Services::FRAME)?;
     let town = Arc::new(Town::from_spec(&args.town).map_err(err)?);
     let mut renderer = Renderer::new(FRAME_WIDTH as u32, FRAME_HEIGHT as u32, &town).map_err(err)?;
-    let config = WorldConfig { start_jitter: args.start_jitter, ..args.autopilot.world() };
+    let start_offset = sim::world::StartOffset { lateral_m: args.start_offset_m, yaw_deg: args.start_offset_deg };
+    let config = WorldConfig { start_jitter: args.start_jitter, start_offset, ..args.autopilot.world() };
+    config.validate().map_err(err)?;
     link.segments = town.segments.len() as u32;
     let ws = link.endpoint.waitset()?;
     let _guard = link.attach(&ws, link.commands.listener())?;

@@ -12,11 +12,5 @@ set -u
 cd "$(dirname "$0")/../../.."
 here=docs/results/2026-12-25-street-validation-gamma
 for g in 0.025 0.1; do
-  out=runs/street-validation-gamma-$g
-  mkdir -p "$here/gamma-$g/summaries" "$out"
-  seed_runs "$out" "$here/gamma-$g"/summaries/*.json
-  "${QHEBB_BIN:-${CARGO_TARGET_DIR:-target}/release}"/supervisor suite --quiet --split validation \
-    --config "$here/gamma-$g.toml" --methods "siphon 0.05/0.15" --sets "(4xtown1,town4,town1)" \
-    --out "$out" > "$out.log" 2>&1 &
-  follow_suite $! "$out" "$here/gamma-$g"
+  validation_candidate runs/street-validation-gamma-$g "$here/gamma-$g" "$here/gamma-$g.toml" "siphon 0.05/0.15" "(4xtown1,town4,town1)"
 done

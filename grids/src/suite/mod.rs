@@ -195,7 +195,9 @@ pub fn grid(base: &ExperimentConfig, opts: &SuiteOptions) -> Result<Vec<Entry>, 
                     if method.is_random() {
                         cfg.learner.seed = base.learner.seed + u64::from(variation);
                     } else {
-                        cfg.train.start_jitter = u64::from(variation);
+                        // Past the configuration's own seed, which may be
+                        // set to start every variation off the path.
+                        cfg.train.start_jitter = base.train.start_jitter + u64::from(variation);
                     }
                 }
                 cfg.name = None;
@@ -301,6 +303,29 @@ mod tests {
         let varied = |e: &&Entry| e.variation > 0;
         assert_eq!(grid.iter().filter(varied).count(), 2 * 3 * 5, "four siphon methods and guided equal, 3 sets, 2 variations");
         assert!(grid.iter().filter(varied).all(|e| e.method.family == "siphon" || e.method.label == "guided equal"));
+    }
+
+    #[test]
+    fn variations_count_on_from_the_configurations_own_start_jitter() {
+        let mut base = ExperimentConfig::default();
+        base.train.start_jitter = 100;
+        base.train.start_offset.lateral_m = 1.5;
+        base.train.start_offset.yaw_deg = 10.0;
+        let opts = SuiteOptions {
+            split: Split::Test,
+            variations: 3,
+            methods: Some(vec!["siphon 0.05/0.15".into(), "noisy".into()]),
+            sets: Some(vec!["town1".into()]),
+            ..SuiteOptions::default()
+        };
+        let grid = grid(&base, &opts).unwrap();
+        for e in &grid {
+            let c = &e.config;
+            let jitter = if e.method.is_random() { 100 } else { 100 + u64::from(e.variation) };
+            assert_eq!(c.train.start_jitter, jitter, "{} v{}", e.method.label, e.variation);
+            assert_eq!(c.train.start_offset, base.train.start_offset, "every variation keeps the bounds");
+        }
+        assert!(grid.iter().any(|e| e.variation == 2 && !e.method.is_random()));
     }
 
     #[test]

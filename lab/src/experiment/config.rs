@@ -25,6 +25,8 @@ pub enum ConfigError {
     Town { spec: String, message: String },
     #[error("weather {name:?}: {message}")]
     Weather { name: String, message: String },
+    #[error("train: {0}")]
+    World(#[from] sim::world::WorldConfigError),
     #[error("run name {0:?} must be one folder name (no `/`, `..` or absolute path): its default folder is runs/NAME")]
     Name(String),
 }
@@ -181,6 +183,11 @@ pub struct TrainConfig {
     /// `--start-jitter`): a variation of a deterministic strategy by chance alone.
     #[serde(skip_serializing_if = "is_zero")]
     pub start_jitter: u64,
+    /// Bounds of that jitter (sim-proc `--start-offset-m`, `--start-offset-deg`):
+    /// wide enough, the auto-pilot's recovery from each start is a label
+    /// (docs/sim.md, "Start-pose jitter").
+    #[serde(skip_serializing_if = "is_default_offset")]
+    pub start_offset: sim::world::StartOffset,
     /// Only the first N segments of each pass (a smoke-size run; `None`: all).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub segments: Option<usize>,
@@ -190,9 +197,19 @@ fn is_zero(v: &u64) -> bool {
     *v == 0
 }
 
+fn is_default_offset(v: &sim::world::StartOffset) -> bool {
+    *v == sim::world::StartOffset::default()
+}
+
 impl Default for TrainConfig {
     fn default() -> Self {
-        Self { set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1, segments: None }]), weather: "clear".into(), start_jitter: 0, segments: None }
+        Self {
+            set: TrainingSet(vec![TownPass { town: "town1".into(), repeats: 1, segments: None }]),
+            weather: "clear".into(),
+            start_jitter: 0,
+            start_offset: Default::default(),
+            segments: None,
+        }
     }
 }
 
@@ -360,6 +377,8 @@ impl ExperimentConfig {
         for w in [&self.train.weather, &self.test.weather] {
             w.parse::<sim::render::Weather>().map_err(|e| ConfigError::Weather { name: w.clone(), message: e.to_string() })?;
         }
+        // The training drives' world, as sim-proc will check it.
+        sim::world::WorldConfig { start_offset: self.train.start_offset, ..self.autopilot.world() }.validate()?;
         Ok(())
     }
 
@@ -559,5 +578,22 @@ mod tests {
         c.learner.model.k_out = 100_000_000;
         assert!(matches!(c.validate(), Err(ConfigError::Learner(_))));
         assert!(ExperimentConfig::from_toml("nonsense = 1", "x.toml").is_err());
+        for (lateral_m, yaw_deg) in [(-0.1, 3.0), (3.0, 3.0), (f32::NAN, 3.0), (0.5, 45.0), (0.5, f32::NAN)] {
+            let mut c = ExperimentConfig::default();
+            c.train.start_offset = sim::world::StartOffset { lateral_m, yaw_deg };
+            assert!(matches!(c.validate(), Err(ConfigError::World(_))), "{lateral_m} m, {yaw_deg} deg");
+        }
+    }
+
+    #[test]
+    fn start_offset_is_read_and_written_only_when_set() {
+        let text = "[train]\nstart_jitter = 7\nstart_offset = { lateral_m = 1.5, yaw_deg = 10.0 }\n";
+        let c = ExperimentConfig::from_toml(text, "x.toml").unwrap();
+        assert_eq!(c.train.start_offset, sim::world::StartOffset { lateral_m: 1.5, yaw_deg: 10.0 });
+        c.validate().unwrap();
+        assert!(to_toml(&c).unwrap().contains("start_offset"));
+        // Configurations without it write what they wrote before.
+        assert!(!to_toml(&ExperimentConfig::default()).unwrap().contains("start_offset"));
+        assert!(ExperimentConfig::from_toml("[train]\nstart_offset = { lateral_m = 1.5 }\n", "x.toml").is_err());
     }
 }

@@ -106,11 +106,12 @@ pub struct TestResult {
     pub wall_s: f64,
 }
 
-/// Where a pipeline drives: town, weather and start-pose jitter seed.
+/// Where a pipeline drives: town, weather, start-pose jitter seed and bounds.
 struct Drive<'a> {
     town: &'a str,
     weather: &'a str,
     start_jitter: u64,
+    start_offset: sim::world::StartOffset,
 }
 
 /// How long an experiment's lockstep frame may take before the fallback (the
@@ -140,6 +141,10 @@ fn run_spec(cfg: &ExperimentConfig, drive: Drive<'_>, learner_config: &Path, lau
     let mut sim = vec![format!("--weather={}", drive.weather), format!("--autopilot={}", cfg.autopilot)];
     if drive.start_jitter != 0 {
         sim.push(format!("--start-jitter={}", drive.start_jitter));
+        if drive.start_offset != sim::world::StartOffset::default() {
+            sim.push(format!("--start-offset-m={}", drive.start_offset.lateral_m));
+            sim.push(format!("--start-offset-deg={}", drive.start_offset.yaw_deg));
+        }
     }
     spec.child_args.insert(Stage::Sim, sim);
     spec.child_args.insert(Stage::Learner, learner_args);
@@ -190,7 +195,7 @@ pub fn train(cfg: &ExperimentConfig, dir: &Path, launch: &Launch) -> Result<Trai
         let state = dir.join("learner-state").join(format!("{i}-{}", pass.town.replace(':', "-")));
         let _ = std::fs::remove_dir_all(&state);
         args.push(format!("--state-dir={}", state.display()));
-        let drive = Drive { town: &pass.town, weather: &cfg.train.weather, start_jitter: cfg.train.start_jitter };
+        let drive = Drive { town: &pass.town, weather: &cfg.train.weather, start_jitter: cfg.train.start_jitter, start_offset: cfg.train.start_offset };
         let spec = run_spec(cfg, drive, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
         let mut segments = pass.segment_list(pipeline.segments() as usize);
@@ -228,7 +233,7 @@ pub fn test(cfg: &ExperimentConfig, model: &Path, dir: &Path, launch: &Launch) -
     let mut towns = Vec::new();
     for town in &cfg.test.towns {
         let args = vec![format!("--model={}", model.display()), "--frozen".to_string()];
-        let spec = run_spec(cfg, Drive { town, weather: &cfg.test.weather, start_jitter: 0 }, &learner_toml, launch, args);
+        let spec = run_spec(cfg, Drive { town, weather: &cfg.test.weather, start_jitter: 0, start_offset: Default::default() }, &learner_toml, launch, args);
         let mut pipeline = Pipeline::start(spec)?;
         let count = pipeline.segments() as usize;
         let segments: Vec<usize> = (0..cfg.test.segments.map_or(count, |n| n.min(count))).collect();

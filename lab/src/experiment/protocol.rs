@@ -10,9 +10,28 @@ use sim::town::TownSpec;
 /// The training towns (the thesis' training sets are town1, 4 x town1, town4).
 pub const TRAINING_TOWNS: [&str; 2] = ["town1", "town4"];
 
-/// Generated validation towns: four of each style, seeds published here and
-/// in docs/protocol.md.
-pub const VALIDATION_TOWNS: [&str; 8] = ["urban:101", "urban:102", "urban:103", "urban:104", "rural:201", "rural:202", "rural:203", "rural:204"];
+/// Generated validation towns: eight of each style, seeds published here and
+/// in docs/protocol.md. The second four of each (105 to 108, 205 to 208, the
+/// next free seeds) came when the first eight towns stopped telling the
+/// candidates apart (docs/protocol.md, "Recovery starts").
+pub const VALIDATION_TOWNS: [&str; 16] = [
+    "urban:101",
+    "urban:102",
+    "urban:103",
+    "urban:104",
+    "urban:105",
+    "urban:106",
+    "urban:107",
+    "urban:108",
+    "rural:201",
+    "rural:202",
+    "rural:203",
+    "rural:204",
+    "rural:205",
+    "rural:206",
+    "rural:207",
+    "rural:208",
+];
 
 /// The test towns: the thesis' two and two generated towns of each style.
 pub const TEST_TOWNS: [&str; 6] = ["town2", "town7", "urban:301", "urban:302", "rural:401", "rural:402"];

@@ -118,10 +118,12 @@ pub struct WorldConfig {
     pub steer_rise_rate: f32,
     pub steer_fall_rate: f32,
     /// Seed of a random start pose per segment (0: the segment's own start):
-    /// up to ±`START_JITTER_LATERAL_M` sideways and ±`START_JITTER_YAW_DEG`
-    /// in heading, drawn from (seed, segment), so training runs can differ
-    /// by chance alone.
+    /// up to `start_offset` off the segment's start, drawn from (seed,
+    /// segment), so training runs can differ by chance alone, or start off
+    /// the path far enough to show a recovery.
     pub start_jitter: u64,
+    /// Bounds of the start-pose jitter.
+    pub start_offset: StartOffset,
     /// Distance from the route above which the car has left the road (metres).
     pub offroad_limit: f32,
     /// Time-out: `timeout_factor` x (route length / target speed) + `timeout_margin_s`.
@@ -227,6 +229,7 @@ impl Default for WorldConfig {
             steer_rise_rate: 2.5,
             steer_fall_rate: 5.0,
             start_jitter: 0,
+            start_offset: StartOffset::default(),
             offroad_limit: 3.0,
             timeout_factor: 2.0,
             timeout_margin_s: 10.0,
@@ -236,10 +239,29 @@ impl Default for WorldConfig {
     }
 }
 
-/// Largest sideways offset of a jittered start pose (metres).
-pub const START_JITTER_LATERAL_M: f32 = 0.5;
-/// Largest heading offset of a jittered start pose (degrees).
-pub const START_JITTER_YAW_DEG: f32 = 3.0;
+/// Largest offsets of a jittered start pose from the segment's start, each
+/// drawn uniformly within ±its bound.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartOffset {
+    /// Sideways (metres).
+    pub lateral_m: f32,
+    /// In heading (degrees).
+    pub yaw_deg: f32,
+}
+
+impl Default for StartOffset {
+    /// Enough to tell two training runs apart, not enough to need a
+    /// recovery: the auto-pilot's command stays within its straight-road
+    /// range (docs/sim.md, "Start-pose jitter").
+    fn default() -> Self {
+        Self { lateral_m: 0.5, yaw_deg: 3.0 }
+    }
+}
+
+/// Largest heading offset a start pose may have (degrees): beyond it the
+/// car starts across its lane rather than off its path.
+pub const MAX_START_YAW_DEG: f32 = 30.0;
 
 impl WorldConfig {
     /// Physics sub-step length (seconds).
@@ -279,6 +301,11 @@ impl WorldConfig {
         if self.offroad_limit.is_nan() || self.offroad_limit <= 0.0 {
             return Err(E::OffroadLimit(self.offroad_limit));
         }
+        let StartOffset { lateral_m, yaw_deg } = self.start_offset;
+        // A start beyond the off-road limit would end the segment at once.
+        if !(lateral_m >= 0.0 && lateral_m < self.offroad_limit && (0.0..=MAX_START_YAW_DEG).contains(&yaw_deg)) {
+            return Err(E::StartOffset { lateral_m, yaw_deg, offroad_limit: self.offroad_limit });
+        }
         Ok(())
     }
 }
@@ -298,4 +325,8 @@ pub enum WorldConfigError {
     Lookahead(f32),
     #[error("offroad_limit must be positive, got {0}")]
     OffroadLimit(f32),
+    #[error(
+        "start_offset must be 0 <= lateral_m < offroad_limit ({offroad_limit} m) and 0 <= yaw_deg <= {MAX_START_YAW_DEG}, got {lateral_m} m and {yaw_deg} deg"
+    )]
+    StartOffset { lateral_m: f32, yaw_deg: f32, offroad_limit: f32 },
 }

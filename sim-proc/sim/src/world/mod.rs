@@ -18,7 +18,7 @@ mod config;
 mod physics;
 
 pub use autopilot::{heading_error, rate_limit, LateralController, LongitudinalController, Pid, WaypointQueue};
-pub use config::{Autopilot, PidForm, PidGains, Planner, UnknownAutopilot, VehicleParams, WorldConfig};
+pub use config::{Autopilot, PidForm, PidGains, Planner, StartOffset, UnknownAutopilot, VehicleParams, WorldConfig, WorldConfigError};
 pub use physics::Obstacle;
 
 use std::sync::Arc;
@@ -102,15 +102,16 @@ pub struct StepOutcome {
     pub done: bool,
 }
 
-/// The start pose of `segment` moved by the jitter of `seed` (0: unmoved).
-fn jittered_start(start: Pose2, seed: u64, segment: usize) -> Pose2 {
+/// The start pose of `segment` moved by the jitter of `seed` (0: unmoved)
+/// within `bounds`.
+fn jittered_start(start: Pose2, seed: u64, segment: usize, bounds: config::StartOffset) -> Pose2 {
     use rand::{Rng, SeedableRng};
     if seed == 0 {
         return start;
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ segment as u64);
-    let side = rng.random_range(-1.0..=1.0f32) * config::START_JITTER_LATERAL_M;
-    let yaw = rng.random_range(-1.0..=1.0f32) * config::START_JITTER_YAW_DEG.to_radians();
+    let side = rng.random_range(-1.0..=1.0f32) * bounds.lateral_m;
+    let yaw = rng.random_range(-1.0..=1.0f32) * bounds.yaw_deg.to_radians();
     Pose2 { x: start.x - side * start.yaw.sin(), y: start.y + side * start.yaw.cos(), yaw: start.yaw + yaw }
 }
 
@@ -151,7 +152,7 @@ impl World {
         let seg = town.segment(segment)?;
         let mut physics = physics::empty_world(config);
         physics::add_static_colliders(&mut physics, &town);
-        let start = jittered_start(seg.start, config.start_jitter, segment);
+        let start = jittered_start(seg.start, config.start_jitter, segment, config.start_offset);
         let car = physics::spawn_car(&mut physics, start, &config.vehicle);
         let route = Polyline::new(seg.route.clone());
         let route_length = route.length();

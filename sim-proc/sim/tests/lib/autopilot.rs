@@ -4,8 +4,8 @@
 use std::sync::Arc;
 
 use sim::drive::drive_segment;
-use sim::town::Town;
-use sim::world::{Event, World, WorldConfig};
+use sim::town::{Pose2, Town};
+use sim::world::{Event, StartOffset, World, WorldConfig};
 
 fn drive_all(spec: &str, config: &WorldConfig) -> Vec<String> {
     let town = Arc::new(Town::from_spec(spec).expect(spec));
@@ -127,6 +127,36 @@ fn start_jitter_moves_the_start_pose_by_seed_within_its_bounds() {
         let d = ((p.x - plain.x).powi(2) + (p.y - plain.y).powi(2)).sqrt();
         assert!(d <= 0.5 + 1e-4 && (p.yaw - plain.yaw).abs() <= 3f32.to_radians() + 1e-5, "seed {seed}: {p:?}");
     }
+    // Wider bounds scale the same draws: the offsets of a seed grow in proportion.
+    let wide = StartOffset { lateral_m: 1.5, yaw_deg: 10.0 };
+    let far = World::new(&town, 3, &WorldConfig { start_jitter: 5, start_offset: wide, ..WorldConfig::default() }).unwrap().state().pose;
+    let near = at(5);
+    let dist = |p: Pose2| ((p.x - plain.x).powi(2) + (p.y - plain.y).powi(2)).sqrt();
+    assert!((dist(far) - 3.0 * dist(near)).abs() < 1e-3, "{far:?} against {near:?}");
+    assert!(((far.yaw - plain.yaw) - 10.0 / 3.0 * (near.yaw - plain.yaw)).abs() < 1e-4);
+    let beyond = StartOffset { lateral_m: 3.0, yaw_deg: 10.0 };
+    assert!(
+        World::new(&town, 3, &WorldConfig { start_jitter: 5, start_offset: beyond, ..WorldConfig::default() }).is_err(),
+        "a start beyond the off-road limit"
+    );
+}
+
+#[test]
+fn the_autopilot_recovers_from_every_wide_start_of_the_training_towns() {
+    // The widest starts the recovery-starts round uses (docs/sim.md,
+    // "Start-pose jitter"): the auto-pilot still completes every training
+    // segment from them, so a drive never ends at its start.
+    // From 1.5 m the car's corner starts on the curb (town1 segment 4, seed 1).
+    let wide = StartOffset { lateral_m: 1.2, yaw_deg: 10.0 };
+    // The recovery-starts round's seeds (1000 + v) and three others.
+    let failures: Vec<String> = (1..=3)
+        .chain(1000..=1002)
+        .flat_map(|seed| {
+            let config = WorldConfig { start_jitter: seed, start_offset: wide, ..WorldConfig::default() };
+            ["town1", "town4"].iter().flat_map(move |s| drive_all(s, &config).into_iter().map(move |f| format!("seed {seed}: {f}"))).collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 /// A fixed, non-trivial steering sequence.

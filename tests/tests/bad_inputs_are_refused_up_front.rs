@@ -3,7 +3,8 @@
 //! device or a FIFO (`/dev/zero` once read 2 GB); a bad
 //! `QHEBB_FEATURE_RANGE` (once a warning, and the run went on); a training
 //! set naming billions of segments; a model whose feature count is not the
-//! GIST length the vision stage sends.
+//! GIST length the vision stage sends; training starts beyond the off-road
+//! limit.
 
 use std::process::{Command, Output};
 
@@ -40,5 +41,8 @@ fn bad_inputs_are_refused_up_front() {
     let cfg = cwd.join("f16.toml");
     std::fs::write(&cfg, "[learner.model]\nfeatures = 16\n").unwrap();
     refused(&supervisor(cwd, &[], &["--quiet", "train", "--config", cfg.to_str().unwrap()]), "learner.model.features = 16");
+    let far = cwd.join("far.toml");
+    std::fs::write(&far, "[train]\nstart_jitter = 1\nstart_offset = { lateral_m = 3.0, yaw_deg = 10.0 }\n").unwrap();
+    refused(&supervisor(cwd, &[], &["--quiet", "train", "--config", far.to_str().unwrap()]), "start_offset must be");
     assert!(!cwd.join("runs").exists(), "a refused run left a folder");
 }

@@ -10,11 +10,14 @@ use sim::town::TownSpec;
 /// The training towns (the thesis' training sets are town1, 4 x town1, town4).
 pub const TRAINING_TOWNS: [&str; 2] = ["town1", "town4"];
 
-/// Generated validation towns: eight of each style, seeds published here and
-/// in docs/protocol.md. The second four of each (105 to 108, 205 to 208, the
-/// next free seeds) came when the first eight towns stopped telling the
-/// candidates apart (docs/protocol.md, "Recovery starts").
-pub const VALIDATION_TOWNS: [&str; 16] = [
+/// Generated validation towns, seeds published here and in docs/protocol.md:
+/// eight of each generated style, and four of each canonical test town's
+/// kind (its parameters, other seeds), so that every kind of test town has
+/// validation towns of its own. The second four of each style (105 to 108,
+/// 205 to 208) came when the first eight towns stopped telling the
+/// candidates apart (docs/protocol.md, "Recovery starts"), the test towns'
+/// kinds when sixteen did not either ("The output coding again").
+pub const VALIDATION_TOWNS: [&str; 24] = [
     "urban:101",
     "urban:102",
     "urban:103",
@@ -31,6 +34,14 @@ pub const VALIDATION_TOWNS: [&str; 16] = [
     "rural:206",
     "rural:207",
     "rural:208",
+    "town2:501",
+    "town2:502",
+    "town2:503",
+    "town2:504",
+    "town7:701",
+    "town7:702",
+    "town7:703",
+    "town7:704",
 ];
 
 /// The test towns: the thesis' two and two generated towns of each style.
@@ -137,7 +148,7 @@ mod tests {
     #[test]
     fn a_test_town_is_refused_in_any_spelling() {
         assert!(refuse_test_towns("tune", ["town1", "urban:101"]).is_ok());
-        for t in ["town2", "TOWN7", " urban:0301", "Rural:402", "town2+junctions", "urban:302+Junctions"] {
+        for t in ["town2", "TOWN7", "town7:7", "Town2:02", " urban:0301", "Rural:402", "town2+junctions", "urban:302+Junctions"] {
             let e = refuse_test_towns("a validation run", ["town1", t]).unwrap_err();
             assert!(e.to_string().contains("validation towns"), "{e}");
         }

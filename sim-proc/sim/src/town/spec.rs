@@ -10,7 +10,7 @@ pub const CANONICAL_TOWNS: [(&str, &str); 4] =
 
 /// Every form of a town spec, for error messages here and in command lines.
 pub const VALID: &str =
-    "town1, town2, town4, town7, urban:SEED, rural:SEED (SEED an unsigned integer); an urban town with +junctions (town1+junctions, urban:SEED+junctions) drives turns through its junctions";
+    "town1, town2, town4, town7, urban:SEED, rural:SEED, or a canonical town's kind with another seed (town2:SEED, town7:SEED, ...; SEED an unsigned integer); an urban town with +junctions (town1+junctions, urban:SEED+junctions) drives turns through its junctions";
 
 /// The suffix that selects an urban town's junction segments.
 const JUNCTIONS_SUFFIX: &str = "+junctions";
@@ -65,17 +65,56 @@ pub struct TownSpec {
     pub segments: SegmentPlan,
 }
 
-/// A town's roads, props and generator seed.
+/// The thesis' four towns, each a fixed parameter set of its generator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Place {
+pub enum Canonical {
     Town1,
     Town2,
     Town4,
     Town7,
+}
+
+impl Canonical {
+    const ALL: [Self; 4] = [Self::Town1, Self::Town2, Self::Town4, Self::Town7];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Town1 => "town1",
+            Self::Town2 => "town2",
+            Self::Town4 => "town4",
+            Self::Town7 => "town7",
+        }
+    }
+
+    /// The seed the canonical town itself is drawn with.
+    pub fn seed(self) -> u64 {
+        match self {
+            Self::Town1 => 1,
+            Self::Town2 => 2,
+            Self::Town4 => 4,
+            Self::Town7 => 7,
+        }
+    }
+
+    pub fn style(self) -> Style {
+        match self {
+            Self::Town1 | Self::Town2 => Style::Urban,
+            Self::Town4 | Self::Town7 => Style::Rural,
+        }
+    }
+}
+
+/// A town's roads, props and generator seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Place {
+    /// A canonical town's parameters drawn with `seed`: with the canonical
+    /// seed the canonical town itself (`town7`), with another one a town of
+    /// the same kind (`town7:701`), so validation towns can be drawn like a
+    /// test town without being it.
+    Kind(Canonical, u64),
     Urban(u64),
     Rural(u64),
 }
-
 impl FromStr for TownSpec {
     type Err = TownError;
 
@@ -107,11 +146,13 @@ impl TownSpec {
         let name = self.to_string();
         let plan = self.segments;
         let town = match self.place {
-            Place::Town1 => urban::generate(&name, &urban::UrbanParams::town1(), 1, plan),
-            Place::Town2 => urban::generate(&name, &urban::UrbanParams::town2(), 2, plan),
+            Place::Kind(kind, seed) => match kind {
+                Canonical::Town1 => urban::generate(&name, &urban::UrbanParams::town1(), seed, plan),
+                Canonical::Town2 => urban::generate(&name, &urban::UrbanParams::town2(), seed, plan),
+                Canonical::Town4 => rural::generate(&name, &rural::RuralParams::town4(), seed),
+                Canonical::Town7 => rural::generate(&name, &rural::RuralParams::town7(), seed),
+            },
             Place::Urban(seed) => urban::generate(&name, &urban::UrbanParams::random(seed), seed, plan),
-            Place::Town4 => rural::generate(&name, &rural::RuralParams::town4(), 4),
-            Place::Town7 => rural::generate(&name, &rural::RuralParams::town7(), 7),
             Place::Rural(seed) => rural::generate(&name, &rural::RuralParams::random(seed), seed),
         };
         town.map_err(|source| TownError::Generation { spec: name, source })
@@ -121,28 +162,26 @@ impl TownSpec {
 impl Place {
     pub fn style(&self) -> Style {
         match self {
-            Self::Town1 | Self::Town2 | Self::Urban(_) => Style::Urban,
-            Self::Town4 | Self::Town7 | Self::Rural(_) => Style::Rural,
+            Self::Kind(kind, _) => kind.style(),
+            Self::Urban(_) => Style::Urban,
+            Self::Rural(_) => Style::Rural,
         }
     }
 
     /// `lower` is the place part of the spec, `s` the spec as written.
     fn parse(lower: &str, s: &str) -> Result<Self, TownError> {
         let seed = |rest: &str| rest.parse::<u64>().map_err(|e| TownError::BadSeed { spec: s.to_string(), source: e });
-        match lower {
-            "town1" => Ok(Self::Town1),
-            "town2" => Ok(Self::Town2),
-            "town4" => Ok(Self::Town4),
-            "town7" => Ok(Self::Town7),
-            other => {
-                if let Some(rest) = other.strip_prefix("urban:") {
-                    Ok(Self::Urban(seed(rest)?))
-                } else if let Some(rest) = other.strip_prefix("rural:") {
-                    Ok(Self::Rural(seed(rest)?))
-                } else {
-                    Err(TownError::UnknownSpec { spec: s.to_string() })
-                }
-            }
+        if let Some(kind) = Canonical::ALL.into_iter().find(|k| k.name() == lower) {
+            return Ok(Self::Kind(kind, kind.seed()));
+        }
+        let Some((prefix, rest)) = lower.split_once(':') else { return Err(TownError::UnknownSpec { spec: s.to_string() }) };
+        match prefix {
+            "urban" => Ok(Self::Urban(seed(rest)?)),
+            "rural" => Ok(Self::Rural(seed(rest)?)),
+            _ => match Canonical::ALL.into_iter().find(|k| k.name() == prefix) {
+                Some(kind) => Ok(Self::Kind(kind, seed(rest)?)),
+                None => Err(TownError::UnknownSpec { spec: s.to_string() }),
+            },
         }
     }
 }
@@ -150,10 +189,8 @@ impl Place {
 impl std::fmt::Display for Place {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::Town1 => write!(f, "town1"),
-            Self::Town2 => write!(f, "town2"),
-            Self::Town4 => write!(f, "town4"),
-            Self::Town7 => write!(f, "town7"),
+            Self::Kind(kind, seed) if *seed == kind.seed() => write!(f, "{}", kind.name()),
+            Self::Kind(kind, seed) => write!(f, "{}:{seed}", kind.name()),
             Self::Urban(s) => write!(f, "urban:{s}"),
             Self::Rural(s) => write!(f, "rural:{s}"),
         }

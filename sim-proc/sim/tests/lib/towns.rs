@@ -36,6 +36,26 @@ fn canonical_styles_and_sizes() {
     assert!(!t1.junctions.is_empty(), "an urban grid has junctions");
 }
 
+/// `town7:701` is drawn from town7's parameters with another seed: other
+/// roads, the same lane counts; with the canonical seed it is town7 itself.
+#[test]
+fn a_canonical_kind_with_another_seed_is_another_town_of_that_kind() {
+    let t7 = Town::from_spec("town7").unwrap();
+    let kin = Town::from_spec("town7:701").unwrap();
+    assert_eq!(kin.name, "town7:701");
+    assert_eq!(kin.style, Style::Rural);
+    assert_ne!(kin.roads, t7.roads);
+    let lanes = |t: &Town| t.roads.iter().map(|r| r.lanes_per_direction).collect::<Vec<_>>();
+    assert_eq!(lanes(&kin), lanes(&t7));
+    assert_eq!(Town::from_spec("Town7:7").unwrap(), t7, "the canonical seed names the canonical town");
+    let t2 = Town::from_spec("town2").unwrap();
+    let kin2 = Town::from_spec("town2:501").unwrap();
+    assert_eq!(kin2.style, Style::Urban);
+    assert_ne!(kin2.roads, t2.roads);
+    assert!(matches!(Town::from_spec("town3:1"), Err(TownError::UnknownSpec { .. })));
+    assert!(matches!(Town::from_spec("town2:x"), Err(TownError::BadSeed { .. })));
+}
+
 fn check_segments(town: &Town) {
     assert!(town.segments.len() >= 8, "{}: only {} segments", town.name, town.segments.len());
     let has = |k: SegmentKind| town.segments.iter().any(|s| s.kind == k);

@@ -1,13 +1,17 @@
 """A validation round's table from its summaries: per summary (the files
 or folders named on the command line, in order) the trained frames,
-take-overs, the completed validation segments of the urban and rural
-towns, of all, and of the first eight validation towns the rounds before
-"Recovery starts" ran on (docs/protocol.md), and the deadline misses.
+take-overs, the completed validation segments of each kind of town
+(`urban:`, `rural:`, and the canonical test towns' kinds `town2:`,
+`town7:`), of all, and of the first eight validation towns the rounds
+before "Recovery starts" ran on (docs/protocol.md), the mean mu_delta over
+the towns (the tie-break of "The output coding again"), and the deadline
+misses.
   python3 docs/results/validation-table.py DIR_OR_SUMMARY.json...
 """
 import glob, json, os, sys
 
 FIRST = {f"urban:{i}" for i in range(101, 105)} | {f"rural:{i}" for i in range(201, 205)}
+KINDS = ["urban", "rural", "town2", "town7"]
 
 
 def summaries(args):
@@ -15,15 +19,22 @@ def summaries(args):
         yield from sorted(glob.glob(os.path.join(a, "*.json"))) if os.path.isdir(a) else [a]
 
 
+def of(c):
+    return f"{c[0]} of {c[1]}" if c[1] else "-"
+
+
 rows = []
 for f in summaries(sys.argv[1:]):
     d = json.load(open(f))
     t = {x["town"]: (x["completed"], x["segments"]) for x in d["towns"]}
     part = lambda keep: tuple(map(sum, zip(*[v for k, v in t.items() if keep(k)]))) or (0, 0)
-    urban, rural, first = part(lambda k: k.startswith("urban")), part(lambda k: k.startswith("rural")), part(lambda k: k in FIRST)
+    kinds = [part(lambda k, p=p: k.split(":")[0] == p) for p in KINDS]
+    everything, first = part(lambda k: True), part(lambda k: k in FIRST)
+    mu = sum(x["mu_delta"] for x in d["towns"]) / len(d["towns"])
     misses = d["train_misses"] + sum(x.get("misses", 0) for x in d["towns"])
     label = os.path.basename(os.path.dirname(os.path.dirname(f))) + "/" + d["name"]
-    rows.append(f"| {label} | {d['trained_frames']} | {d['takeovers']} | {urban[0]} of {urban[1]} | {rural[0]} of {rural[1]} | {urban[0] + rural[0]} of {urban[1] + rural[1]} | {first[0]} of {first[1]} | {misses} |")
-print("| summary | trained frames | take-overs | urban | rural | all | first eight towns | deadline misses |")
-print("|---|---|---|---|---|---|---|---|")
+    cells = [label, d["trained_frames"], d["takeovers"], *map(of, kinds), of(everything), of(first), f"{mu:.4f}", misses]
+    rows.append("| " + " | ".join(map(str, cells)) + " |")
+print("| summary | trained frames | take-overs | urban | rural | town2's kind | town7's kind | all | first eight towns | mean mu_delta (m) | deadline misses |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
 print("\n".join(rows))

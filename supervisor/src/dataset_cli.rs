@@ -15,7 +15,7 @@ use qhebb::strategy::StrategyConfig;
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct RecordArgs {
-    /// Town: town1, town2, town4, town7, urban:SEED or rural:SEED; an urban one with +junctions drives through its junctions.
+    /// Town: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
     #[arg(long, default_value = "town1")]
     town: String,
     /// Weathers, comma separated: one pass over the town per weather.

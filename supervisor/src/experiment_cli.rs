@@ -65,7 +65,7 @@ pub struct MethodArgs {
 /// names its towns).
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct TestTownArgs {
-    /// Test towns, comma separated: town1, town2, town4, town7, urban:SEED, rural:SEED.
+    /// Test towns, comma separated: town1, town2, town4, town7, urban:SEED, rural:SEED, town2:SEED, town7:SEED.
     #[arg(long, value_delimiter = ',', value_parser = town_name)]
     test_towns: Vec<String>,
 }

@@ -72,7 +72,7 @@ struct DriveArgs {
     /// lockstep: every frame waits for its control; realtime: a 20 Hz clock, late controls replaced by the auto-pilot's.
     #[arg(long, default_value = "lockstep", value_parser = mode_parser())]
     mode: Mode,
-    /// Town: town1, town2, town4, town7, urban:SEED or rural:SEED; an urban one with +junctions drives through its junctions.
+    /// Town: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
     #[arg(long, default_value = "town1")]
     town: String,
     /// Frames to drive (segments in order, restarted as they end).

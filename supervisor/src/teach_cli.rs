@@ -10,7 +10,7 @@ use lab::teach::{Taught, TeachSpec};
 
 #[derive(clap::Args)]
 pub struct TeachArgs {
-    /// Town: town1, town2, town4, town7, urban:SEED or rural:SEED; an urban one with +junctions drives through its junctions.
+    /// Town: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
     #[arg(long, default_value = "town1")]
     town: String,
     /// Who drives first: person, model (person-siphon: touch the wheel to correct it) or autopilot.

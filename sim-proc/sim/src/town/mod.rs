@@ -269,7 +269,8 @@ pub struct Town {
 
 impl Town {
     /// Builds a town from a spec: `town1`, `town2`, `town4`, `town7`,
-    /// `urban:SEED` or `rural:SEED`, an urban one optionally with
+    /// `urban:SEED`, `rural:SEED` or a canonical kind with another seed
+    /// (`town7:701`), an urban one optionally with
     /// `+junctions`. The same spec always gives the same town.
     pub fn from_spec(spec: &str) -> Result<Town, TownError> {
         let parsed: TownSpec = spec.parse()?;

@@ -251,16 +251,17 @@ pub struct ExperimentConfig {
 }
 
 impl Default for ExperimentConfig {
-    /// The main job: siphon with the output coding, the training set and
-    /// the thresholds chosen on the validation towns (docs/protocol.md,
-    /// "The choices made"): K = 9 channels over [-0.5, 0.5], coherence
-    /// kappa 16, trained on town4 then 4 x town1, (t_low, t_high) =
-    /// (0.05, 0.15), one of the thesis' four pairs.
+    /// The main job: siphon as chosen on the validation towns within the
+    /// thesis' 300 trained frames (docs/protocol.md, "The choices made"):
+    /// K = 9 channels over [-0.5, 0.5], coherence kappa 16, q 5, trained on
+    /// 4 x town1, town4, town1, (t_low, t_high) = (0.05, 0.15), one of the
+    /// thesis' four pairs.
     fn default() -> Self {
         let mut c = Self::thesis();
         c.learner.strategy = StrategyConfig::siphon(0.05, 0.15);
-        c.train.set =
-            TrainingSet(vec![TownPass { town: "town4".into(), repeats: 1, segments: None }, TownPass { town: "town1".into(), repeats: 4, segments: None }]);
+        let pass = |town: &str, repeats| TownPass { town: town.into(), repeats, segments: None };
+        c.train.set = TrainingSet(vec![pass("town1", 4), pass("town4", 1), pass("town1", 1)]);
+        c.learner.model.q = 5.0;
         c.learner.model.k_out = 9;
         c.learner.model.steer_range = [-0.5, 0.5];
         c.learner.model.prediction = qhebb::PredictionRule::Coherence { kappa: 16.0 };
@@ -503,7 +504,7 @@ mod tests {
     }
 
     /// The thesis grid's base keeps the thesis' model; the main job differs
-    /// from it in what was chosen on validation (the output coding, the
+    /// from it in what was chosen on validation (the output coding, q, the
     /// training set, siphon's t_high), nothing else.
     #[test]
     fn the_main_job_is_the_thesis_with_the_chosen_coding() {
@@ -514,6 +515,7 @@ mod tests {
         back.learner.model.k_out = 7;
         back.learner.model.steer_range = [-1.0, 1.0];
         back.learner.model.prediction = thesis.learner.model.prediction;
+        back.learner.model.q = 7.0;
         back.train = TrainConfig::default();
         back.learner.strategy = StrategyConfig::siphon(0.05, 0.40);
         assert_eq!(back, thesis);
@@ -541,7 +543,7 @@ mod tests {
         let text = c.to_toml();
         let back = ExperimentConfig::from_toml(&text, "run.toml").unwrap();
         assert_eq!(c, back);
-        assert_eq!(c.default_name(), "siphon-0.05-0.15_town4+4xtown1");
+        assert_eq!(c.default_name(), "siphon-0.05-0.15_4xtown1+town4+town1");
         // Numbers as given, f32 and f64 alike, and still bit-exact on the way back.
         assert!(text.contains("t_low = 0.05\n") && text.contains("gamma = 0.05\n"), "{text}");
         assert!(!text.contains("0000000"), "{text}");

@@ -77,6 +77,11 @@ pub enum Canonical {
 impl Canonical {
     const ALL: [Self; 4] = [Self::Town1, Self::Town2, Self::Town4, Self::Town7];
 
+    /// The canonical town named `name` (lower case), if any.
+    fn named(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Self::Town1 => "town1",
@@ -115,6 +120,7 @@ pub enum Place {
     Urban(u64),
     Rural(u64),
 }
+
 impl FromStr for TownSpec {
     type Err = TownError;
 
@@ -171,14 +177,14 @@ impl Place {
     /// `lower` is the place part of the spec, `s` the spec as written.
     fn parse(lower: &str, s: &str) -> Result<Self, TownError> {
         let seed = |rest: &str| rest.parse::<u64>().map_err(|e| TownError::BadSeed { spec: s.to_string(), source: e });
-        if let Some(kind) = Canonical::ALL.into_iter().find(|k| k.name() == lower) {
+        if let Some(kind) = Canonical::named(lower) {
             return Ok(Self::Kind(kind, kind.seed()));
         }
         let Some((prefix, rest)) = lower.split_once(':') else { return Err(TownError::UnknownSpec { spec: s.to_string() }) };
         match prefix {
             "urban" => Ok(Self::Urban(seed(rest)?)),
             "rural" => Ok(Self::Rural(seed(rest)?)),
-            _ => match Canonical::ALL.into_iter().find(|k| k.name() == prefix) {
+            _ => match Canonical::named(prefix) {
                 Some(kind) => Ok(Self::Kind(kind, seed(rest)?)),
                 None => Err(TownError::UnknownSpec { spec: s.to_string() }),
             },

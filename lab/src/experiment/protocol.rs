@@ -7,8 +7,11 @@ use std::fmt;
 
 use sim::town::TownSpec;
 
-/// The training towns (the thesis' training sets are town1, 4 x town1, town4).
-pub const TRAINING_TOWNS: [&str; 2] = ["town1", "town4"];
+/// The training towns: the thesis' two (its training sets are town1, 4 x
+/// town1, town4), and four towns of town1's kind (its parameters, other
+/// seeds) for training sets with more turns of town1's kind than town1
+/// holds (docs/protocol.md, "more towns of town1's kind in training").
+pub const TRAINING_TOWNS: [&str; 6] = ["town1", "town4", "town1:601", "town1:602", "town1:603", "town1:604"];
 
 /// Generated validation towns, seeds published here and in docs/protocol.md:
 /// eight of each generated style, and four of each canonical test town's
@@ -155,11 +158,12 @@ mod tests {
         assert_eq!(split_of("urban:999"), None);
     }
 
-    /// The generated towns of the protocol exist, and the auto-pilot
-    /// completes every segment of them (a test a model fails is the model's).
+    /// The towns of the protocol exist, and the auto-pilot completes every
+    /// segment of them (a training label is the auto-pilot's; a test a model
+    /// fails is the model's).
     #[test]
     fn every_protocol_town_builds_and_the_autopilot_completes_it() {
-        for t in VALIDATION_TOWNS.iter().chain(&TEST_TOWNS) {
+        for t in TRAINING_TOWNS.iter().chain(&VALIDATION_TOWNS).chain(&TEST_TOWNS) {
             let row = crate::experiment::reference::autopilot_reference(t, None, sim::world::Autopilot::Tuned).unwrap_or_else(|e| panic!("{t}: {e}"));
             assert!(row.segments >= 8, "{t}");
             assert_eq!(row.completed, row.segments, "{t}");

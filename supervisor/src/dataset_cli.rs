@@ -15,8 +15,7 @@ use qhebb::strategy::StrategyConfig;
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct RecordArgs {
-    /// Town: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
-    #[arg(long, default_value = "town1")]
+    #[arg(long, default_value = "town1", help = sim::town::TOWN_HELP)]
     town: String,
     /// Weathers, comma separated: one pass over the town per weather.
     #[arg(long, default_value = "clear", value_delimiter = ',')]

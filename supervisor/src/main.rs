@@ -72,8 +72,7 @@ struct DriveArgs {
     /// lockstep: every frame waits for its control; realtime: a 20 Hz clock, late controls replaced by the auto-pilot's.
     #[arg(long, default_value = "lockstep", value_parser = mode_parser())]
     mode: Mode,
-    /// Town: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
-    #[arg(long, default_value = "town1")]
+    #[arg(long, default_value = "town1", help = sim::town::TOWN_HELP)]
     town: String,
     /// Frames to drive (segments in order, restarted as they end).
     #[arg(long, default_value_t = 200)]

@@ -17,8 +17,7 @@ const SOAK_FAILED: u8 = 4;
 /// What both commands run.
 #[derive(clap::Args)]
 pub struct PipelineArgs {
-    /// Town: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
-    #[arg(long, default_value = "town1")]
+    #[arg(long, default_value = "town1", help = sim::town::TOWN_HELP)]
     town: String,
     #[arg(long, default_value = "autopilot", help = concat!("Learner strategy: ", qhebb::strategy_forms!(), "."))]
     strategy: String,

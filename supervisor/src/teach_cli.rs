@@ -10,8 +10,7 @@ use lab::teach::{Taught, TeachSpec};
 
 #[derive(clap::Args)]
 pub struct TeachArgs {
-    /// Town: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
-    #[arg(long, default_value = "town1")]
+    #[arg(long, default_value = "town1", help = sim::town::TOWN_HELP)]
     town: String,
     /// Who drives first: person, model (person-siphon: touch the wheel to correct it) or autopilot.
     #[arg(long, default_value = "person", value_parser = clap::builder::PossibleValuesParser::new(lab::teach::DRIVERS))]

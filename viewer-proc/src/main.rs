@@ -23,8 +23,7 @@ use winit::window::{Window, WindowId};
 #[derive(Parser)]
 #[command(name = "viewer-proc", version, about = "The teach window: watches a run and publishes a person's wheel and keys")]
 struct Args {
-    /// The run's town (its map is drawn): town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
-    #[arg(long, default_value = "town1")]
+    #[arg(long, default_value = "town1", help = sim::town::TOWN_HELP)]
     town: String,
     /// Who drives first: person, model or autopilot; watch: nobody, the run's strategy decides.
     #[arg(long, default_value = "person", value_parser = parse_driver)]

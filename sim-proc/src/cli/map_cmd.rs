@@ -7,8 +7,7 @@ use sim::town::Town;
 
 #[derive(Debug, clap::Args)]
 pub struct MapArgs {
-    /// Town spec: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
-    #[arg(long)]
+    #[arg(long, help = sim::town::TOWN_HELP)]
     pub town: String,
     /// Output PNG path.
     #[arg(long, value_name = "FILE")]

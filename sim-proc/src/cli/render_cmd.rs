@@ -7,8 +7,7 @@ use sim::town::{Polyline, Town, TownError};
 
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
-    /// Town spec: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions.
-    #[arg(long)]
+    #[arg(long, help = sim::town::TOWN_HELP)]
     pub town: String,
     /// Segment index (the frame is taken at its start pose).
     #[arg(long, default_value_t = 0)]

@@ -13,7 +13,7 @@ pub mod route;
 
 #[cfg(test)]
 mod tests {
-    use crate::town::{Town, CANONICAL_TOWNS};
+    use crate::town::{Canonical, Town};
 
     /// Lane centre lines (route) and road markings (mesh) are offsets of the
     /// same centre lines by different formulas: they agree within 2.5 mm
@@ -22,7 +22,7 @@ mod tests {
     #[test]
     fn route_and_mesh_offsets_agree() {
         let mut worst = 0.0f64;
-        for spec in CANONICAL_TOWNS.iter().map(|(name, _)| *name).chain(["urban:301", "rural:302"]) {
+        for spec in Canonical::ALL.iter().map(|c| c.name()).chain(["urban:301", "rural:302"]) {
             let town = Town::from_spec(spec).unwrap();
             for road in &town.roads {
                 let wide: Vec<[f64; 2]> = road.centerline.iter().map(|p| [f64::from(p[0]), f64::from(p[1])]).collect();

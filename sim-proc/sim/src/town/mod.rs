@@ -15,7 +15,7 @@ mod urban;
 mod urban_segments;
 
 pub use crate::geometry::route::{resample, wrap_angle, Polyline, Projection};
-pub use spec::{Canonical, GenerationError, Place, SegmentPlan, TownError, TownSpec, CANONICAL_TOWNS, VALID as VALID_TOWNS};
+pub use spec::{Canonical, GenerationError, Place, SegmentPlan, TownError, TownSpec, HELP as TOWN_HELP, VALID as VALID_TOWNS};
 
 /// Visual and generative style of a town.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

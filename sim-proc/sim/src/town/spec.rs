@@ -4,13 +4,12 @@ use std::str::FromStr;
 
 use super::{rural, urban, Style, Town};
 
-/// The canonical towns: (name, style, use in the thesis).
-pub const CANONICAL_TOWNS: [(&str, &str); 4] =
-    [("town1", "urban, training"), ("town2", "urban, testing (smaller than town1)"), ("town4", "rural, training"), ("town7", "rural, testing")];
-
 /// Every form of a town spec, for error messages here and in command lines.
 pub const VALID: &str =
     "town1, town2, town4, town7, urban:SEED, rural:SEED, or a canonical town's kind with another seed (town2:SEED, town7:SEED, ...; SEED an unsigned integer); an urban town with +junctions (town1+junctions, urban:SEED+junctions) drives turns through its junctions";
+
+/// The help line of every command-line `--town` option.
+pub const HELP: &str = "Town spec: town1, town2, town4, town7, urban:SEED, rural:SEED or a canonical town's kind with another seed (town7:701); an urban one with +junctions drives through its junctions";
 
 /// The suffix that selects an urban town's junction segments.
 const JUNCTIONS_SUFFIX: &str = "+junctions";
@@ -68,14 +67,18 @@ pub struct TownSpec {
 /// The thesis' four towns, each a fixed parameter set of its generator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Canonical {
+    /// Urban, the thesis' training town.
     Town1,
+    /// Urban and smaller than town1, a thesis test town.
     Town2,
+    /// Rural, the thesis' training town.
     Town4,
+    /// Rural, a thesis test town.
     Town7,
 }
 
 impl Canonical {
-    const ALL: [Self; 4] = [Self::Town1, Self::Town2, Self::Town4, Self::Town7];
+    pub const ALL: [Self; 4] = [Self::Town1, Self::Town2, Self::Town4, Self::Town7];
 
     /// The canonical town named `name` (lower case), if any.
     fn named(name: &str) -> Option<Self> {

@@ -45,3 +45,27 @@ validation_candidate() {
     --config "$config" --methods "$method" --sets "$sets" --out "$out" > "$out.log" 2>&1 &
   follow_suite $! "$out" "$keep"
 }
+
+# test_run OUT HERE CONFIG METHOD SETS : the test run of a round's winner,
+# `supervisor suite` (the test split) of METHOD on SETS with CONFIG over 3
+# variations in run folder OUT, seeded from HERE/summaries: two streams on
+# two cores (tasks 0 then 2, and task 1; logs OUT.task-N.log), then the
+# suite's tables and every summary copied into HERE; returns when done.
+test_run() {
+  local out=$1 here=$2 config=$3 method=$4 sets=$5 a b f
+  local bin="${QHEBB_BIN:-${CARGO_TARGET_DIR:-target}/release}"
+  mkdir -p "$here/summaries" "$out"
+  seed_runs "$out" "$here"/summaries/*.json
+  suite() { "$bin"/supervisor suite --quiet --config "$config" --methods "$method" --sets "$sets" --variations 3 --out "$out" "$@"; }
+  (suite --task 0 > "$out.task-0.log" 2>&1; suite --task 2 > "$out.task-2.log" 2>&1) &
+  a=$!
+  suite --task 1 > "$out.task-1.log" 2>&1 &
+  b=$!
+  follow_suite $a "$out" "$here" &
+  wait $b
+  wait $a
+  suite --status > "$out.status.log" 2>&1
+  wait
+  for f in suite.md suite.json suite-completed.png; do [ -f "$out/$f" ] && cp "$out/$f" "$here/$f"; done
+  for f in "$out"/*/summary.json; do cp "$f" "$here/summaries/$(basename "$(dirname "$f")").json"; done
+}

@@ -2,6 +2,12 @@
 # folder with the summaries committed beside them, and copies what the
 # suite writes back into the results folder while it runs.
 
+# qhebb_supervisor ARGS... : the release supervisor the scripts run
+# ($QHEBB_BIN, else $CARGO_TARGET_DIR/release, else target/release).
+qhebb_supervisor() {
+  "${QHEBB_BIN:-${CARGO_TARGET_DIR:-target}/release}"/supervisor "$@"
+}
+
 # seed_runs OUT SUMMARY.json... : each committed summary becomes its
 # experiment's finished run in OUT (one already there is kept).
 seed_runs() {
@@ -41,7 +47,7 @@ validation_candidate() {
   local out=$1 keep=$2 config=$3 method=$4 sets=$5
   mkdir -p "$keep/summaries" "$out"
   seed_runs "$out" "$keep"/summaries/*.json
-  "${QHEBB_BIN:-${CARGO_TARGET_DIR:-target}/release}"/supervisor suite --quiet --split validation \
+  qhebb_supervisor suite --quiet --split validation \
     --config "$config" --methods "$method" --sets "$sets" --out "$out" > "$out.log" 2>&1 &
   follow_suite $! "$out" "$keep"
 }
@@ -53,10 +59,9 @@ validation_candidate() {
 # suite's tables and every summary copied into HERE; returns when done.
 test_run() {
   local out=$1 here=$2 config=$3 method=$4 sets=$5 a b f
-  local bin="${QHEBB_BIN:-${CARGO_TARGET_DIR:-target}/release}"
   mkdir -p "$here/summaries" "$out"
   seed_runs "$out" "$here"/summaries/*.json
-  suite() { "$bin"/supervisor suite --quiet --config "$config" --methods "$method" --sets "$sets" --variations 3 --out "$out" "$@"; }
+  suite() { qhebb_supervisor suite --quiet --config "$config" --methods "$method" --sets "$sets" --variations 3 --out "$out" "$@"; }
   (suite --task 0 > "$out.task-0.log" 2>&1; suite --task 2 > "$out.task-2.log" 2>&1) &
   a=$!
   suite --task 1 > "$out.task-1.log" 2>&1 &
